@@ -1,0 +1,279 @@
+//! The integrals of one cell and the derivatives of its centroid.
+
+use coverage_density::DensityFrame;
+use coverage_geometry::{Cell, EdgeLabel};
+
+use crate::erf::erf_diff;
+use crate::{GaussLegendre, Mat2, QuadratureSettings, Vec2};
+
+/// Everything a coverage law needs from one robot's cell at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellIntegrals {
+    /// The robot.
+    pub id: u32,
+    /// Its position `x_i`.
+    pub position: Vec2,
+    /// `m_i = ∫_{V_i} phi`.
+    pub mass: f64,
+    /// `G_i = (1/m_i) ∫_{V_i} q phi` (the position itself for an empty cell).
+    pub centroid: Vec2,
+    /// `Ṁ_i = ∫_{V_i} ∂phi/∂t`.
+    pub mass_rate: f64,
+    /// `∂G_i/∂t = (1/m_i) ∫_{V_i} (q - G_i) ∂phi/∂t`; also the `Ġ_i` of eq. (6).
+    pub dg_dt: Vec2,
+    /// `∂G_i/∂x_i` (row `a` = component `a` of `G_i`, column `b` = of `x_i`).
+    pub dg_dx_self: Mat2,
+    /// `∂G_i/∂x_j` for each Delaunay neighbour `j`, sorted by id.
+    pub dg_dx_neighbors: Vec<(u32, Mat2)>,
+    /// `J_i = ½ ||x_i - G_i||²`.
+    pub j: f64,
+    /// `H_i = ∫_{V_i} ||q - x_i||² phi` (eq. 5).
+    pub h: f64,
+    /// The cell has no interior (see the geometry crate's corner cases).
+    pub empty: bool,
+    /// The cell has an edge from a coincident-robot tie-break, whose motion
+    /// is not differentiable: its derivative terms are left out.
+    pub has_tie: bool,
+}
+
+impl CellIntegrals {
+    /// `∂G_i/∂x_j`, zero if `j` is not a neighbour.
+    pub fn dg_dx(&self, j: u32) -> Mat2 {
+        if j == self.id {
+            return self.dg_dx_self;
+        }
+        self.dg_dx_neighbors
+            .binary_search_by_key(&j, |p| p.0)
+            .map(|k| self.dg_dx_neighbors[k].1)
+            .unwrap_or_else(|_| Mat2::zeros())
+    }
+
+    /// `x_i - G_i`.
+    pub fn error(&self) -> Vec2 {
+        self.position - self.centroid
+    }
+
+    fn empty_at(id: u32, position: Vec2) -> Self {
+        Self {
+            id,
+            position,
+            mass: 0.0,
+            centroid: position,
+            mass_rate: 0.0,
+            dg_dt: Vec2::zeros(),
+            dg_dx_self: Mat2::zeros(),
+            dg_dx_neighbors: Vec::new(),
+            j: 0.0,
+            h: 0.0,
+            empty: true,
+            has_tie: false,
+        }
+    }
+}
+
+/// Per-bump constants of one cell computation.
+#[derive(Debug, Clone, Copy)]
+struct BumpTerms {
+    c: Vec2,
+    vel: Vec2,
+    w: f64,
+    sqrt_w: f64,
+    half_sqrt_pi_w: f64,
+    weight: f64,
+    weight_rate: f64,
+    /// `(x_i - c_x)/sqrt(w)`: the lower limit of the x-antiderivative.
+    x_ref: f64,
+    /// `c_x - x_i`.
+    ax: f64,
+}
+
+/// Moments of `phi` along one neighbour edge, in coordinates relative to `x_i`.
+#[derive(Debug, Clone, Copy)]
+struct EdgeMoments {
+    j: u32,
+    mass: f64,
+    first: Vec2,
+    second: Mat2,
+}
+
+/// Computes [`CellIntegrals`] with a fixed rule and reusable buffers.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    settings: QuadratureSettings,
+    rule: GaussLegendre,
+    bumps: Vec<BumpTerms>,
+    edges: Vec<EdgeMoments>,
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Self::new(QuadratureSettings::default())
+    }
+}
+
+impl Integrator {
+    /// An integrator with `settings` (assumed valid; see
+    /// [`QuadratureSettings::validate`]; out-of-range values are clamped).
+    pub fn new(settings: QuadratureSettings) -> Self {
+        Self {
+            rule: GaussLegendre::new(settings.nodes_per_segment.clamp(1, 64)),
+            settings,
+            bumps: Vec::new(),
+            edges: Vec::new(),
+        }
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &QuadratureSettings {
+        &self.settings
+    }
+
+    /// The integrals of `cell` under the density frozen in `frame`.
+    pub fn integrate(&mut self, cell: &Cell, frame: &DensityFrame) -> CellIntegrals {
+        let mut out = CellIntegrals::empty_at(cell.id, cell.site);
+        self.integrate_into(cell, frame, &mut out);
+        out
+    }
+
+    /// As [`Integrator::integrate`], writing into `out` (reusing its buffer).
+    pub fn integrate_into(&mut self, cell: &Cell, frame: &DensityFrame, out: &mut CellIntegrals) {
+        let site = cell.site;
+        out.id = cell.id;
+        out.position = site;
+        out.dg_dx_neighbors.clear();
+        let has_tie = cell.labels.iter().any(|l| matches!(l, EdgeLabel::Tie(_)));
+        if cell.is_empty() {
+            let keep = std::mem::take(&mut out.dg_dx_neighbors);
+            *out = CellIntegrals::empty_at(cell.id, site);
+            out.dg_dx_neighbors = keep;
+            out.has_tie = has_tie;
+            return;
+        }
+        out.empty = false;
+        out.has_tie = has_tie;
+
+        self.bumps.clear();
+        for b in &frame.bumps {
+            let sqrt_w = b.width.sqrt();
+            self.bumps.push(BumpTerms {
+                c: b.center,
+                vel: b.velocity,
+                w: b.width,
+                sqrt_w,
+                half_sqrt_pi_w: 0.5 * (std::f64::consts::PI * b.width).sqrt(),
+                weight: b.weight,
+                weight_rate: b.weight_rate,
+                x_ref: (site.x - b.center.x) / sqrt_w,
+                ax: b.center.x - site.x,
+            });
+        }
+        let seg_len = frame
+            .min_width()
+            .map(|w| self.settings.segment_per_sqrt_width * w.sqrt())
+            .unwrap_or(f64::INFINITY);
+        let base = frame.base;
+
+        // Accumulators (relative to the site).
+        let mut mass = 0.0;
+        let mut first = Vec2::zeros();
+        let mut h = 0.0;
+        let mut mass_rate = 0.0;
+        let mut first_rate = Vec2::zeros();
+        self.edges.clear();
+
+        for edge in cell.edges() {
+            let len = edge.length();
+            let dy = edge.b.y - edge.a.y;
+            let neighbor = match edge.label {
+                EdgeLabel::Neighbor(j) if len > cell.min_edge_length => Some(j),
+                _ => None,
+            };
+            if dy == 0.0 && neighbor.is_none() {
+                continue;
+            }
+            let nseg = if seg_len.is_finite() {
+                ((len / seg_len).ceil() as usize).clamp(1, self.settings.max_segments_per_edge)
+            } else {
+                1
+            };
+            let mut em = EdgeMoments {
+                j: neighbor.unwrap_or(0),
+                mass: 0.0,
+                first: Vec2::zeros(),
+                second: Mat2::zeros(),
+            };
+            let inv = 1.0 / nseg as f64;
+            for seg in 0..nseg {
+                for (&s, &gw) in self.rule.nodes.iter().zip(&self.rule.weights) {
+                    let s = (seg as f64 + s) * inv;
+                    let wq = gw * inv;
+                    let q = edge.a + (edge.b - edge.a) * s;
+                    let r = q - site;
+                    let fy = dy * wq;
+                    // Base: antiderivatives in x of 1, r_x, r_y, |r|².
+                    mass += base * r.x * fy;
+                    first.x += base * 0.5 * r.x * r.x * fy;
+                    first.y += base * r.y * r.x * fy;
+                    h += base * (r.x * r.x * r.x / 3.0 + r.y * r.y * r.x) * fy;
+                    let mut phi = base;
+                    for b in &self.bumps {
+                        let xx = q.x - b.c.x;
+                        let yy = q.y - b.c.y;
+                        let ex = (-xx * xx / b.w).exp();
+                        let ey = (-yy * yy / b.w).exp();
+                        phi += b.weight * ex * ey;
+                        if fy == 0.0 {
+                            continue;
+                        }
+                        let a0 = b.half_sqrt_pi_w * erf_diff(xx / b.sqrt_w, b.x_ref);
+                        let a1 = -0.5 * b.w * ex;
+                        let a2 = 0.5 * b.w * (a0 - xx * ex);
+                        let f = ey * fy;
+                        let ax = b.ax;
+                        mass += b.weight * a0 * f;
+                        first.x += b.weight * (a1 + ax * a0) * f;
+                        first.y += b.weight * a0 * r.y * f;
+                        h += b.weight * (a2 + 2.0 * ax * a1 + (ax * ax + r.y * r.y) * a0) * f;
+                        let k = 2.0 / b.w * b.weight;
+                        let rate0 = b.weight_rate * a0 + k * (b.vel.x * a1 + b.vel.y * yy * a0);
+                        mass_rate += rate0 * f;
+                        first_rate.x += (b.weight_rate * (a1 + ax * a0)
+                            + k * (b.vel.x * (a2 + ax * a1) + b.vel.y * yy * (a1 + ax * a0)))
+                            * f;
+                        first_rate.y += r.y * rate0 * f;
+                    }
+                    if neighbor.is_some() {
+                        let ds = len * wq * phi;
+                        em.mass += ds;
+                        em.first += r * ds;
+                        em.second += r * r.transpose() * ds;
+                    }
+                }
+            }
+            if neighbor.is_some() {
+                self.edges.push(em);
+            }
+        }
+
+        out.mass = mass;
+        let g = first / mass;
+        out.centroid = site + g;
+        out.mass_rate = mass_rate;
+        out.dg_dt = (first_rate - g * mass_rate) / mass;
+        out.j = 0.5 * g.norm_squared();
+        out.h = h;
+
+        let mut self_block = Mat2::zeros();
+        for em in &self.edges {
+            let Some(pj) = cell.peer(em.j) else { continue };
+            let delta = pj - site;
+            let d = delta.norm();
+            let common = em.second - g * em.first.transpose();
+            self_block += common / (mass * d);
+            let cross = common - em.first * delta.transpose() + g * delta.transpose() * em.mass;
+            out.dg_dx_neighbors.push((em.j, -cross / (mass * d)));
+        }
+        out.dg_dx_self = self_block;
+        out.dg_dx_neighbors.sort_unstable_by_key(|p| p.0);
+    }
+}

@@ -1,0 +1,37 @@
+//! Integrals of a density over a clipped Voronoi cell and the derivatives of
+//! its centroid, as the coverage laws need them.
+//!
+//! # Method
+//! * **Area integrals** (`m_i`, `∫ q phi`, `H_i`, `Ṁ_i`, `∫ q ∂phi/∂t`) are turned
+//!   into contour integrals by Green's theorem, `∫∫_V f = ∮_{∂V} F dy` with
+//!   `F` an antiderivative of `f` in `x`. For a Gaussian bump
+//!   `exp(-((x-c_x)² + (y-c_y)²)/w)` times a polynomial, `F` is closed-form
+//!   (an error function and Gaussians), so each area integral becomes a
+//!   smooth one-dimensional integral along the cell's edges, computed with
+//!   composite Gauss–Legendre. The constant base is a polynomial and is
+//!   integrated exactly by the same rule.
+//! * **Edge integrals** (`∂G_i/∂x_i`, `∂G_i/∂x_j`) are one-dimensional by
+//!   definition and use the same rule on the shared edges.
+//! * Each edge is cut into segments no longer than
+//!   `segment_per_sqrt_width · sqrt(min width)`, each with
+//!   `nodes_per_segment` nodes. With the defaults (8 nodes, segments of
+//!   `sqrt(w)`) the relative error on the paper's density is below 1e-12 (see
+//!   the tests against the independent 2-D [`reference`] quadrature).
+//!
+//! All quantities are computed in coordinates relative to the robot, which
+//! keeps cancellation small.
+
+mod cell_integrals;
+mod erf;
+mod gauss;
+pub mod reference;
+mod settings;
+
+pub use cell_integrals::{CellIntegrals, Integrator};
+pub use gauss::GaussLegendre;
+pub use settings::{QuadratureError, QuadratureSettings};
+
+/// A point or vector in the plane.
+pub type Vec2 = nalgebra::Vector2<f64>;
+/// A 2×2 matrix (a Jacobian block).
+pub type Mat2 = nalgebra::Matrix2<f64>;

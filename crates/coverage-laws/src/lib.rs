@@ -1,0 +1,34 @@
+//! The coverage control laws, each a per-robot step that sees only what the
+//! robot may know (see the table in the project's paper notes):
+//!
+//! | law | robot i needs |
+//! | --- | --- |
+//! | [`LawKind::Lloyd`], [`LawKind::QuasiStatic`], [`LawKind::MinEnergy`], [`LawKind::MinEnergyNoSlack`] | its cell's integrals (own position, Delaunay neighbours, `phi`, `t`) |
+//! | [`LawKind::LeeNeumann`] | the above plus `w_j` from each Delaunay neighbour |
+//! | [`LawKind::LeeCentralized`] | every robot's integrals: [`lee_centralized`] runs on the whole swarm |
+//!
+//! The minimum-energy laws solve eq. (18)/(19) with clarabel in a
+//! [`CoverageQp`] built once per robot and re-solved each tick by updating
+//! its data in place. An infeasible or failed solve is a [`LawStatus`] with a
+//! defined safe command (zero velocity), never a panic.
+
+mod class_k;
+mod closed_form;
+mod controller;
+mod gmres;
+mod lee;
+mod params;
+mod qp;
+
+pub use class_k::ClassK;
+pub use closed_form::{min_energy_closed_form, ClosedForm};
+pub use controller::{Controller, LawOutput, LawStatus};
+pub use gmres::{gmres, GmresOutcome, SparseMatrix};
+pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome};
+pub use params::{LawError, LawKind, LawParams};
+pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus};
+
+/// A point or vector in the plane.
+pub type Vec2 = nalgebra::Vector2<f64>;
+/// A 2×2 matrix.
+pub type Mat2 = nalgebra::Matrix2<f64>;
