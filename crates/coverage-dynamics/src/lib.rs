@@ -62,14 +62,25 @@ pub fn apply(params: &DynamicsParams, pose: Pose, command: Command, dt: f64) -> 
                 y: pose.y + u.y * dt,
                 theta: pose.theta,
             };
-            (next, Applied { v: u.norm(), omega: 0.0, point_velocity: u })
+            (
+                next,
+                Applied {
+                    v: u.norm(),
+                    omega: 0.0,
+                    point_velocity: u,
+                },
+            )
         }
         (Model::Unicycle, cmd) => {
             let (v, w) = match cmd {
                 Command::Unicycle { v, omega } => (v, omega),
                 Command::Velocity(u) => to_unicycle(params, pose, u),
             };
-            let (v, w) = if v.is_finite() && w.is_finite() { (v, w) } else { (0.0, 0.0) };
+            let (v, w) = if v.is_finite() && w.is_finite() {
+                (v, w)
+            } else {
+                (0.0, 0.0)
+            };
             let (v, w) = limit(params, v, w);
             let (s, c) = pose.theta.sin_cos();
             let theta = pose.theta + w * dt;
@@ -80,7 +91,14 @@ pub fn apply(params: &DynamicsParams, pose: Pose, command: Command, dt: f64) -> 
             };
             let l = params.projection_distance;
             let point_velocity = Vec2::new(c, s) * v + Vec2::new(-s, c) * (l * w);
-            (next, Applied { v, omega: w, point_velocity })
+            (
+                next,
+                Applied {
+                    v,
+                    omega: w,
+                    point_velocity,
+                },
+            )
         }
     }
 }

@@ -115,7 +115,11 @@ impl DynamicsParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(DynamicsError { field, expected: "a positive finite number", got: v })
+                Err(DynamicsError {
+                    field,
+                    expected: "a positive finite number",
+                    got: v,
+                })
             }
         };
         positive("projection_distance", self.projection_distance)?;

@@ -14,7 +14,11 @@ pub struct Pose {
 impl Pose {
     /// A pose from `[x, y, θ]`.
     pub fn from_array(a: [f64; 3]) -> Self {
-        Self { x: a[0], y: a[1], theta: a[2] }
+        Self {
+            x: a[0],
+            y: a[1],
+            theta: a[2],
+        }
     }
 
     /// The position of the axle's centre.

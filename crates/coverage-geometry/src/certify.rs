@@ -20,9 +20,10 @@ pub fn required_radius(cell: &Cell) -> f64 {
 /// let domain = Rect::new([0.0, 1.0], [0.0, 1.0]).unwrap();
 /// let mut b = CellBuilder::default();
 /// let cell = b.cell(&domain, 0, Vec2::new(0.25, 0.5), &[(1, Vec2::new(0.75, 0.5))]).unwrap();
-/// // The farthest vertex is (0.5, 1) or (0.5, 0): distance sqrt(0.125) ≈ 0.354.
-/// assert!(is_certified(&cell, 0.71));
-/// assert!(!is_certified(&cell, 0.70));
+/// // The cell is [0, 0.5] × [0, 1]; its farthest vertices are at
+/// // sqrt(0.25² + 0.5²) ≈ 0.559 from the robot, so 1.118 m must be known.
+/// assert!(is_certified(&cell, 1.12));
+/// assert!(!is_certified(&cell, 1.11));
 /// ```
 pub fn is_certified(cell: &Cell, known_radius: f64) -> bool {
     known_radius >= required_radius(cell)

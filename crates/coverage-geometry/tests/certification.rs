@@ -42,3 +42,25 @@ fn a_robot_that_knows_too_little_is_not_certified() {
     assert!(!is_certified(&alone, 0.4));
     assert!((required_radius(&alone) - 2.0 * (1.6f64.hypot(1.0))).abs() < 1e-12);
 }
+
+proptest! {
+    #![proptest_config(common::config(300))]
+
+    #[test]
+    fn the_grid_finds_exactly_the_robots_within_the_radius(sites in common::configuration(30), r in 0.0f64..4.0, k in 0usize..30) {
+        let d = common::domain();
+        let mut grid = coverage_geometry::SpatialGrid::default();
+        grid.rebuild(&d, &sites, 0.3);
+        let i = k % sites.len();
+        let mut found = Vec::new();
+        grid.within(sites[i], r, i as u32, &mut found);
+        found.sort_by_key(|f| f.0);
+        let expected: Vec<(u32, Vec2)> = sites
+            .iter()
+            .enumerate()
+            .filter(|(j, q)| *j != i && (*q - sites[i]).norm_squared() <= r * r)
+            .map(|(j, q)| (j as u32, *q))
+            .collect();
+        prop_assert_eq!(found, expected);
+    }
+}

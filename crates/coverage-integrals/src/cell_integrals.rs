@@ -3,7 +3,7 @@
 use coverage_density::DensityFrame;
 use coverage_geometry::{Cell, EdgeLabel};
 
-use crate::erf::erf_diff;
+use crate::erf::ErfRef;
 use crate::{GaussLegendre, Mat2, QuadratureSettings, Vec2};
 
 /// Everything a coverage law needs from one robot's cell at one time.
@@ -71,6 +71,36 @@ impl CellIntegrals {
     }
 }
 
+/// A bump whose every contribution over the cell (to `phi` and `∂phi/∂t`,
+/// bounded through its value at the nearest point of the cell's bounding
+/// box) is below this fraction of the base density is left out.
+pub const NEGLIGIBLE_BUMP: f64 = 1e-17;
+
+fn bounding_box(vertices: &[Vec2]) -> (Vec2, Vec2) {
+    let mut lo = Vec2::repeat(f64::INFINITY);
+    let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+    for v in vertices {
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    (lo, hi)
+}
+
+fn negligible(
+    b: &coverage_density::BumpFrame,
+    lo: Vec2,
+    hi: Vec2,
+    diameter: f64,
+    base: f64,
+) -> bool {
+    let nearest = Vec2::new(b.center.x.clamp(lo.x, hi.x), b.center.y.clamp(lo.y, hi.y));
+    let d2 = (nearest - b.center).norm_squared();
+    let far = d2.sqrt() + diameter;
+    let size =
+        (b.weight.abs() + b.weight_rate.abs()) * (1.0 + 2.0 * b.velocity.norm() * far / b.width);
+    size * (-d2 / b.width).exp() <= NEGLIGIBLE_BUMP * base
+}
+
 /// Per-bump constants of one cell computation.
 #[derive(Debug, Clone, Copy)]
 struct BumpTerms {
@@ -82,7 +112,7 @@ struct BumpTerms {
     weight: f64,
     weight_rate: f64,
     /// `(x_i - c_x)/sqrt(w)`: the lower limit of the x-antiderivative.
-    x_ref: f64,
+    x_ref: ErfRef,
     /// `c_x - x_i`.
     ax: f64,
 }
@@ -153,7 +183,14 @@ impl Integrator {
         out.has_tie = has_tie;
 
         self.bumps.clear();
+        let (lo, hi) = bounding_box(&cell.vertices);
+        let diameter = (hi - lo).norm();
+        let mut min_width = f64::INFINITY;
         for b in &frame.bumps {
+            if negligible(b, lo, hi, diameter, frame.base) {
+                continue;
+            }
+            min_width = min_width.min(b.width);
             let sqrt_w = b.width.sqrt();
             self.bumps.push(BumpTerms {
                 c: b.center,
@@ -163,14 +200,11 @@ impl Integrator {
                 half_sqrt_pi_w: 0.5 * (std::f64::consts::PI * b.width).sqrt(),
                 weight: b.weight,
                 weight_rate: b.weight_rate,
-                x_ref: (site.x - b.center.x) / sqrt_w,
+                x_ref: ErfRef::new((site.x - b.center.x) / sqrt_w),
                 ax: b.center.x - site.x,
             });
         }
-        let seg_len = frame
-            .min_width()
-            .map(|w| self.settings.segment_per_sqrt_width * w.sqrt())
-            .unwrap_or(f64::INFINITY);
+        let seg_len = self.settings.segment_per_sqrt_width * min_width.sqrt();
         let base = frame.base;
 
         // Accumulators (relative to the site).
@@ -225,7 +259,7 @@ impl Integrator {
                         if fy == 0.0 {
                             continue;
                         }
-                        let a0 = b.half_sqrt_pi_w * erf_diff(xx / b.sqrt_w, b.x_ref);
+                        let a0 = b.half_sqrt_pi_w * b.x_ref.diff(xx / b.sqrt_w);
                         let a1 = -0.5 * b.w * ex;
                         let a2 = 0.5 * b.w * (a0 - xx * ex);
                         let f = ey * fy;

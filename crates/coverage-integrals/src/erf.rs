@@ -1,15 +1,39 @@
 //! A cancellation-free difference of error functions.
 
-/// `erf(a) - erf(b)`, accurate also when both are close to ±1 (it then
-/// subtracts complementary error functions instead).
-pub(crate) fn erf_diff(a: f64, b: f64) -> f64 {
-    if a > 0.0 && b > 0.0 {
-        libm::erfc(b) - libm::erfc(a)
-    } else if a < 0.0 && b < 0.0 {
-        libm::erfc(-a) - libm::erfc(-b)
-    } else {
-        libm::erf(a) - libm::erf(b)
+/// A fixed lower limit `b` of `erf(a) - erf(b)`, with its error function and
+/// complementary error function computed once.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ErfRef {
+    b: f64,
+    erf_b: f64,
+    erfc_abs_b: f64,
+}
+
+impl ErfRef {
+    pub(crate) fn new(b: f64) -> Self {
+        Self {
+            b,
+            erf_b: libm::erf(b),
+            erfc_abs_b: libm::erfc(b.abs()),
+        }
     }
+
+    /// `erf(a) - erf(b)`, accurate also when both are close to ±1 (it then
+    /// subtracts complementary error functions instead).
+    pub(crate) fn diff(&self, a: f64) -> f64 {
+        if a > 0.0 && self.b > 0.0 {
+            self.erfc_abs_b - libm::erfc(a)
+        } else if a < 0.0 && self.b < 0.0 {
+            libm::erfc(-a) - self.erfc_abs_b
+        } else {
+            libm::erf(a) - self.erf_b
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) fn erf_diff(a: f64, b: f64) -> f64 {
+    ErfRef::new(b).diff(a)
 }
 
 #[cfg(test)]

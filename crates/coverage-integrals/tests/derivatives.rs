@@ -8,8 +8,10 @@ use coverage_geometry::{Cell, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator, Mat2};
 use proptest::prelude::*;
 
-/// Finite-difference step (metres or seconds), reduced for close pairs so
-/// that it stays small against every length of the configuration.
+/// Finite-difference step (metres or seconds), reduced for close pairs: a
+/// bisector of a pair `d` apart swings a lever as long as the arena (`L`),
+/// so the centroid's second derivative grows like `L / d²` and the step must
+/// stay well below `d² / L`.
 const STEP: f64 = 1e-3;
 
 fn step_for(sites: &[Vec2]) -> f64 {
@@ -18,7 +20,9 @@ fn step_for(sites: &[Vec2]) -> f64 {
         .enumerate()
         .flat_map(|(i, p)| sites[i + 1..].iter().map(move |q| (p - q).norm()))
         .fold(f64::INFINITY, f64::min);
+    let diagonal = common::domain().diagonal();
     STEP.min(d_min / 500.0)
+        .min(d_min * d_min / (10.0 * diagonal))
 }
 /// Required agreement, relative to the derivative's size (floored at
 /// `FLOOR`, the size of a derivative that no law would notice).
@@ -38,6 +42,28 @@ fn topology(cell: &Cell) -> Vec<coverage_geometry::EdgeLabel> {
 }
 
 /// Richardson extrapolation of the central difference of `f` along `dir`.
+/// Richardson estimates at `h`, `h/4`, `h/16`, ... (five levels); returns the
+/// estimate that agrees best with the one before it, and its step. This is
+/// what a finite-difference reference can certify for stiff configurations
+/// (a close pair's bisector swinging across the arena), where no single step
+/// is both small enough and far enough from rounding.
+fn richardson_adaptive(mut f: impl FnMut(f64) -> Option<Vec2>, h: f64) -> Option<(Vec2, f64)> {
+    let mut best: Option<(f64, Vec2, f64)> = None;
+    let mut prev: Option<Vec2> = None;
+    for level in 0..5 {
+        let hk = h / 4f64.powi(level);
+        let r = richardson(&mut f, hk)?;
+        if let Some(p) = prev {
+            let diff = (r - p).norm();
+            if best.is_none_or(|b| diff < b.0) {
+                best = Some((diff, r, hk));
+            }
+        }
+        prev = Some(r);
+    }
+    best.map(|b| (b.1, b.2))
+}
+
 fn richardson(mut f: impl FnMut(f64) -> Option<Vec2>, h: f64) -> Option<Vec2> {
     let d = |f: &mut dyn FnMut(f64) -> Option<Vec2>, h: f64| Some((f(h)? - f(-h)?) / (2.0 * h));
     let d1 = d(&mut f, h)?;
@@ -45,9 +71,10 @@ fn richardson(mut f: impl FnMut(f64) -> Option<Vec2>, h: f64) -> Option<Vec2> {
     Some((d2 * 4.0 - d1) / 3.0)
 }
 
-/// The centroid's own rounding error (metres): a difference quotient with
-/// step `h` cannot be trusted below `CENTROID_ROUNDING / h`.
-const CENTROID_ROUNDING: f64 = 1e-14;
+/// The centroid's own rounding error (metres; a sum over a few hundred nodes
+/// at |q| ≈ 1 m): a difference quotient with step `h` cannot be trusted
+/// below `CENTROID_ROUNDING / h`.
+const CENTROID_ROUNDING: f64 = 1e-13;
 
 fn check(analytic: Vec2, numeric: Vec2, h: f64, what: &str) -> Result<(), TestCaseError> {
     let scale = analytic.norm().max(numeric.norm()).max(FLOOR);
@@ -76,7 +103,7 @@ proptest! {
             for &k in &movers {
                 let analytic: Mat2 = base.dg_dx(k as u32);
                 for axis in 0..2 {
-                    let numeric = richardson(|h| {
+                    let numeric = richardson_adaptive(|h| {
                         let mut moved = sites.to_vec();
                         moved[k][axis] += h;
                         if !d.contains(moved[k], 0.0) {
@@ -85,7 +112,7 @@ proptest! {
                         let (c, g) = integrals(&moved, i, &density, t);
                         (topology(&c) == topo).then_some(g.centroid)
                     }, h);
-                    if let Some(numeric) = numeric {
+                    if let Some((numeric, h)) = numeric {
                         check(analytic.column(axis).into(), numeric, h, &format!("dG_{i}/dx_{k}[{axis}]"))?;
                     }
                 }

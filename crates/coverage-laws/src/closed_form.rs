@@ -21,7 +21,11 @@ pub struct ClosedForm {
 /// the oracles the clarabel solution is tested against.
 pub fn min_energy_closed_form(a: Vec2, b: f64, slack_weight: Option<f64>) -> ClosedForm {
     if b <= 0.0 {
-        return ClosedForm { u: Vec2::zeros(), delta: 0.0, feasible: true };
+        return ClosedForm {
+            u: Vec2::zeros(),
+            delta: 0.0,
+            feasible: true,
+        };
     }
     let aa = a.norm_squared();
     match slack_weight {
@@ -30,7 +34,15 @@ pub fn min_energy_closed_form(a: Vec2, b: f64, slack_weight: Option<f64>) -> Clo
             delta: b / (w * aa + 1.0),
             feasible: true,
         },
-        None if aa > 0.0 => ClosedForm { u: -a * (b / aa), delta: 0.0, feasible: true },
-        None => ClosedForm { u: Vec2::zeros(), delta: 0.0, feasible: false },
+        None if aa > 0.0 => ClosedForm {
+            u: -a * (b / aa),
+            delta: 0.0,
+            feasible: true,
+        },
+        None => ClosedForm {
+            u: Vec2::zeros(),
+            delta: 0.0,
+            feasible: false,
+        },
     }
 }

@@ -26,7 +26,7 @@ pub use controller::{Controller, LawOutput, LawStatus};
 pub use gmres::{gmres, GmresOutcome, SparseMatrix};
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome};
 pub use params::{LawError, LawKind, LawParams};
-pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus};
+pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, QP_TOLERANCE};
 
 /// A point or vector in the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

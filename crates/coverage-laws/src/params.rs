@@ -121,7 +121,10 @@ impl LawParams {
 
     /// The class-K function.
     pub fn alpha(&self) -> ClassK {
-        ClassK { gain: self.alpha_gain, power: self.alpha_power }
+        ClassK {
+            gain: self.alpha_gain,
+            power: self.alpha_power,
+        }
     }
 
     /// Checks every field.
@@ -136,7 +139,11 @@ impl LawParams {
             ("slack_weight", self.slack_weight),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(LawError { field, expected: "a positive finite number", got: v });
+                return Err(LawError {
+                    field,
+                    expected: "a positive finite number",
+                    got: v,
+                });
             }
         }
         Ok(())

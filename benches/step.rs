@@ -1,0 +1,110 @@
+//! The per-robot control step and its parts, on a typical cell: robot 0 of
+//! a hexagonal-ish neighbourhood with six Delaunay neighbours, on the
+//! paper's density at t = 10 s.
+//!
+//! `cargo bench --bench step` (see BENCHMARKS.md).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+use coverage_density::Density;
+use coverage_dynamics::Pose;
+use coverage_geometry::{CellBuilder, Rect, Vec2};
+use coverage_integrals::Integrator;
+use coverage_laws::{Controller, CoverageQp, LawKind, LawParams, QpLayout};
+use coverage_robot::RobotBrain;
+use coverage_scenario::Scenario;
+
+/// Robot 0 at the origin, six neighbours around it, and a ring farther out.
+fn neighbourhood() -> (Vec2, Vec<(u32, Vec2)>) {
+    let me = Vec2::new(-0.1, 0.05);
+    let mut others = Vec::new();
+    for k in 0..6 {
+        let a = std::f64::consts::TAU * k as f64 / 6.0 + 0.2;
+        let r = 0.55 + 0.05 * (k % 3) as f64;
+        others.push((k as u32 + 1, me + Vec2::new(a.cos(), a.sin()) * r));
+    }
+    for k in 0..8 {
+        let a = std::f64::consts::TAU * k as f64 / 8.0;
+        let p = me + Vec2::new(a.cos() * 1.2, a.sin() * 0.85);
+        if p.x.abs() < 1.6 && p.y.abs() < 1.0 {
+            others.push((k as u32 + 10, p));
+        }
+    }
+    (me, others)
+}
+
+fn bench(c: &mut Criterion) {
+    let domain = Rect::new([-1.6, 1.6], [-1.0, 1.0]).unwrap();
+    let density = Density::paper();
+    let frame = density.at(10.0);
+    let (me, others) = neighbourhood();
+    let mut builder = CellBuilder::default();
+    let cell = builder.cell(&domain, 0, me, &others).unwrap();
+    assert_eq!(
+        cell.neighbors().len(),
+        6,
+        "the benchmark cell must have six neighbours"
+    );
+
+    c.bench_function("cell (6 neighbours)", |b| {
+        let mut out = cell.clone();
+        b.iter(|| {
+            builder
+                .cell_into(&domain, 0, black_box(me), black_box(&others), &mut out)
+                .unwrap()
+        })
+    });
+    let mut integ = Integrator::default();
+    let mut g = integ.integrate(&cell, &frame);
+    c.bench_function("integrals (paper density)", |b| {
+        b.iter(|| integ.integrate_into(black_box(&cell), black_box(&frame), &mut g))
+    });
+    c.bench_function("cell + integrals", |b| {
+        let mut out = cell.clone();
+        b.iter(|| {
+            builder
+                .cell_into(&domain, 0, black_box(me), black_box(&others), &mut out)
+                .unwrap();
+            integ.integrate_into(&out, &frame, &mut g);
+        })
+    });
+    let mut qp = CoverageQp::new(QpLayout {
+        slack_weight: Some(1.0),
+        speed_bound: None,
+    })
+    .unwrap();
+    let ctl = Controller::new(LawParams::paper(LawKind::MinEnergy));
+    let (a, bb) = ctl.constraint(&g);
+    c.bench_function("clarabel QP eq. (18)", |b| {
+        b.iter(|| qp.solve(black_box(a), black_box(bb)))
+    });
+
+    let scenario = Scenario::from_toml(include_str!("../configs/paper.toml"), "paper").unwrap();
+    for kind in [LawKind::Lloyd, LawKind::MinEnergy] {
+        let mut brain = RobotBrain::new(
+            0,
+            &scenario,
+            LawParams {
+                kind,
+                ..scenario.law
+            },
+        );
+        let pose = Pose {
+            x: me.x - 0.05,
+            y: me.y,
+            theta: 0.0,
+        };
+        c.bench_function(&format!("full step {}", kind.name()), |b| {
+            b.iter(|| {
+                brain
+                    .observe(black_box(me), black_box(&others), 10.0, &density, 10.0)
+                    .unwrap();
+                brain.decide(pose, &[])
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,13 @@
+//! A run's outputs on disk: `metrics.json`, `timeseries.csv`, the figures of
+//! the paper (PNG and SVG), and a summary table for the terminal.
+//!
+//! This is the only library crate that writes files; the simulation hands it
+//! plain data.
+
+mod files;
+mod plot;
+mod table;
+
+pub use files::{write_metrics, write_timeseries, LawReport, ReportError};
+pub use plot::{cost_effort_plot, line_plots, snapshot_plot, SweepPoint};
+pub use table::summary_table;

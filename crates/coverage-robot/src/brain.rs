@@ -1,0 +1,189 @@
+use coverage_density::{Density, DensityFrame};
+use coverage_dynamics::{to_unicycle, Command, DynamicsParams, Model, Pose};
+use coverage_geometry::{
+    required_radius, Cell, CellBuilder, CellError, GeometryTolerances, Rect, Vec2,
+};
+use coverage_integrals::{CellIntegrals, Integrator};
+use coverage_laws::{Controller, LawOutput, LawParams, LawStatus};
+use coverage_scenario::Scenario;
+
+/// What phase 1 found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Whether the cell is exact given that the robot knows every robot
+    /// within the radius it was told.
+    pub certified: bool,
+    /// The radius it must know for the cell to be certified.
+    pub required_radius: f64,
+}
+
+/// What phase 2 decided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// The single-integrator command the law asked for.
+    pub u: Vec2,
+    /// The command for the robot's dynamics (before the world's limits).
+    pub command: Command,
+    /// The QP slack (minimum-energy laws).
+    pub delta: f64,
+    /// How the law ended.
+    pub status: LawStatus,
+}
+
+/// A robot's persistent computing state, reused every tick.
+#[derive(Debug)]
+pub struct RobotBrain {
+    id: u32,
+    domain: Rect,
+    dynamics: DynamicsParams,
+    builder: CellBuilder,
+    integrator: Integrator,
+    controller: Controller,
+    frame: DensityFrame,
+    known: Vec<(u32, Vec2)>,
+    cell: Cell,
+    integrals: CellIntegrals,
+}
+
+impl RobotBrain {
+    /// The brain of robot `id` in `scenario`, running `law`.
+    pub fn new(id: u32, scenario: &Scenario, law: LawParams) -> Self {
+        let domain = scenario.rect();
+        let mut builder = CellBuilder::new(GeometryTolerances::default());
+        let mut integrator = Integrator::new(scenario.quadrature_settings());
+        let site = domain.center();
+        // Prime the buffers with a whole-domain cell (no robot outside, no error).
+        let cell = builder
+            .cell(&domain, id, site, &[])
+            .unwrap_or_else(|_| Cell::whole_domain(id, site, &domain, 0.0));
+        let frame = scenario.density.at(0.0);
+        let integrals = integrator.integrate(&cell, &frame);
+        Self {
+            id,
+            domain,
+            dynamics: scenario.dynamics,
+            builder,
+            integrator,
+            controller: Controller::new(law),
+            frame,
+            known: Vec::new(),
+            cell,
+            integrals,
+        }
+    }
+
+    /// The robot's id.
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+
+    /// The law's parameters.
+    pub fn law(&self) -> &LawParams {
+        self.controller.params()
+    }
+
+    /// Phase 1: [`RobotBrain::locate`] then [`RobotBrain::integrate`].
+    ///
+    /// # Errors
+    /// As [`RobotBrain::locate`].
+    pub fn observe(
+        &mut self,
+        own: Vec2,
+        known: &[(u32, Vec2)],
+        known_radius: f64,
+        density: &Density,
+        t: f64,
+    ) -> Result<Observation, CellError> {
+        let obs = self.locate(own, known, known_radius)?;
+        self.integrate(density, t);
+        Ok(obs)
+    }
+
+    /// The cell of the robot whose controlled point is `own`, from the
+    /// robots it knows (`known`, which must not contain itself), told that it
+    /// knows every robot within `known_radius`. Positions outside the arena
+    /// are projected.
+    ///
+    /// # Errors
+    /// [`CellError`] for a non-finite position or a duplicate of the robot's
+    /// own id; the previous cell is kept.
+    pub fn locate(
+        &mut self,
+        own: Vec2,
+        known: &[(u32, Vec2)],
+        known_radius: f64,
+    ) -> Result<Observation, CellError> {
+        let site = self.project(own);
+        self.known.clear();
+        for &(j, p) in known {
+            let q = if p.x.is_finite() && p.y.is_finite() {
+                self.domain.project(p)
+            } else {
+                p
+            };
+            self.known.push((j, q));
+        }
+        self.builder
+            .cell_into(&self.domain, self.id, site, &self.known, &mut self.cell)?;
+        let required = required_radius(&self.cell);
+        Ok(Observation {
+            certified: known_radius >= required,
+            required_radius: required,
+        })
+    }
+
+    /// The integrals of the current cell under `density` at time `t`.
+    pub fn integrate(&mut self, density: &Density, t: f64) {
+        density.at_into(t, &mut self.frame);
+        self.integrator
+            .integrate_into(&self.cell, &self.frame, &mut self.integrals);
+    }
+
+    /// The projection of a position onto the arena (non-finite stays as is,
+    /// for the cell computation to reject).
+    pub fn project(&self, p: Vec2) -> Vec2 {
+        if p.x.is_finite() && p.y.is_finite() {
+            self.domain.project(p)
+        } else {
+            p
+        }
+    }
+
+    /// The cell of the last observation.
+    pub fn cell(&self) -> &Cell {
+        &self.cell
+    }
+
+    /// The integrals of the last observation.
+    pub fn integrals(&self) -> &CellIntegrals {
+        &self.integrals
+    }
+
+    /// `w_i` for Lee–Neumann's exchange (from the last observation).
+    pub fn w(&self) -> Vec2 {
+        self.controller.w(&self.integrals)
+    }
+
+    /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`.
+    pub fn decide(&mut self, pose: Pose, neighbor_w: &[(u32, Vec2)]) -> Decision {
+        let out = self.controller.step(&self.integrals, neighbor_w);
+        self.command_for(pose, out)
+    }
+
+    /// The command for an externally computed law output (Lee centralized).
+    pub fn command_for(&self, pose: Pose, out: LawOutput) -> Decision {
+        let command = match self.dynamics.model {
+            Model::SingleIntegrator => Command::Velocity(out.u),
+            Model::Unicycle => {
+                let (v, omega) = to_unicycle(&self.dynamics, pose, out.u);
+                Command::Unicycle { v, omega }
+            }
+        };
+        Decision {
+            u: out.u,
+            command,
+            delta: out.delta,
+            status: out.status,
+        }
+    }
+}

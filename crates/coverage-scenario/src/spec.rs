@@ -1,0 +1,269 @@
+use serde::{Deserialize, Serialize};
+
+use coverage_density::Density;
+use coverage_dynamics::{DynamicsParams, Pose};
+use coverage_geometry::Rect;
+use coverage_integrals::QuadratureSettings;
+use coverage_laws::LawParams;
+
+use crate::ScenarioError;
+
+/// `[arena]`: the rectangle `x × y` (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arena {
+    /// `[x_min, x_max]`.
+    pub x: [f64; 2],
+    /// `[y_min, y_max]`.
+    pub y: [f64; 2],
+}
+
+/// `[time]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Control period (s).
+    pub dt: f64,
+    /// Length of the run (s); the run has `round(duration / dt)` steps.
+    pub duration: f64,
+}
+
+/// `[robots]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Robots {
+    /// Initial poses `[x, y, θ]` of the axle centres; robot id = index.
+    pub initial: Vec<[f64; 3]>,
+}
+
+/// `[quadrature]` (optional).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadratureSpec {
+    /// Gauss–Legendre nodes per edge segment.
+    #[serde(default = "defaults::nodes")]
+    pub nodes_per_segment: usize,
+    /// Segment length in units of `sqrt(min bump width)`.
+    #[serde(default = "defaults::segment")]
+    pub segment_per_sqrt_width: f64,
+}
+
+impl Default for QuadratureSpec {
+    fn default() -> Self {
+        let d = QuadratureSettings::default();
+        Self {
+            nodes_per_segment: d.nodes_per_segment,
+            segment_per_sqrt_width: d.segment_per_sqrt_width,
+        }
+    }
+}
+
+mod defaults {
+    pub fn nodes() -> usize {
+        super::QuadratureSpec::default().nodes_per_segment
+    }
+    pub fn segment() -> f64 {
+        super::QuadratureSpec::default().segment_per_sqrt_width
+    }
+}
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// A short name, used in output folders and reports.
+    pub name: String,
+    /// The arena.
+    pub arena: Arena,
+    /// Time step and duration.
+    pub time: TimeSpec,
+    /// The robots' initial poses.
+    pub robots: Robots,
+    /// The robots' dynamics and limits.
+    pub dynamics: DynamicsParams,
+    /// The importance density.
+    pub density: Density,
+    /// The control law and its parameters.
+    pub law: LawParams,
+    /// Quadrature resolution.
+    #[serde(default)]
+    pub quadrature: QuadratureSpec,
+}
+
+impl Scenario {
+    /// Parses and validates a scenario from TOML text; `origin` (usually the
+    /// file name) prefixes every error.
+    ///
+    /// # Errors
+    /// [`ScenarioError`] for a syntax error, an unknown or missing field, or
+    /// a value out of range, naming the field and what was expected.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_with(text, origin, &[])
+    }
+
+    /// As [`Scenario::from_toml`], after applying `overrides`, each
+    /// `dotted.key=value` with a TOML value (`law.kind="lloyd"`,
+    /// `time.duration=5`, `dynamics.model=single_integrator`; a bare word is
+    /// taken as a string, and `none` removes an optional field, e.g.
+    /// `dynamics.max_speed=none`).
+    ///
+    /// # Errors
+    /// As [`Scenario::from_toml`]; a malformed override names itself.
+    pub fn from_toml_with(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<Self, ScenarioError> {
+        if overrides.is_empty() {
+            return Self::parse(text, origin);
+        }
+        let mut doc: toml::Table =
+            toml::from_str(text).map_err(|e| ScenarioError::new(origin, e.message().trim()))?;
+        for o in overrides {
+            let (key, value) = o.split_once('=').ok_or_else(|| {
+                ScenarioError::new(origin, format!("--set {o}: expected KEY=VALUE"))
+            })?;
+            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+                .ok()
+                .and_then(|mut t| t.remove("v"))
+                .unwrap_or_else(|| toml::Value::String(value.trim().to_owned()));
+            let parts: Vec<&str> = key.trim().split('.').collect();
+            let mut table = &mut doc;
+            for part in &parts[..parts.len() - 1] {
+                table = table
+                    .entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .ok_or_else(|| {
+                        ScenarioError::new(origin, format!("--set {o}: `{part}` is not a table"))
+                    })?;
+            }
+            let leaf = parts[parts.len() - 1].to_owned();
+            if value.as_str() == Some("none") {
+                // `KEY=none` removes an optional field.
+                table.remove(&leaf);
+            } else {
+                table.insert(leaf, value);
+            }
+        }
+        let text = toml::to_string(&doc).map_err(|e| ScenarioError::new(origin, e.to_string()))?;
+        Self::parse(&text, &format!("{origin} (with --set)"))
+    }
+
+    fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| {
+            let msg = e.message().trim().to_owned();
+            let at = e
+                .span()
+                .map(|sp| {
+                    let line = text[..sp.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}: ")
+                })
+                .unwrap_or_default();
+            ScenarioError::new(origin, format!("{at}{msg}"))
+        })?;
+        s.validate(origin)?;
+        Ok(s)
+    }
+
+    /// Checks every value.
+    ///
+    /// # Errors
+    /// [`ScenarioError`] naming the first invalid field.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let err = |m: String| ScenarioError::new(origin, m);
+        if self.name.trim().is_empty() {
+            return Err(err("name: expected a non-empty string".into()));
+        }
+        let arena =
+            Rect::new(self.arena.x, self.arena.y).map_err(|e| err(format!("arena: {e}")))?;
+        let TimeSpec { dt, duration } = self.time;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(err(format!(
+                "time.dt: expected a positive finite number (s), got {dt}"
+            )));
+        }
+        if !(duration.is_finite() && duration >= dt) {
+            return Err(err(format!(
+                "time.duration: expected a finite number ≥ time.dt = {dt} (s), got {duration}"
+            )));
+        }
+        if self.steps() > 100_000_000 {
+            return Err(err(format!(
+                "time: duration / dt = {} steps is more than 1e8",
+                self.steps()
+            )));
+        }
+        if self.robots.initial.is_empty() {
+            return Err(err("robots.initial: expected at least one [x, y, θ]".into()));
+        }
+        if self.robots.initial.len() > u32::MAX as usize / 2 {
+            return Err(err("robots.initial: too many robots".into()));
+        }
+        for (i, p) in self.robots.initial.iter().enumerate() {
+            if p.iter().any(|v| !v.is_finite()) {
+                return Err(err(format!(
+                    "robots.initial[{i}]: expected finite [x, y, θ], got {p:?}"
+                )));
+            }
+            if !arena.contains(coverage_geometry::Vec2::new(p[0], p[1]), 0.0) {
+                return Err(err(format!(
+                    "robots.initial[{i}]: ({}, {}) is outside the arena x = {:?}, y = {:?}",
+                    p[0], p[1], self.arena.x, self.arena.y
+                )));
+            }
+        }
+        self.dynamics.validate().map_err(|e| err(e.to_string()))?;
+        self.density.validate().map_err(|e| err(e.to_string()))?;
+        self.law.validate().map_err(|e| err(e.to_string()))?;
+        self.quadrature_settings()
+            .validate()
+            .map_err(|e| err(e.to_string()))?;
+        Ok(())
+    }
+
+    /// The arena as a validated rectangle.
+    ///
+    /// # Panics
+    /// Never for a scenario that passed [`Scenario::validate`]; otherwise it
+    /// falls back to the unit square rather than panic.
+    pub fn rect(&self) -> Rect {
+        Rect::new(self.arena.x, self.arena.y).unwrap_or(Rect {
+            min: coverage_geometry::Vec2::new(0.0, 0.0),
+            max: coverage_geometry::Vec2::new(1.0, 1.0),
+        })
+    }
+
+    /// `K = round(duration / dt)`: the number of steps.
+    pub fn steps(&self) -> usize {
+        (self.time.duration / self.time.dt).round() as usize
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robots.initial.len()
+    }
+
+    /// The initial poses.
+    pub fn initial_poses(&self) -> Vec<Pose> {
+        self.robots
+            .initial
+            .iter()
+            .map(|p| Pose::from_array(*p))
+            .collect()
+    }
+
+    /// The quadrature settings.
+    pub fn quadrature_settings(&self) -> QuadratureSettings {
+        QuadratureSettings {
+            nodes_per_segment: self.quadrature.nodes_per_segment,
+            segment_per_sqrt_width: self.quadrature.segment_per_sqrt_width,
+            ..QuadratureSettings::default()
+        }
+    }
+
+    /// Renders the scenario back to TOML (what a run folder records).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+}

@@ -1,0 +1,102 @@
+//! Every bad scenario is a clear error naming the file and the field.
+
+use coverage_scenario::Scenario;
+
+const PAPER: &str = include_str!("../../../configs/paper.toml");
+
+fn err(text: &str) -> String {
+    Scenario::from_toml(text, "bad.toml")
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn the_shipped_scenarios_parse() {
+    for (name, text) in [
+        ("paper", PAPER),
+        ("moving", include_str!("../../../configs/moving.toml")),
+    ] {
+        let s = Scenario::from_toml(text, name).unwrap();
+        assert_eq!(s.name, name);
+    }
+    let s = Scenario::from_toml(PAPER, "paper").unwrap();
+    assert_eq!(s.robot_count(), 6);
+    assert_eq!(s.steps(), 1818);
+    // Eq. (20) with the typo fixed.
+    assert_eq!(s.density, coverage_density::Density::paper());
+}
+
+#[test]
+fn unknown_fields_are_errors() {
+    let e = err(&PAPER.replace("kappa = 1.0", "kapa = 1.0"));
+    assert!(e.starts_with("bad.toml: "), "{e}");
+    assert!(e.contains("kapa"), "{e}");
+    let e = err(&PAPER.replace("[arena]", "[arena]\nz = [0.0, 1.0]"));
+    assert!(e.contains('z') && e.contains("line"), "{e}");
+}
+
+#[test]
+fn out_of_range_values_name_the_field() {
+    let cases = [
+        ("dt = 0.033", "dt = -1.0", "time.dt"),
+        ("kappa = 1.0", "kappa = 0.0", "law.kappa"),
+        ("width = 0.4", "width = 0.0", "density.bump[0].width"),
+        ("base = 1.0", "base = -2.0", "density.base"),
+        (
+            "max_wheel_speed = 12.5",
+            "max_wheel_speed = nan",
+            "dynamics.max_wheel_speed",
+        ),
+        ("x = [-1.6, 1.6]", "x = [1.6, -1.6]", "arena"),
+        ("[-1.2, -0.8,", "[-9.2, -0.8,", "robots.initial[0]"),
+    ];
+    for (from, to, field) in cases {
+        let text = PAPER.replacen(from, to, 1);
+        assert_ne!(text, PAPER, "the case {from} -> {to} did not apply");
+        let e = err(&text);
+        assert!(e.contains(field), "expected {field} in: {e}");
+    }
+}
+
+#[test]
+fn syntax_errors_and_wrong_types_are_errors() {
+    assert!(err("name = ").contains("bad.toml"));
+    let e = err(&PAPER.replace("kind = \"min_energy\"", "kind = \"gradient\""));
+    assert!(e.contains("gradient"), "{e}");
+    let e = err(&PAPER.replace("model = \"unicycle\"", "model = 3"));
+    assert!(e.contains("line"), "{e}");
+}
+
+#[test]
+fn a_scenario_round_trips_through_toml() {
+    let s = Scenario::from_toml(PAPER, "paper").unwrap();
+    let back = Scenario::from_toml(&s.to_toml(), "again").unwrap();
+    assert_eq!(s, back);
+}
+
+#[test]
+fn overrides_apply_before_validation() {
+    let set = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let s = Scenario::from_toml_with(
+        PAPER,
+        "paper",
+        &set(&[
+            "dynamics.model=single_integrator",
+            "time.duration=5",
+            "law.kind=\"lloyd\"",
+        ]),
+    )
+    .unwrap();
+    assert_eq!(s.dynamics.model, coverage_dynamics::Model::SingleIntegrator);
+    assert_eq!(s.time.duration, 5.0);
+    assert_eq!(s.law.kind, coverage_laws::LawKind::Lloyd);
+    let e = Scenario::from_toml_with(PAPER, "paper", &set(&["law.kappa=-1"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("law.kappa") && e.contains("--set"), "{e}");
+    let e = Scenario::from_toml_with(PAPER, "paper", &set(&["law.kapa=1"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("kapa"), "{e}");
+    assert!(Scenario::from_toml_with(PAPER, "paper", &set(&["nonsense"])).is_err());
+}

@@ -1,0 +1,135 @@
+use serde::Serialize;
+
+/// One row of `timeseries.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TickRow {
+    /// Tick `k`.
+    pub k: usize,
+    /// `t_k = k · dt`.
+    pub t: f64,
+    /// `J(x_k, t_k)`.
+    #[serde(rename = "J")]
+    pub j: f64,
+    /// `H(x_k, t_k)`.
+    #[serde(rename = "H")]
+    pub h: f64,
+    /// `dt · Σ_{m<k} J_m` (left Riemann sum up to `t_k`).
+    #[serde(rename = "cumulative_J")]
+    pub cumulative_j: f64,
+    /// `dt · Σ_{m<k} Σ_i ||u_i||²` (requested commands).
+    pub cumulative_effort: f64,
+    /// The same for the applied velocity of the controlled point.
+    pub cumulative_effort_applied: f64,
+}
+
+/// The per-law figures of `metrics.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LawMetrics {
+    /// `dt · Σ_{k<K} J(x_k, t_k)`.
+    #[serde(rename = "integral_J")]
+    pub integral_j: f64,
+    /// `dt · Σ_{k<K} Σ_i ||u_i||²` of the single-integrator commands asked for.
+    pub integral_effort: f64,
+    /// The same for the controlled point's velocity after the limits
+    /// (`v² + l²ω²` for the unicycle).
+    pub integral_effort_applied: f64,
+    /// `J(x_0, 0)`.
+    #[serde(rename = "initial_J")]
+    pub initial_j: f64,
+    /// `J(x_K, t_K)`.
+    #[serde(rename = "final_J")]
+    pub final_j: f64,
+    /// `max_k J(x_k, t_k)`.
+    #[serde(rename = "max_J")]
+    pub max_j: f64,
+    /// `H(x_K, t_K)`.
+    #[serde(rename = "final_H")]
+    pub final_h: f64,
+    /// Smallest distance between two robots' centres over the run (m).
+    pub min_pairwise_distance: f64,
+    /// Ticks at which some robot's centre was outside the arena.
+    pub ticks_outside_arena: usize,
+    /// Number of steps `K`.
+    pub steps: usize,
+}
+
+/// The observer's running bookkeeping.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    dt: f64,
+    rows: Vec<TickRow>,
+    cum_j: f64,
+    cum_effort: f64,
+    cum_applied: f64,
+    max_j: f64,
+    min_distance: f64,
+    outside: usize,
+}
+
+impl Metrics {
+    /// Empty bookkeeping for a run with step `dt`.
+    pub fn new(dt: f64) -> Self {
+        Self {
+            dt,
+            rows: Vec::new(),
+            cum_j: 0.0,
+            cum_effort: 0.0,
+            cum_applied: 0.0,
+            max_j: f64::NEG_INFINITY,
+            min_distance: f64::INFINITY,
+            outside: 0,
+        }
+    }
+
+    /// Records the state at tick `k`: `J`, `H`, the closest pair and whether
+    /// a robot is outside. Call for `k = 0..=K`, before that tick's commands.
+    pub fn record_state(&mut self, k: usize, j: f64, h: f64, min_distance: f64, any_outside: bool) {
+        self.rows.push(TickRow {
+            k,
+            t: k as f64 * self.dt,
+            j,
+            h,
+            cumulative_j: self.cum_j,
+            cumulative_effort: self.cum_effort,
+            cumulative_effort_applied: self.cum_applied,
+        });
+        self.cum_j += self.dt * j;
+        self.max_j = self.max_j.max(j);
+        self.min_distance = self.min_distance.min(min_distance);
+        if any_outside {
+            self.outside += 1;
+        }
+    }
+
+    /// Records the commands of the tick last recorded (`k < K`):
+    /// `Σ_i ||u_i||²` asked for and applied.
+    pub fn record_commands(&mut self, effort: f64, effort_applied: f64) {
+        self.cum_effort += self.dt * effort;
+        self.cum_applied += self.dt * effort_applied;
+    }
+
+    /// The rows so far.
+    pub fn rows(&self) -> &[TickRow] {
+        &self.rows
+    }
+
+    /// The figures of the run (call after the last `record_state`).
+    pub fn summary(&self) -> LawMetrics {
+        let first = self.rows.first();
+        let last = self.rows.last();
+        // The last state's J is not part of the left Riemann sum.
+        let integral_j = last.map(|r| r.cumulative_j).unwrap_or(0.0);
+        LawMetrics {
+            integral_j,
+            integral_effort: self.cum_effort,
+            integral_effort_applied: self.cum_applied,
+            initial_j: first.map(|r| r.j).unwrap_or(f64::NAN),
+            final_j: last.map(|r| r.j).unwrap_or(f64::NAN),
+            max_j: self.max_j,
+            final_h: last.map(|r| r.h).unwrap_or(f64::NAN),
+            min_pairwise_distance: self.min_distance,
+            ticks_outside_arena: self.outside,
+            steps: self.rows.len().saturating_sub(1),
+        }
+    }
+}

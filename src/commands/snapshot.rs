@@ -1,0 +1,204 @@
+//! `swarm snapshot`: every robot's cell and integrals at one time, as JSON.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use coverage_geometry::{CellBuilder, Vec2};
+use coverage_integrals::{CellIntegrals, Integrator, Mat2};
+use coverage_laws::{lee_centralized, Controller, LawKind, LawParams};
+
+use crate::{input, CliError};
+
+/// `swarm snapshot --scenario FILE --positions FILE.json --time T`
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scenario (TOML): arena, density, law parameters.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// `{"positions": [[x, y], ...]}`: the controlled points, robot id = index.
+    #[arg(long)]
+    pub positions: PathBuf,
+    /// Override a scenario value: `--set dynamics.model=single_integrator`
+    /// (repeatable; TOML values, bare words are strings).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The time t at which the density is evaluated (s).
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Positions {
+    positions: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Serialize)]
+struct RobotOut {
+    id: u32,
+    position: [f64; 2],
+    cell: Vec<[f64; 2]>,
+    neighbors: Vec<u32>,
+    mass: f64,
+    mass_rate: f64,
+    centroid: [f64; 2],
+    #[serde(rename = "dG_dx_self")]
+    dg_dx_self: [[f64; 2]; 2],
+    #[serde(rename = "dG_dx_neighbors")]
+    dg_dx_neighbors: BTreeMap<String, [[f64; 2]; 2]>,
+    #[serde(rename = "dG_dt")]
+    dg_dt: [f64; 2],
+    #[serde(rename = "J")]
+    j: f64,
+    #[serde(rename = "H")]
+    h: f64,
+    u: BTreeMap<&'static str, [f64; 2]>,
+    delta: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Out {
+    time: f64,
+    robots: Vec<RobotOut>,
+}
+
+fn rows(m: &Mat2) -> [[f64; 2]; 2] {
+    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+}
+
+/// Every robot's cell and integrals from every position (robot `i` knows
+/// all others: the snapshot is an outside view).
+///
+/// # Errors
+/// [`coverage_geometry::CellError`] for a position outside the arena.
+pub fn compute(
+    scenario: &coverage_scenario::Scenario,
+    points: &[Vec2],
+    t: f64,
+) -> Result<Vec<(coverage_geometry::Cell, CellIntegrals)>, coverage_geometry::CellError> {
+    let domain = scenario.rect();
+    let frame = scenario.density.at(t);
+    let mut builder = CellBuilder::default();
+    let mut integ = Integrator::new(scenario.quadrature_settings());
+    let all: Vec<(u32, Vec2)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (i as u32, *p))
+        .collect();
+    let mut out = Vec::with_capacity(points.len());
+    let mut others = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        others.clear();
+        others.extend(all.iter().filter(|(j, _)| *j as usize != i).copied());
+        let cell = builder.cell(&domain, i as u32, *p, &others)?;
+        let g = integ.integrate(&cell, &frame);
+        out.push((cell, g));
+    }
+    Ok(out)
+}
+
+/// Runs the subcommand.
+///
+/// # Errors
+/// [`CliError`] naming the file and the problem.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let scenario = input::scenario(&args.scenario, &args.set)?;
+    if !args.time.is_finite() {
+        return Err(CliError::input(format!(
+            "--time: expected a finite number of seconds, got {}",
+            args.time
+        )));
+    }
+    let name = args.positions.display();
+    let text = std::fs::read_to_string(&args.positions)
+        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+    let pos: Positions =
+        serde_json::from_str(&text).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    if pos.positions.is_empty() {
+        return Err(CliError::input(format!(
+            "{name}: positions: expected at least one [x, y]"
+        )));
+    }
+    let domain = scenario.rect();
+    let points: Vec<Vec2> = pos
+        .positions
+        .iter()
+        .map(|p| Vec2::new(p[0], p[1]))
+        .collect();
+    for (i, p) in points.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite() && domain.contains(*p, 0.0)) {
+            return Err(CliError::input(format!(
+                "{name}: positions[{i}] = [{}, {}] is outside the arena x = {:?}, y = {:?}",
+                p.x, p.y, scenario.arena.x, scenario.arena.y
+            )));
+        }
+    }
+    let cells = compute(&scenario, &points, args.time)
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    let ints: Vec<CellIntegrals> = cells.iter().map(|c| c.1.clone()).collect();
+    let laws = laws_at(&scenario.law, &ints);
+    let robots = cells
+        .iter()
+        .enumerate()
+        .map(|(i, (cell, g))| RobotOut {
+            id: i as u32,
+            position: [points[i].x, points[i].y],
+            cell: cell.vertices.iter().map(|v| [v.x, v.y]).collect(),
+            neighbors: cell.neighbors(),
+            mass: g.mass,
+            mass_rate: g.mass_rate,
+            centroid: [g.centroid.x, g.centroid.y],
+            dg_dx_self: rows(&g.dg_dx_self),
+            dg_dx_neighbors: g
+                .dg_dx_neighbors
+                .iter()
+                .map(|(j, m)| (j.to_string(), rows(m)))
+                .collect(),
+            dg_dt: [g.dg_dt.x, g.dg_dt.y],
+            j: g.j,
+            h: g.h,
+            u: laws
+                .iter()
+                .map(|(k, u, _)| (k.name(), [u[i].x, u[i].y]))
+                .collect(),
+            delta: laws
+                .iter()
+                .find(|l| l.0 == LawKind::MinEnergy)
+                .map(|l| l.2[i])
+                .unwrap_or(0.0),
+        })
+        .collect();
+    let out = Out {
+        time: args.time,
+        robots,
+    };
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?
+    );
+    Ok(())
+}
+
+/// Every law's command for every robot (with the scenario's parameters).
+fn laws_at(params: &LawParams, ints: &[CellIntegrals]) -> Vec<(LawKind, Vec<Vec2>, Vec<f64>)> {
+    LawKind::ALL
+        .iter()
+        .map(|&kind| {
+            let p = LawParams { kind, ..*params };
+            if kind == LawKind::LeeCentralized {
+                let sol = lee_centralized(ints, p.kappa);
+                return (kind, sol.u, vec![0.0; ints.len()]);
+            }
+            let mut c = Controller::new(p);
+            let ws: Vec<(u32, Vec2)> = ints.iter().map(|g| (g.id, c.w(g))).collect();
+            let outs: Vec<_> = ints.iter().map(|g| c.step(g, &ws)).collect();
+            (
+                kind,
+                outs.iter().map(|o| o.u).collect(),
+                outs.iter().map(|o| o.delta).collect(),
+            )
+        })
+        .collect()
+}

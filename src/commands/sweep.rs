@@ -1,0 +1,170 @@
+//! `swarm sweep`: the minimum-energy law over a grid of its parameters, with
+//! every other law as a reference point on a cost–effort plot.
+
+use std::path::PathBuf;
+
+use coverage_laws::{LawKind, LawParams};
+use coverage_report::{cost_effort_plot, SweepPoint};
+
+use crate::commands::compare::run_laws;
+use crate::{input, outdir, CliError};
+
+/// `swarm sweep --scenario FILE --param law.slack_weight=0.01,0.1,1 [...]`
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scenario (TOML).
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// `law.FIELD=v1,v2,...` with FIELD one of slack_weight, alpha_power,
+    /// alpha_gain (repeat for a grid).
+    #[arg(long = "param", required = true)]
+    pub params: Vec<String>,
+    /// Override a scenario value: `--set dynamics.model=single_integrator`
+    /// (repeatable; TOML values, bare words are strings).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output folder (default: a fresh folder under `runs/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The parameters a sweep may vary.
+pub const SWEEPABLE: [&str; 3] = ["slack_weight", "alpha_power", "alpha_gain"];
+
+/// Parses `law.FIELD=v1,v2,...`.
+///
+/// # Errors
+/// [`CliError`] (bad input) naming the flag value and what was expected.
+pub fn parse_param(s: &str) -> Result<(String, Vec<f64>), CliError> {
+    let bad = |why: &str| CliError::input(format!("--param {s}: {why}"));
+    let (key, values) = s
+        .split_once('=')
+        .ok_or_else(|| bad("expected law.FIELD=v1,v2,..."))?;
+    let field = key
+        .strip_prefix("law.")
+        .ok_or_else(|| bad("expected a key starting with `law.`"))?;
+    if !SWEEPABLE.contains(&field) {
+        return Err(bad(&format!(
+            "`{field}` cannot be swept; expected one of {}",
+            SWEEPABLE.join(", ")
+        )));
+    }
+    let mut out = Vec::new();
+    for v in values.split(',') {
+        let x: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(&format!("`{v}` is not a number")))?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(bad(&format!("`{v}`: expected a positive finite number")));
+        }
+        out.push(x);
+    }
+    Ok((field.to_owned(), out))
+}
+
+fn set(p: &mut LawParams, field: &str, v: f64) {
+    match field {
+        "slack_weight" => p.slack_weight = v,
+        "alpha_power" => p.alpha_power = v,
+        _ => p.alpha_gain = v,
+    }
+}
+
+/// Runs the subcommand.
+///
+/// # Errors
+/// [`CliError`] for bad input (status 2) or a file that cannot be written.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let mut scenario = input::scenario(&args.scenario, &args.set)?;
+    let grid: Vec<(String, Vec<f64>)> = args
+        .params
+        .iter()
+        .map(|s| parse_param(s))
+        .collect::<Result<_, _>>()?;
+    let dir = outdir::prepare(args.out.as_deref(), "sweep", &scenario.name)?;
+    // Cartesian product of the grid.
+    let mut combos: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+    for (field, values) in &grid {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.push((field.clone(), *v));
+                    c
+                })
+            })
+            .collect();
+    }
+    let mut points = Vec::new();
+    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J\n");
+    let base_law = scenario.law;
+    for combo in &combos {
+        let mut p = LawParams {
+            kind: LawKind::MinEnergy,
+            ..base_law
+        };
+        for (f, v) in combo {
+            set(&mut p, f, *v);
+        }
+        scenario.law = p;
+        let run = &run_laws(&scenario, &[LawKind::MinEnergy], None)[0];
+        let label = combo
+            .iter()
+            .map(|(f, v)| format!("{f}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let m = &run.metrics;
+        table.push_str(&format!(
+            "{label},min_energy,{},{},{},{},{},{},{}\n",
+            p.slack_weight,
+            p.alpha_power,
+            p.alpha_gain,
+            m.integral_j,
+            m.integral_effort,
+            m.integral_effort_applied,
+            m.final_j
+        ));
+        points.push(SweepPoint {
+            label,
+            integral_j: m.integral_j,
+            integral_effort: m.integral_effort,
+            swept: true,
+        });
+    }
+    scenario.law = base_law;
+    let others: Vec<LawKind> = LawKind::ALL
+        .into_iter()
+        .filter(|k| *k != LawKind::MinEnergy)
+        .collect();
+    for run in run_laws(&scenario, &others, None) {
+        let m = &run.metrics;
+        let p = run.law;
+        table.push_str(&format!(
+            "{0},{0},{1},{2},{3},{4},{5},{6},{7}\n",
+            p.kind.name(),
+            p.slack_weight,
+            p.alpha_power,
+            p.alpha_gain,
+            m.integral_j,
+            m.integral_effort,
+            m.integral_effort_applied,
+            m.final_j
+        ));
+        points.push(SweepPoint {
+            label: p.kind.name().into(),
+            integral_j: m.integral_j,
+            integral_effort: m.integral_effort,
+            swept: false,
+        });
+    }
+    let csv = dir.join("sweep.csv");
+    std::fs::write(&csv, &table)
+        .map_err(|e| CliError::failure(format!("{}: {e}", csv.display())))?;
+    let title = format!("{}: cost against effort, min_energy swept", scenario.name);
+    cost_effort_plot(&dir.join("cost_effort"), &title, &points)?;
+    print!("{}", table.replace(',', "\t"));
+    println!("outputs in {}", dir.display());
+    Ok(())
+}

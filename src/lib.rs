@@ -1,0 +1,96 @@
+//! The `swarm` command: `snapshot`, `compare`, `sweep` (and, with the Zenoh
+//! swarm, `run`). Each subcommand lives in its own module under
+//! [`commands`]; this file only parses arguments and maps errors to exit
+//! codes (2 for bad input, 1 for a failure while running).
+
+pub mod commands;
+pub mod input;
+pub mod outdir;
+
+use clap::{Parser, Subcommand};
+
+/// Exit status for bad input (a missing or invalid file, a bad flag value).
+pub const EXIT_BAD_INPUT: i32 = 2;
+/// Exit status for a failure while running.
+pub const EXIT_FAILURE: i32 = 1;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "swarm",
+    version,
+    about = "Decentralized time-varying coverage control: inspect, compare, sweep and run swarms"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print every robot's cell, integrals, derivatives and commands at one time, as JSON.
+    Snapshot(commands::snapshot::Args),
+    /// Run every law on a scenario in-process and write metrics, time series and plots.
+    Compare(commands::compare::Args),
+    /// Sweep the minimum-energy law's parameters and plot cost against effort.
+    Sweep(commands::sweep::Args),
+}
+
+/// An error with the exit status it deserves.
+#[derive(Debug)]
+pub struct CliError {
+    /// 2 for bad input, 1 otherwise.
+    pub status: i32,
+    /// One clear line (or a few) for the user.
+    pub message: String,
+}
+
+impl CliError {
+    /// Bad input: names the file and the problem.
+    pub fn input(message: impl Into<String>) -> Self {
+        Self {
+            status: EXIT_BAD_INPUT,
+            message: message.into(),
+        }
+    }
+    /// A failure while running.
+    pub fn failure(message: impl Into<String>) -> Self {
+        Self {
+            status: EXIT_FAILURE,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<coverage_report::ReportError> for CliError {
+    fn from(e: coverage_report::ReportError) -> Self {
+        CliError::failure(e.to_string())
+    }
+}
+
+/// Runs the command line `args`; returns the process exit status.
+pub fn main_with_args<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Snapshot(a) => commands::snapshot::run(&a),
+        Command::Compare(a) => commands::compare::run(&a),
+        Command::Sweep(a) => commands::sweep::run(&a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            e.status
+        }
+    }
+}

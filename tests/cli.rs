@@ -1,0 +1,288 @@
+//! The `swarm` command end to end: outputs, exit codes, error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn swarm() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_swarm"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("swarm-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn short_paper(dir: &Path, seconds: f64) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("configs/paper.toml")).unwrap();
+    let p = dir.join("short.toml");
+    std::fs::write(
+        &p,
+        text.replace("duration = 60.0", &format!("duration = {seconds}")),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn snapshot_prints_cells_integrals_and_every_laws_command() {
+    let dir = tmp("snapshot");
+    let pos = dir.join("p.json");
+    std::fs::write(
+        &pos,
+        r#"{"positions": [[-1.0, -0.5], [0.3, 0.2], [1.1, -0.6], [0.0, 0.7]]}"#,
+    )
+    .unwrap();
+    let out = swarm()
+        .args(["snapshot", "--scenario"])
+        .arg(root().join("configs/paper.toml"))
+        .arg("--positions")
+        .arg(&pos)
+        .args(["--time", "3.5"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["time"], 3.5);
+    let robots = v["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 4);
+    let mut area = 0.0;
+    for r in robots {
+        for key in [
+            "id",
+            "position",
+            "cell",
+            "neighbors",
+            "mass",
+            "centroid",
+            "dG_dx_self",
+            "dG_dx_neighbors",
+            "dG_dt",
+            "J",
+            "u",
+            "delta",
+        ] {
+            assert!(r.get(key).is_some(), "missing {key}");
+        }
+        let cell: Vec<(f64, f64)> = r["cell"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect();
+        for k in 0..cell.len() {
+            let (a, b) = (cell[k], cell[(k + 1) % cell.len()]);
+            area += 0.5 * (a.0 * b.1 - a.1 * b.0);
+        }
+        for law in [
+            "lloyd",
+            "quasi_static",
+            "lee_centralized",
+            "lee_neumann",
+            "min_energy",
+            "min_energy_no_slack",
+        ] {
+            assert_eq!(r["u"][law].as_array().unwrap().len(), 2, "{law}");
+        }
+        // dG_dx_neighbors has an entry for every neighbour.
+        let n: Vec<String> = r["neighbors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.to_string())
+            .collect();
+        let keys: Vec<String> = r["dG_dx_neighbors"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect();
+        assert_eq!(n, keys);
+    }
+    assert!((area - 6.4).abs() < 1e-12, "cells cover the arena: {area}");
+}
+
+#[test]
+fn snapshot_rejects_bad_input_naming_the_file() {
+    let dir = tmp("snapshot-bad");
+    let cases = [
+        (
+            "outside.json",
+            r#"{"positions": [[5.0, 0.0]]}"#,
+            "outside the arena",
+        ),
+        ("garbage.json", "{not json", "garbage.json"),
+        (
+            "extra.json",
+            r#"{"positions": [[0.0, 0.0]], "velocity": 1}"#,
+            "velocity",
+        ),
+    ];
+    for (name, text, expected) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = swarm()
+            .args(["snapshot", "--scenario"])
+            .arg(root().join("configs/paper.toml"))
+            .arg("--positions")
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(expected) && err.contains(name),
+            "{name}: {err}"
+        );
+    }
+    let out = swarm()
+        .args([
+            "snapshot",
+            "--scenario",
+            "no/such.toml",
+            "--positions",
+            "x.json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.toml"));
+}
+
+#[test]
+fn a_bad_scenario_exits_with_status_2_and_names_the_file_and_field() {
+    let dir = tmp("bad-scenario");
+    let text = std::fs::read_to_string(root().join("configs/paper.toml")).unwrap();
+    let p = dir.join("typo.toml");
+    std::fs::write(&p, text.replace("slack_weight", "slack_wieght")).unwrap();
+    for cmd in ["compare", "sweep"] {
+        let mut c = swarm();
+        c.arg(cmd)
+            .arg("--scenario")
+            .arg(&p)
+            .arg("--out")
+            .arg(dir.join("o"));
+        if cmd == "sweep" {
+            c.args(["--param", "law.slack_weight=1"]);
+        }
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("typo.toml") && err.contains("slack_wieght"),
+            "{cmd}: {err}"
+        );
+    }
+}
+
+#[test]
+fn compare_writes_every_output_and_is_bit_for_bit_reproducible() {
+    let dir = tmp("compare");
+    let scenario = short_paper(&dir, 3.0);
+    let run = |out: &Path| {
+        let o = swarm()
+            .arg("compare")
+            .arg("--scenario")
+            .arg(&scenario)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let table = run(&dir.join("a"));
+    run(&dir.join("b"));
+    assert!(
+        table.contains("min_energy") && table.contains("lee_centralized"),
+        "{table}"
+    );
+    for f in [
+        "metrics.json",
+        "timeseries.csv",
+        "scenario.toml",
+        "fig1_cumulative_cost.png",
+        "fig1_cumulative_cost.svg",
+        "fig2_cumulative_effort.png",
+        "fig4_cost.svg",
+        "snapshot_min_energy_t000s.png",
+        "snapshot_min_energy_t003s.svg",
+    ] {
+        assert!(dir.join("a").join(f).exists(), "{f} missing");
+    }
+    for f in ["metrics.json", "timeseries.csv"] {
+        let a = std::fs::read(dir.join("a").join(f)).unwrap();
+        let b = std::fs::read(dir.join("b").join(f)).unwrap();
+        assert!(a == b, "{f} differs between two identical runs");
+    }
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("a/metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["scenario"], "paper");
+    let laws = m["laws"].as_object().unwrap();
+    assert_eq!(laws.len(), 6);
+    for (name, l) in laws {
+        for key in [
+            "integral_J",
+            "integral_effort",
+            "integral_effort_applied",
+            "initial_J",
+            "final_J",
+            "max_J",
+            "final_H",
+        ] {
+            assert!(l[key].as_f64().unwrap().is_finite(), "{name}.{key}");
+        }
+    }
+    // The left Riemann sum in metrics.json is the last cumulative value in the CSV.
+    let csv = std::fs::read_to_string(dir.join("a/timeseries.csv")).unwrap();
+    let last_lloyd = csv.lines().rfind(|l| l.starts_with("lloyd,")).unwrap();
+    let cum: f64 = last_lloyd.split(',').nth(5).unwrap().parse().unwrap();
+    assert_eq!(cum, laws["lloyd"]["integral_J"].as_f64().unwrap());
+}
+
+#[test]
+fn sweep_writes_the_table_and_the_plot() {
+    let dir = tmp("sweep");
+    let scenario = short_paper(&dir, 1.0);
+    let out = swarm()
+        .arg("sweep")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args([
+            "--param",
+            "law.slack_weight=0.1,10",
+            "--param",
+            "law.alpha_power=0.5,1",
+        ])
+        .arg("--out")
+        .arg(dir.join("s"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("s/sweep.csv")).unwrap();
+    // 4 grid points and 5 reference laws, plus the header.
+    assert_eq!(csv.lines().count(), 10, "{csv}");
+    assert!(dir.join("s/cost_effort.png").exists() && dir.join("s/cost_effort.svg").exists());
+    let bad = swarm()
+        .arg("sweep")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--param", "law.kappa=1"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("kappa"));
+}
