@@ -1,5 +1,4 @@
-//! The `swarm` command: `snapshot`, `compare`, `sweep` (and, with the Zenoh
-//! swarm, `run`). Each subcommand lives in its own module under
+//! The `swarm` command: `snapshot`, `compare`, `sweep` and `run`. Each subcommand lives in its own module under
 //! [`commands`]; this file only parses arguments and maps errors to exit
 //! codes (2 for bad input, 1 for a failure while running).
 
@@ -33,6 +32,8 @@ enum Command {
     Compare(commands::compare::Args),
     /// Sweep the minimum-energy law's parameters and plot cost against effort.
     Sweep(commands::sweep::Args),
+    /// Run a real swarm: sim-world and one robot-node process per robot over loopback Zenoh.
+    Run(commands::run::Args),
 }
 
 /// An error with the exit status it deserves.
@@ -85,6 +86,7 @@ where
         Command::Snapshot(a) => commands::snapshot::run(&a),
         Command::Compare(a) => commands::compare::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
+        Command::Run(a) => commands::run::run(&a),
     };
     match result {
         Ok(()) => 0,

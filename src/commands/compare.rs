@@ -34,6 +34,9 @@ pub struct Args {
     /// (repeatable; TOML values, bare words are strings).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Also write every robot's pose at every tick to `poses_<law>.csv`.
+    #[arg(long)]
+    pub poses: bool,
     /// Skip the PNG/SVG figures (metrics and time series only).
     #[arg(long)]
     pub no_plots: bool,
@@ -47,6 +50,7 @@ pub fn run_laws(
     scenario: &Scenario,
     laws: &[LawKind],
     snapshots_for: Option<LawKind>,
+    trajectory: bool,
 ) -> Vec<SimRun> {
     let steps = scenario.steps();
     let bar = indicatif::ProgressBar::new(((steps + 1) * laws.len()) as u64);
@@ -60,7 +64,10 @@ pub fn run_laws(
     let runs: Vec<SimRun> = laws
         .par_iter()
         .map(|&kind| {
-            let mut options = SimOptions::default();
+            let mut options = SimOptions {
+                record_trajectory: trajectory,
+                ..SimOptions::default()
+            };
             if Some(kind) == snapshots_for {
                 options.snapshot_times = SNAPSHOT_FRACTIONS.iter().map(|f| f * duration).collect();
             }
@@ -144,9 +151,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         laws[0]
     };
     let started = std::time::Instant::now();
-    let runs = run_laws(&scenario, &laws, Some(snap_law));
+    let runs = run_laws(&scenario, &laws, Some(snap_law), args.poses);
     let elapsed = started.elapsed();
     let table = write_outputs(&dir, &scenario, &runs, !args.no_plots, &BTreeMap::new())?;
+    if args.poses {
+        for r in &runs {
+            write_poses(&dir.join(format!("poses_{}.csv", r.law.kind.name())), r)?;
+        }
+    }
     print!("{table}");
     println!(
         "{} laws × {} ticks × {} robots in {:.2} s; outputs in {}",
@@ -157,4 +169,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         dir.display()
     );
     Ok(())
+}
+
+/// Writes `k,id,x,y,theta` for every tick and robot (the format `sim-world
+/// --poses` writes, so the two can be compared byte for byte).
+///
+/// # Errors
+/// [`CliError`] naming the file.
+pub fn write_poses(path: &Path, run: &SimRun) -> Result<(), CliError> {
+    let mut csv = String::from("k,id,x,y,theta\n");
+    for (k, poses) in run.trajectory.iter().enumerate() {
+        for (id, q) in poses.iter().enumerate() {
+            csv.push_str(&format!("{k},{id},{:e},{:e},{:e}\n", q.x, q.y, q.theta));
+        }
+    }
+    std::fs::write(path, csv).map_err(|e| CliError::failure(format!("{}: {e}", path.display())))
 }

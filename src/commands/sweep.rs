@@ -109,7 +109,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             set(&mut p, f, *v);
         }
         scenario.law = p;
-        let run = &run_laws(&scenario, &[LawKind::MinEnergy], None)[0];
+        let run = &run_laws(&scenario, &[LawKind::MinEnergy], None, false)[0];
         let label = combo
             .iter()
             .map(|(f, v)| format!("{f}={v}"))
@@ -138,7 +138,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .into_iter()
         .filter(|k| *k != LawKind::MinEnergy)
         .collect();
-    for run in run_laws(&scenario, &others, None) {
+    for run in run_laws(&scenario, &others, None, false) {
         let m = &run.metrics;
         let p = run.law;
         table.push_str(&format!(

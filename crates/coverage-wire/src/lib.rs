@@ -1,0 +1,21 @@
+//! The wire contract between `sim-world` and the `robot-node`s.
+//!
+//! * [`messages`]: every message, one enum [`Message`] in a versioned
+//!   [`Envelope`], encoded with postcard. [`decode`] is strict: a wrong
+//!   version, a malformed or truncated payload, or trailing bytes are an
+//!   error, never a panic.
+//! * [`keys`]: every Zenoh key expression, built here and nowhere else,
+//!   and the spatial grid that puts a robot's position on a key of the cell
+//!   it is in, so that Zenoh routes each robot only its neighbourhood.
+//!
+//! See PROTOCOL.md for who publishes and who subscribes, and the message
+//! flow of one control step.
+
+pub mod keys;
+pub mod messages;
+
+pub use keys::{CellKey, Keys, NeighbourGrid};
+pub use messages::{
+    decode, encode, AckMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
+    PoseMsg, PositionMsg, WMsg, WireCommand, WireError, PROTOCOL_VERSION,
+};

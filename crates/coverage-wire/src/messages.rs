@@ -1,0 +1,381 @@
+//! Messages, their envelope and the strict codec.
+
+use serde::{Deserialize, Serialize};
+
+/// Bumped on every incompatible change of a message.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// Largest payload accepted (bytes): anything bigger is rejected unread.
+pub const MAX_PAYLOAD: usize = 64 * 1024;
+
+/// Where the world is within a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Phase {
+    /// Poses of tick `k` are out; robots publish their positions.
+    Poses,
+    /// Lockstep: every live robot's position of tick `k` has been published
+    /// (and so delivered before this message): compute the cells.
+    PositionsComplete,
+    /// Lockstep, Lee–Neumann: every `w_j` of tick `k` has been published.
+    WComplete,
+    /// The run is over: robots stop.
+    Finished,
+}
+
+/// World → everyone: the clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct ClockMsg {
+    /// Tick `k`.
+    pub tick: u64,
+    /// `t_k = k · dt` (s).
+    pub time: f64,
+    /// Version of the density in force (changes with operator edits).
+    pub density_version: u32,
+    /// Where the tick is.
+    pub phase: Phase,
+    /// Whether the world runs in lockstep (robots wait for the barriers) or
+    /// in real time (robots compute at a deadline).
+    pub lockstep: bool,
+    /// Lockstep barriers: how many robots published in each neighbourhood
+    /// grid cell this tick (row-major, `nx · ny` counts; empty otherwise).
+    /// Counts, not positions: they let a robot know when it has heard every
+    /// robot of the cells it watches, since Zenoh does not order one
+    /// publisher's samples against another's.
+    pub occupancy: Vec<u16>,
+}
+
+/// World → robot `i` only: its own pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct PoseMsg {
+    /// Tick `k`.
+    pub tick: u64,
+    /// `t_k` (s).
+    pub time: f64,
+    /// `[x, y, θ]` of the axle centre.
+    pub pose: [f64; 3],
+    /// Version of the density in force.
+    pub density_version: u32,
+}
+
+/// Robot → its neighbourhood: where its controlled point is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct PositionMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick the position belongs to.
+    pub tick: u64,
+    /// The controlled point `[x, y]`.
+    pub point: [f64; 2],
+}
+
+/// Robot → its neighbourhood (Lee–Neumann's second exchange).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct WMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick.
+    pub tick: u64,
+    /// `w_i = κ (G_i - x_i) + ∂G_i/∂t`.
+    pub w: [f64; 2],
+}
+
+/// Robot → world: "I have published for this phase of this tick".
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct AckMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick.
+    pub tick: u64,
+    /// The phase acknowledged (`Poses`: position out; `PositionsComplete`: `w` out).
+    pub phase: Phase,
+}
+
+/// A command as it travels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum WireCommand {
+    /// Single integrator: velocity of the point.
+    Velocity([f64; 2]),
+    /// Unicycle: `(v, ω)` before the world's limits.
+    Unicycle {
+        /// m/s.
+        v: f64,
+        /// rad/s.
+        omega: f64,
+    },
+}
+
+/// A robot's network counters (cumulative since it started, except where
+/// noted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct NetStats {
+    /// Position messages received for this tick.
+    pub positions_this_tick: u32,
+    /// Of those, from Delaunay neighbours.
+    pub from_delaunay_this_tick: u32,
+    /// Bytes received.
+    pub bytes_in: u64,
+    /// Bytes sent.
+    pub bytes_out: u64,
+    /// Payloads rejected by the decoder.
+    pub rejected: u64,
+}
+
+/// Robot → world: the command and what the world needs for its metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct CommandMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick the command answers.
+    pub tick: u64,
+    /// The command.
+    pub command: WireCommand,
+    /// The single-integrator command the law asked for.
+    pub u: [f64; 2],
+    /// QP slack.
+    pub delta: f64,
+    /// `J_i`.
+    pub j: f64,
+    /// Law status (0 ok, 1 infeasible, 2 failed, 3 missing neighbour data, 4 degenerate).
+    pub status: u8,
+    /// Whether the cell was certified.
+    pub certified: bool,
+    /// Time from the pose's arrival to the command (µs).
+    pub compute_us: u32,
+    /// Delaunay neighbours.
+    pub neighbors: Vec<u32>,
+    /// Network counters.
+    pub stats: NetStats,
+}
+
+/// A robot announcing itself (and, optionally, where it stands).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct HelloMsg {
+    /// The id it claims.
+    pub id: u32,
+    /// Its pose `[x, y, θ]` if it has one (a robot joining a running swarm).
+    pub pose: Option<[f64; 3]>,
+    /// A random token distinguishing two processes claiming one id.
+    pub nonce: u64,
+}
+
+/// Every message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Message {
+    /// The clock.
+    Clock(ClockMsg),
+    /// A robot's own pose.
+    Pose(PoseMsg),
+    /// A robot's position, to its neighbours.
+    Position(PositionMsg),
+    /// A robot's `w`, to its neighbours.
+    W(WMsg),
+    /// A barrier acknowledgement.
+    Ack(AckMsg),
+    /// A command.
+    Command(CommandMsg),
+    /// A robot announcing itself.
+    Hello(HelloMsg),
+}
+
+/// What goes on the wire: the protocol version, then the message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// [`PROTOCOL_VERSION`] of the sender.
+    pub version: u16,
+    /// The message.
+    pub message: Message,
+}
+
+/// Why a payload was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WireError {
+    /// Not a valid envelope (malformed or truncated).
+    #[error("malformed payload ({0} bytes): {1}")]
+    Malformed(usize, String),
+    /// Valid, but followed by extra bytes.
+    #[error("payload has {0} trailing bytes")]
+    Trailing(usize),
+    /// From another protocol version.
+    #[error("protocol version {0}, expected {PROTOCOL_VERSION}")]
+    Version(u16),
+    /// Too big to be one of ours.
+    #[error("payload of {0} bytes exceeds {MAX_PAYLOAD}")]
+    TooLarge(usize),
+    /// A number in it is NaN or infinite.
+    #[error("payload carries a non-finite number")]
+    NonFinite,
+}
+
+/// Encodes `message` in an envelope of the current version.
+pub fn encode(message: &Message) -> Vec<u8> {
+    let env = Envelope {
+        version: PROTOCOL_VERSION,
+        message: message.clone(),
+    };
+    // Serialising these plain structs into a Vec cannot fail.
+    postcard::to_allocvec(&env).unwrap_or_default()
+}
+
+/// Decodes a payload strictly.
+///
+/// # Errors
+/// [`WireError`] for anything that is not exactly one envelope of the
+/// current version carrying finite numbers.
+pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
+    if bytes.len() > MAX_PAYLOAD {
+        return Err(WireError::TooLarge(bytes.len()));
+    }
+    let (env, rest): (Envelope, &[u8]) = postcard::take_from_bytes(bytes)
+        .map_err(|e| WireError::Malformed(bytes.len(), e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(WireError::Trailing(rest.len()));
+    }
+    if env.version != PROTOCOL_VERSION {
+        return Err(WireError::Version(env.version));
+    }
+    if !finite(&env.message) {
+        return Err(WireError::NonFinite);
+    }
+    Ok(env.message)
+}
+
+fn finite(m: &Message) -> bool {
+    let all = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    match m {
+        Message::Clock(c) => c.time.is_finite(),
+        Message::Pose(p) => p.time.is_finite() && all(&p.pose),
+        Message::Position(p) => all(&p.point),
+        Message::W(w) => all(&w.w),
+        Message::Ack(_) => true,
+        Message::Command(c) => {
+            let cmd = match c.command {
+                WireCommand::Velocity(u) => all(&u),
+                WireCommand::Unicycle { v, omega } => v.is_finite() && omega.is_finite(),
+            };
+            cmd && all(&c.u) && c.delta.is_finite() && c.j.is_finite()
+        }
+        Message::Hello(h) => h.pose.is_none_or(|p| all(&p)),
+    }
+}
+
+impl ClockMsg {
+    /// A clock message.
+    pub fn new(tick: u64, time: f64, density_version: u32, phase: Phase, lockstep: bool) -> Self {
+        Self {
+            tick,
+            time,
+            density_version,
+            phase,
+            lockstep,
+            occupancy: Vec::new(),
+        }
+    }
+
+    /// The same clock carrying the occupancy counts of a barrier.
+    pub fn with_occupancy(mut self, occupancy: Vec<u16>) -> Self {
+        self.occupancy = occupancy;
+        self
+    }
+}
+
+impl PoseMsg {
+    /// A pose message.
+    pub fn new(tick: u64, time: f64, pose: [f64; 3], density_version: u32) -> Self {
+        Self {
+            tick,
+            time,
+            pose,
+            density_version,
+        }
+    }
+}
+
+impl PositionMsg {
+    /// A position message.
+    pub fn new(id: u32, tick: u64, point: [f64; 2]) -> Self {
+        Self { id, tick, point }
+    }
+}
+
+impl WMsg {
+    /// A `w` message.
+    pub fn new(id: u32, tick: u64, w: [f64; 2]) -> Self {
+        Self { id, tick, w }
+    }
+}
+
+impl AckMsg {
+    /// An acknowledgement.
+    pub fn new(id: u32, tick: u64, phase: Phase) -> Self {
+        Self { id, tick, phase }
+    }
+}
+
+impl HelloMsg {
+    /// A hello.
+    pub fn new(id: u32, pose: Option<[f64; 3]>, nonce: u64) -> Self {
+        Self { id, pose, nonce }
+    }
+}
+
+impl NetStats {
+    /// Counters with the given values.
+    pub fn new(
+        positions_this_tick: u32,
+        from_delaunay_this_tick: u32,
+        bytes_in: u64,
+        bytes_out: u64,
+        rejected: u64,
+    ) -> Self {
+        Self {
+            positions_this_tick,
+            from_delaunay_this_tick,
+            bytes_in,
+            bytes_out,
+            rejected,
+        }
+    }
+}
+
+impl CommandMsg {
+    /// A command message.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        id: u32,
+        tick: u64,
+        command: WireCommand,
+        u: [f64; 2],
+        delta: f64,
+        j: f64,
+        status: u8,
+        certified: bool,
+        compute_us: u32,
+        neighbors: Vec<u32>,
+        stats: NetStats,
+    ) -> Self {
+        Self {
+            id,
+            tick,
+            command,
+            u,
+            delta,
+            j,
+            status,
+            certified,
+            compute_us,
+            neighbors,
+            stats,
+        }
+    }
+}

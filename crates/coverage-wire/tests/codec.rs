@@ -1,0 +1,116 @@
+use coverage_wire::*;
+use proptest::prelude::*;
+
+fn samples() -> Vec<Message> {
+    vec![
+        Message::Clock(ClockMsg::new(7, 0.231, 2, Phase::PositionsComplete, true)),
+        Message::Pose(PoseMsg::new(7, 0.231, [0.1, -0.2, 1.5], 0)),
+        Message::Position(PositionMsg::new(3, 7, [0.4, 0.5])),
+        Message::W(WMsg::new(3, 7, [1e-3, -2e-3])),
+        Message::Ack(AckMsg::new(3, 7, Phase::Poses)),
+        Message::Command(CommandMsg::new(
+            3,
+            7,
+            WireCommand::Unicycle {
+                v: 0.1,
+                omega: -0.3,
+            },
+            [0.2, 0.1],
+            0.01,
+            0.5,
+            0,
+            true,
+            120,
+            vec![1, 2, 5],
+            NetStats::new(6, 5, 1000, 800, 0),
+        )),
+        Message::Hello(HelloMsg::new(9, Some([0.0, 0.0, 0.0]), 42)),
+    ]
+}
+
+#[test]
+fn every_message_round_trips_exactly() {
+    for m in samples() {
+        assert_eq!(decode(&encode(&m)).unwrap(), m);
+    }
+}
+
+#[test]
+fn truncated_trailing_and_foreign_payloads_are_rejected() {
+    for m in samples() {
+        let bytes = encode(&m);
+        for cut in 0..bytes.len() {
+            assert!(
+                decode(&bytes[..cut]).is_err(),
+                "{m:?} cut at {cut} was accepted"
+            );
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert_eq!(decode(&longer), Err(WireError::Trailing(1)));
+    }
+    let old = postcard::to_allocvec(&Envelope {
+        version: 0,
+        message: samples()[0].clone(),
+    })
+    .unwrap();
+    assert_eq!(decode(&old), Err(WireError::Version(0)));
+    assert!(matches!(
+        decode(&vec![0u8; MAX]),
+        Err(WireError::TooLarge(_))
+    ));
+    let nan = encode(&Message::Position(PositionMsg::new(1, 1, [f64::NAN, 0.0])));
+    assert_eq!(decode(&nan), Err(WireError::NonFinite));
+}
+
+const MAX: usize = 64 * 1024 + 1;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 20000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..200)) {
+        let _ = decode(&bytes);
+    }
+
+    #[test]
+    fn mutated_messages_never_panic(k in 0usize..7, flips in prop::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
+        let mut bytes = encode(&samples()[k]);
+        for (at, v) in flips {
+            let n = bytes.len();
+            bytes[at % n] ^= v;
+        }
+        if let Ok(m) = decode(&bytes) {
+            // Whatever decodes is a well-formed message of ours.
+            prop_assert_eq!(decode(&encode(&m)).unwrap(), m);
+        }
+    }
+}
+
+#[test]
+fn keys_are_built_in_one_place() {
+    let k = Keys::new("coverage/run1/");
+    assert_eq!(k.pose(3), "coverage/run1/robot/3/pose");
+    assert_eq!(k.robot_id(&k.command(12)), Some(12));
+    assert_eq!(k.robot_id(&k.alive(5)), Some(5));
+    assert_eq!(k.robot_id("coverage/other/robot/1/cmd"), None);
+    let g = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 100);
+    let c = g.cell_of([0.0, 0.0]);
+    assert_eq!(
+        k.neighbourhood(c, 4),
+        format!("coverage/run1/nb/{}/{}/4", c.x, c.y)
+    );
+}
+
+#[test]
+fn the_known_radius_is_what_the_watched_block_covers() {
+    let g = NeighbourGrid::for_arena([0.0, 10.0], [0.0, 10.0], 100); // 1 m cells
+    assert_eq!(g.size, 1.0);
+    let p = [4.3, 5.6];
+    assert!((g.known_radius(p, 0) - 0.3).abs() < 1e-12);
+    assert!((g.known_radius(p, 2) - 2.3).abs() < 1e-12);
+    assert_eq!(g.known_radius(p, 10), f64::INFINITY);
+    assert_eq!(g.rings_for(p, 2.0), 2);
+    assert_eq!(g.block(g.cell_of(p), 1).len(), 9);
+    assert_eq!(g.block(g.cell_of([0.1, 0.1]), 1).len(), 4);
+}

@@ -1,0 +1,68 @@
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use coverage_wire::{decode, encode, Message};
+
+/// Encodes and decodes messages, counting bytes in and out and rejected
+/// payloads. Cheap to clone (shared counters).
+#[derive(Debug, Clone, Default)]
+pub struct Traffic {
+    inner: Arc<Counters>,
+}
+
+#[derive(Debug, Default)]
+struct Counters {
+    bytes_in: AtomicU64,
+    bytes_out: AtomicU64,
+    rejected: AtomicU64,
+}
+
+impl Traffic {
+    /// Encodes `m`, counting the bytes as sent.
+    pub fn encode(&self, m: &Message) -> Vec<u8> {
+        let bytes = encode(m);
+        self.inner
+            .bytes_out
+            .fetch_add(bytes.len() as u64, Ordering::Relaxed);
+        bytes
+    }
+
+    /// Decodes a received payload; a rejected one is counted and `None`.
+    pub fn decode(&self, bytes: &[u8]) -> Option<Message> {
+        self.inner
+            .bytes_in
+            .fetch_add(bytes.len() as u64, Ordering::Relaxed);
+        match decode(bytes) {
+            Ok(m) => Some(m),
+            Err(_) => {
+                self.inner.rejected.fetch_add(1, Ordering::Relaxed);
+                None
+            }
+        }
+    }
+
+    /// Decodes a zenoh sample's payload.
+    pub fn decode_sample(&self, sample: &zenoh::sample::Sample) -> Option<Message> {
+        self.decode(&sample.payload().to_bytes())
+    }
+
+    /// Counts a payload as rejected (for a valid message on the wrong key).
+    pub fn reject(&self) {
+        self.inner.rejected.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Bytes received.
+    pub fn bytes_in(&self) -> u64 {
+        self.inner.bytes_in.load(Ordering::Relaxed)
+    }
+
+    /// Bytes sent.
+    pub fn bytes_out(&self) -> u64 {
+        self.inner.bytes_out.load(Ordering::Relaxed)
+    }
+
+    /// Payloads rejected.
+    pub fn rejected(&self) -> u64 {
+        self.inner.rejected.load(Ordering::Relaxed)
+    }
+}

@@ -1,0 +1,168 @@
+//! The Zenoh side of a robot's neighbourhood: the cell key it publishes on,
+//! its queryable, and its subscriptions to the cells around it.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use coverage_wire::{CellKey, Keys, Message, NeighbourGrid};
+use coverage_zenoh::zenoh::pubsub::Subscriber;
+use coverage_zenoh::zenoh::query::Queryable;
+use coverage_zenoh::zenoh::{Session, Wait};
+use coverage_zenoh::Traffic;
+use tokio::sync::mpsc::UnboundedSender;
+
+use crate::node::Event;
+
+/// The robot's presence in the neighbourhood keys.
+pub(crate) struct Neighbourhood {
+    pub grid: NeighbourGrid,
+    keys: Keys,
+    id: u32,
+    cell: Option<CellKey>,
+    pub rings: i32,
+    subs: HashMap<CellKey, Subscriber<()>>,
+    /// The key the robot publishes on (its current cell).
+    own_key: Option<String>,
+    queryable: Option<Queryable<()>>,
+    /// The encoded latest position, served to queries.
+    latest: Arc<Mutex<Vec<u8>>>,
+}
+
+impl std::fmt::Debug for Neighbourhood {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Neighbourhood")
+            .field("cell", &self.cell)
+            .field("rings", &self.rings)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Neighbourhood {
+    pub fn new(grid: NeighbourGrid, keys: Keys, id: u32, rings: i32) -> Self {
+        Self {
+            grid,
+            keys,
+            id,
+            cell: None,
+            rings,
+            subs: HashMap::new(),
+            own_key: None,
+            queryable: None,
+            latest: Arc::new(Mutex::new(Vec::new())),
+        }
+    }
+
+    /// Moves the robot's own key to the cell of `point` and its
+    /// subscriptions to the block of `rings` rings around it, re-declaring
+    /// only what changed. Returns the cells newly subscribed to.
+    pub async fn update(
+        &mut self,
+        session: &Session,
+        point: [f64; 2],
+        rings: i32,
+        traffic: &Traffic,
+        tx: &UnboundedSender<Event>,
+    ) -> Result<Vec<CellKey>, String> {
+        let cell = self.grid.cell_of(point);
+        if self.cell != Some(cell) {
+            let key = self.keys.neighbourhood(cell, self.id);
+            self.own_key = Some(key.clone());
+            let latest = self.latest.clone();
+            let reply_key = key.clone();
+            self.queryable = Some(
+                session
+                    .declare_queryable(key)
+                    .callback(move |query| {
+                        let bytes = latest.lock().map(|b| b.clone()).unwrap_or_default();
+                        if !bytes.is_empty() {
+                            let _ = query.reply(reply_key.clone(), bytes).wait();
+                        }
+                    })
+                    .await
+                    .map_err(|e| e.to_string())?,
+            );
+            self.cell = Some(cell);
+        }
+        self.rings = rings;
+        let wanted: Vec<CellKey> = self.grid.block(cell, rings);
+        self.subs.retain(|c, _| wanted.contains(c));
+        let mut fresh = Vec::new();
+        for c in wanted {
+            if self.subs.contains_key(&c) {
+                continue;
+            }
+            let t = traffic.clone();
+            let tx = tx.clone();
+            let own = self.id;
+            let sub = session
+                .declare_subscriber(self.keys.neighbourhood_cell(c))
+                .callback(move |sample| match t.decode_sample(&sample) {
+                    Some(Message::Position(m)) if m.id != own => {
+                        let _ = tx.send(Event::Position(m));
+                    }
+                    Some(Message::W(m)) if m.id != own => {
+                        let _ = tx.send(Event::W(m));
+                    }
+                    Some(Message::Position(_) | Message::W(_)) => {}
+                    Some(_) => t.reject(),
+                    None => {}
+                })
+                .await
+                .map_err(|e| e.to_string())?;
+            self.subs.insert(c, sub);
+            fresh.push(c);
+        }
+        Ok(fresh)
+    }
+
+    /// Publishes `m` on the robot's own cell key; a position is also kept
+    /// for queries.
+    ///
+    /// This is a plain `put`, not a declared publisher: a declared
+    /// publisher filters on the writer's side with the subscriptions it has
+    /// heard of, and a subscription declared a moment ago may not have
+    /// reached it yet. A `put` goes to the router, whose subscription table
+    /// already has every subscription that causally precedes this tick, and
+    /// the router still forwards it only to the robots watching this cell.
+    pub async fn publish(
+        &self,
+        session: &Session,
+        m: &Message,
+        traffic: &Traffic,
+    ) -> Result<(), String> {
+        let bytes = traffic.encode(m);
+        if matches!(m, Message::Position(_)) {
+            if let Ok(mut l) = self.latest.lock() {
+                *l = bytes.clone();
+            }
+        }
+        match &self.own_key {
+            Some(k) => session
+                .put(k.clone(), bytes)
+                .await
+                .map_err(|e| e.to_string()),
+            None => Err("no neighbourhood key yet".into()),
+        }
+    }
+
+    /// The cells currently watched.
+    pub fn block(&self) -> Vec<CellKey> {
+        self.cell
+            .map(|c| self.grid.block(c, self.rings))
+            .unwrap_or_default()
+    }
+
+    /// The cells of the block of `rings` rings that the current block does
+    /// not cover.
+    pub fn cells_beyond(&self, rings: i32) -> Vec<CellKey> {
+        let Some(cell) = self.cell else {
+            return Vec::new();
+        };
+        let have = self.grid.block(cell, self.rings);
+        self.grid
+            .block(cell, rings)
+            .into_iter()
+            .filter(|c| !have.contains(c))
+            .collect()
+    }
+}

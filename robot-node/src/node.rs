@@ -1,0 +1,653 @@
+//! The robot's event loop.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use coverage_dynamics::{Command, Pose};
+use coverage_geometry::Vec2;
+use coverage_laws::{LawKind, LawStatus};
+use coverage_robot::RobotBrain;
+use coverage_scenario::Scenario;
+use coverage_wire::{
+    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, NeighbourGrid, NetStats, Phase, PoseMsg,
+    PositionMsg, WMsg, WireCommand,
+};
+use coverage_zenoh::zenoh::query::{ConsolidationMode, QueryTarget};
+use coverage_zenoh::zenoh::Session;
+use coverage_zenoh::Traffic;
+use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
+
+use crate::neighbourhood::Neighbourhood;
+use crate::RobotArgs;
+
+/// What the Zenoh callbacks hand to the loop.
+#[derive(Debug)]
+pub(crate) enum Event {
+    Pose(PoseMsg),
+    Clock(ClockMsg),
+    Position(PositionMsg),
+    W(WMsg),
+}
+
+/// Everything checked before the network is touched.
+#[derive(Debug)]
+pub(crate) struct Setup {
+    id: u32,
+    scenario: Scenario,
+    keys: Keys,
+    grid: NeighbourGrid,
+    config: coverage_zenoh::zenoh::Config,
+    pose: Option<[f64; 3]>,
+    realtime_wait: f64,
+}
+
+/// Positions older than this many ticks are stale (real time).
+const STALE_TICKS: u64 = 3;
+/// How long a query for farther cells may take.
+const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// How often a robot repeats its hello until the world answers.
+const HELLO_PERIOD: Duration = Duration::from_millis(200);
+/// Ticks of comfortable slack before the subscription block shrinks.
+const SHRINK_AFTER: u32 = 30;
+
+impl Setup {
+    pub(crate) fn new(args: &RobotArgs) -> Result<Self, String> {
+        let text = std::fs::read_to_string(&args.scenario)
+            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
+        let scenario =
+            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
+                .map_err(|e| e.to_string())?;
+        if scenario.law.kind == LawKind::LeeCentralized {
+            return Err(format!(
+                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run on one robot; choose another law",
+                args.scenario.display()
+            ));
+        }
+        let pose = match &args.pose {
+            Some(s) => {
+                let v: Vec<f64> = s
+                    .split(',')
+                    .map(|p| p.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| format!("--pose {s}: expected three numbers x,y,θ"))?;
+                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                    return Err(format!("--pose {s}: expected three finite numbers x,y,θ"));
+                }
+                Some([v[0], v[1], v[2]])
+            }
+            None => scenario.robots.initial.get(args.id as usize).copied(),
+        };
+        if !(args.realtime_wait.is_finite() && args.realtime_wait > 0.0 && args.realtime_wait < 1.0)
+        {
+            return Err(format!(
+                "--realtime-wait {}: expected a fraction of dt in (0, 1)",
+                args.realtime_wait
+            ));
+        }
+        let config = args.zenoh.to_config("client")?;
+        let grid =
+            NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
+        Ok(Self {
+            id: args.id,
+            keys: Keys::new(&args.prefix),
+            grid,
+            scenario,
+            config,
+            pose,
+            realtime_wait: args.realtime_wait,
+        })
+    }
+}
+
+struct Robot {
+    id: u32,
+    scenario: Scenario,
+    keys: Keys,
+    session: Session,
+    traffic: Traffic,
+    tx: UnboundedSender<Event>,
+    brain: RobotBrain,
+    nb: Neighbourhood,
+    positions: HashMap<u32, PositionMsg>,
+    ws: HashMap<u32, WMsg>,
+    pose: Option<(PoseMsg, Instant)>,
+    lockstep: bool,
+    stage: Stage,
+    /// When the loop must look again (real-time deadline, or a lockstep
+    /// re-check while positions are still missing).
+    deadline: Option<tokio::time::Instant>,
+    /// The last barrier's occupancy counts and when it came.
+    occupancy: Vec<u16>,
+    barrier_at: Instant,
+    positions_this_tick: u32,
+    from_delaunay: u32,
+    slack_ticks: u32,
+    certified: bool,
+    realtime_wait: Duration,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stage {
+    Idle,
+    /// Position out; waiting for the barrier (lockstep) or the deadline.
+    Gathering(u64),
+    /// Lockstep: barrier seen; waiting until every robot the occupancy
+    /// counts announce in the watched cells has been heard.
+    Completing(u64),
+    /// `w` out; waiting for every Delaunay neighbour's `w` (or the deadline).
+    WaitingW(u64),
+}
+
+/// Lockstep: how often to look again (and query the cells still short of
+/// their count) while positions are missing.
+const RECHECK: Duration = Duration::from_millis(25);
+/// Lockstep: how long to wait for missing positions or `w`s before going on
+/// with what was heard (the cell is then reported uncertified).
+const COMPLETE_TIMEOUT: Duration = Duration::from_secs(2);
+
+pub(crate) async fn run(setup: Setup) -> Result<(), String> {
+    let session = coverage_zenoh::zenoh::open(setup.config.clone())
+        .await
+        .map_err(|e| format!("cannot open a Zenoh session: {e}"))?;
+    let (tx, mut rx) = unbounded_channel();
+    let traffic = Traffic::default();
+    let keys = setup.keys.clone();
+    let id = setup.id;
+    let law = setup.scenario.law;
+    let mut robot = Robot {
+        id,
+        brain: RobotBrain::new(id, &setup.scenario, law),
+        nb: Neighbourhood::new(setup.grid, keys.clone(), id, 0),
+        scenario: setup.scenario.clone(),
+        keys: keys.clone(),
+        session: session.clone(),
+        traffic: traffic.clone(),
+        tx: tx.clone(),
+        positions: HashMap::new(),
+        ws: HashMap::new(),
+        pose: None,
+        lockstep: true,
+        stage: Stage::Idle,
+        deadline: None,
+        occupancy: Vec::new(),
+        barrier_at: Instant::now(),
+        positions_this_tick: 0,
+        from_delaunay: 0,
+        slack_ticks: 0,
+        certified: false,
+        realtime_wait: Duration::from_secs_f64(setup.realtime_wait * setup.scenario.time.dt),
+    };
+    // Own pose and the clock.
+    let (t1, tx1) = (traffic.clone(), tx.clone());
+    let _pose_sub = session
+        .declare_subscriber(keys.pose(id))
+        .callback(move |s| match t1.decode_sample(&s) {
+            Some(Message::Pose(p)) => {
+                let _ = tx1.send(Event::Pose(p));
+            }
+            Some(_) => t1.reject(),
+            None => {}
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    let (t2, tx2) = (traffic.clone(), tx.clone());
+    let _clock_sub = session
+        .declare_subscriber(keys.clock())
+        .callback(move |s| match t2.decode_sample(&s) {
+            Some(Message::Clock(c)) => {
+                let _ = tx2.send(Event::Clock(c));
+            }
+            Some(_) => t2.reject(),
+            None => {}
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    // Subscribe around where the robot starts, before announcing itself.
+    let start = setup
+        .pose
+        .map(|p| Pose::from_array(p).controlled_point(&robot.scenario.dynamics));
+    let start_point = start.map(|p| [p.x, p.y]).unwrap_or([
+        0.5 * (robot.scenario.arena.x[0] + robot.scenario.arena.x[1]),
+        0.5 * (robot.scenario.arena.y[0] + robot.scenario.arena.y[1]),
+    ]);
+    let rings = robot
+        .nb
+        .grid
+        .rings_for(start_point, 2.5 * robot.nb.grid.size);
+    robot
+        .nb
+        .update(&session, start_point, rings, &traffic, &tx)
+        .await?;
+    let nonce =
+        std::process::id() as u64 ^ (Instant::now().elapsed().as_nanos() as u64).rotate_left(17);
+    let hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose, nonce)));
+    session
+        .put(keys.hello(id), hello.clone())
+        .await
+        .map_err(|e| e.to_string())?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive(id))
+        .await
+        .map_err(|e| e.to_string())?;
+
+    loop {
+        // Until the world answers with a pose, say hello again now and then:
+        // a put made before the session reached its router is lost.
+        if robot.pose.is_none() && robot.deadline.is_none() {
+            robot.deadline = Some(tokio::time::Instant::now() + HELLO_PERIOD);
+        }
+        let ev = match robot.deadline {
+            Some(d) => tokio::select! {
+                ev = rx.recv() => ev,
+                _ = tokio::time::sleep_until(d) => {
+                    robot.deadline = None;
+                    if robot.pose.is_none() {
+                        session.put(keys.hello(id), hello.clone()).await.map_err(|e| e.to_string())?;
+                    } else {
+                        robot.on_deadline().await?;
+                    }
+                    continue;
+                }
+            },
+            None => rx.recv().await,
+        };
+        let Some(ev) = ev else { return Ok(()) };
+        match ev {
+            Event::Pose(p) => robot.on_pose(p).await?,
+            Event::Clock(c) => {
+                if c.phase == Phase::Finished {
+                    return Ok(());
+                }
+                robot.on_clock(c).await?;
+            }
+            Event::Position(m) => {
+                robot.on_position(m);
+                if let Stage::Completing(k) = robot.stage {
+                    robot.try_complete(k, false).await?;
+                }
+            }
+            Event::W(m) => {
+                let newer = robot.ws.get(&m.id).is_none_or(|old| m.tick >= old.tick);
+                if newer {
+                    robot.ws.insert(m.id, m);
+                }
+                if let Stage::WaitingW(k) = robot.stage {
+                    if robot.lockstep && robot.all_w(k) {
+                        robot.finish(k).await?;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Robot {
+    fn point(&self) -> Option<Vec2> {
+        self.pose
+            .map(|(p, _)| Pose::from_array(p.pose).controlled_point(&self.scenario.dynamics))
+    }
+
+    fn tick(&self) -> Option<u64> {
+        self.pose.map(|(p, _)| p.tick)
+    }
+
+    fn on_position(&mut self, m: PositionMsg) {
+        let newer = self
+            .positions
+            .get(&m.id)
+            .is_none_or(|old| m.tick >= old.tick);
+        if newer {
+            if Some(m.tick) == self.tick() {
+                self.positions_this_tick += 1;
+            }
+            self.positions.insert(m.id, m);
+        }
+    }
+
+    async fn on_pose(&mut self, p: PoseMsg) -> Result<(), String> {
+        if self.tick().is_some_and(|t| p.tick <= t) {
+            return Ok(()); // stale or duplicate
+        }
+        self.pose = Some((p, Instant::now()));
+        let point = self.point().unwrap_or_else(Vec2::zeros);
+        let projected = self.brain.project(point);
+        self.nb
+            .update(
+                &self.session,
+                [projected.x, projected.y],
+                self.nb.rings,
+                &self.traffic,
+                &self.tx,
+            )
+            .await?;
+        // Positions of this tick that arrived before our pose count too.
+        self.positions_this_tick =
+            self.positions.values().filter(|m| m.tick == p.tick).count() as u32;
+        let msg = Message::Position(PositionMsg::new(self.id, p.tick, [point.x, point.y]));
+        self.nb.publish(&self.session, &msg, &self.traffic).await?;
+        self.stage = Stage::Gathering(p.tick);
+        if self.lockstep {
+            self.ack(p.tick, Phase::Poses).await?;
+        } else {
+            self.deadline = Some(tokio::time::Instant::now() + self.realtime_wait);
+        }
+        Ok(())
+    }
+
+    async fn on_clock(&mut self, c: ClockMsg) -> Result<(), String> {
+        self.lockstep = c.lockstep;
+        match (c.phase, self.stage) {
+            (Phase::PositionsComplete, Stage::Gathering(k)) if k == c.tick => {
+                self.occupancy = c.occupancy;
+                self.barrier_at = Instant::now();
+                self.stage = Stage::Completing(k);
+                self.try_complete(k, false).await
+            }
+            (Phase::WComplete, Stage::WaitingW(k)) if k == c.tick && self.all_w(k) => {
+                self.finish(k).await
+            }
+            _ => Ok(()),
+        }
+    }
+
+    async fn on_deadline(&mut self) -> Result<(), String> {
+        match self.stage {
+            Stage::Gathering(k) if !self.lockstep => {
+                self.after_positions(k).await?;
+                if let Stage::WaitingW(_) = self.stage {
+                    self.deadline = Some(tokio::time::Instant::now() + self.realtime_wait / 2);
+                }
+                Ok(())
+            }
+            Stage::Completing(k) => self.try_complete(k, true).await,
+            Stage::WaitingW(k) => {
+                if self.lockstep && self.barrier_at.elapsed() < COMPLETE_TIMEOUT && !self.all_w(k) {
+                    self.deadline = Some(tokio::time::Instant::now() + RECHECK);
+                    return Ok(());
+                }
+                self.finish(k).await
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Cells of the watched block, with how many robots each should hold
+    /// (by the barrier's counts) and how many of them were heard.
+    fn shortfall(
+        &self,
+        tick: u64,
+        cells: &[coverage_wire::CellKey],
+    ) -> Vec<coverage_wire::CellKey> {
+        let grid = self.nb.grid;
+        let own = self
+            .point()
+            .map(|p| self.brain.project(p))
+            .map(|p| grid.cell_of([p.x, p.y]));
+        let mut heard: HashMap<usize, u16> = HashMap::new();
+        for m in self.positions.values().filter(|m| m.tick == tick) {
+            let p = self.brain.project(Vec2::new(m.point[0], m.point[1]));
+            *heard
+                .entry(grid.index(grid.cell_of([p.x, p.y])))
+                .or_default() += 1;
+        }
+        cells
+            .iter()
+            .copied()
+            .filter(|c| {
+                let i = grid.index(*c);
+                let mut expected = self.occupancy.get(i).copied().unwrap_or(0);
+                if own == Some(*c) {
+                    expected = expected.saturating_sub(1);
+                }
+                heard.get(&i).copied().unwrap_or(0) < expected
+            })
+            .collect()
+    }
+
+    /// Lockstep: computes once every robot of the watched cells has been
+    /// heard; on a re-check, queries the cells still short first.
+    async fn try_complete(&mut self, tick: u64, recheck: bool) -> Result<(), String> {
+        let block = self.nb.block();
+        let mut short = self.shortfall(tick, &block);
+        if !short.is_empty() && recheck {
+            self.fetch(&short).await;
+            short = self.shortfall(tick, &block);
+        }
+        if short.is_empty() || self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
+            if !short.is_empty() {
+                eprintln!("robot-node {}: tick {tick}: still missing robots in {} cells after {COMPLETE_TIMEOUT:?}; going on", self.id, short.len());
+            }
+            self.deadline = None;
+            return self.after_positions(tick).await;
+        }
+        self.deadline = Some(tokio::time::Instant::now() + RECHECK);
+        Ok(())
+    }
+
+    fn all_w(&self, tick: u64) -> bool {
+        self.brain
+            .integrals()
+            .dg_dx_neighbors
+            .iter()
+            .all(|(j, _)| self.ws.get(j).is_some_and(|w| w.tick == tick))
+    }
+
+    async fn ack(&self, tick: u64, phase: Phase) -> Result<(), String> {
+        let bytes = self
+            .traffic
+            .encode(&Message::Ack(AckMsg::new(self.id, tick, phase)));
+        self.session
+            .put(self.keys.ack(self.id), bytes)
+            .await
+            .map_err(|e| e.to_string())
+    }
+
+    fn known(&self, tick: u64) -> Vec<(u32, Vec2)> {
+        self.positions
+            .values()
+            .filter(|m| {
+                if self.lockstep {
+                    m.tick == tick
+                } else {
+                    m.tick + STALE_TICKS >= tick
+                }
+            })
+            .map(|m| (m.id, Vec2::new(m.point[0], m.point[1])))
+            .collect()
+    }
+
+    /// Every robot's latest position in `cells`, by query.
+    async fn fetch(&mut self, cells: &[coverage_wire::CellKey]) {
+        for c in cells {
+            let query = self
+                .session
+                .get(self.keys.neighbourhood_cell(*c))
+                .target(QueryTarget::All)
+                .consolidation(ConsolidationMode::None)
+                .timeout(QUERY_TIMEOUT);
+            let Ok(replies) = query.await else {
+                continue;
+            };
+            while let Ok(reply) = replies.recv_async().await {
+                if let Ok(sample) = reply.result() {
+                    if let Some(Message::Position(m)) = self.traffic.decode_sample(sample) {
+                        if m.id != self.id {
+                            let newer = self
+                                .positions
+                                .get(&m.id)
+                                .is_none_or(|old| m.tick >= old.tick);
+                            if newer {
+                                if Some(m.tick) == self.tick() {
+                                    self.positions_this_tick += 1;
+                                }
+                                self.positions.insert(m.id, m);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Cell (certified, fetching farther cells if needed), integrals, and
+    /// then either the `w` exchange or the command.
+    async fn after_positions(&mut self, tick: u64) -> Result<(), String> {
+        let Some((p, _)) = self.pose else {
+            return Ok(());
+        };
+        let own = self.point().unwrap_or_else(Vec2::zeros);
+        let site = self.brain.project(own);
+        let site_a = [site.x, site.y];
+        let grid = self.nb.grid;
+        let mut rings = self.nb.rings;
+        let mut known = self.known(tick);
+        let mut obs = self
+            .brain
+            .locate(own, &known, grid.known_radius(site_a, rings))
+            .ok();
+        let max_rings = grid.nx.max(grid.ny);
+        while let Some(o) = obs {
+            if o.certified || rings >= max_rings {
+                break;
+            }
+            let need = grid.rings_for(site_a, o.required_radius).max(rings + 1);
+            if self.lockstep {
+                // Query the farther cells until they hold as many robots as
+                // the barrier's counts say (or the time runs out).
+                let cells = self.nb.cells_beyond(need);
+                let mut short = cells.clone();
+                while !short.is_empty() {
+                    self.fetch(&short).await;
+                    short = self.shortfall(tick, &cells);
+                    if self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
+                        break;
+                    }
+                    if !short.is_empty() {
+                        tokio::time::sleep(RECHECK).await;
+                    }
+                }
+                known = self.known(tick);
+            }
+            rings = need;
+            obs = self
+                .brain
+                .locate(own, &known, grid.known_radius(site_a, rings))
+                .ok();
+            if !self.lockstep {
+                break;
+            }
+        }
+        self.certified = obs.is_some_and(|o| o.certified);
+        // Keep the subscriptions as wide as this tick needed; shrink after a
+        // long comfortable spell.
+        if let Some(o) = obs {
+            if rings > 0 && grid.known_radius(site_a, rings - 1) >= 1.2 * o.required_radius {
+                self.slack_ticks += 1;
+            } else {
+                self.slack_ticks = 0;
+            }
+            if self.slack_ticks > SHRINK_AFTER {
+                rings -= 1;
+                self.slack_ticks = 0;
+            }
+        }
+        if rings != self.nb.rings {
+            // Declared now, before this tick's command: causally before the
+            // next tick's positions, so nothing is missed there.
+            self.nb
+                .update(&self.session, site_a, rings, &self.traffic, &self.tx)
+                .await?;
+        }
+        if obs.is_some() {
+            self.brain.integrate(&self.scenario.density, p.time);
+        }
+        let neighbours = self.brain.cell().neighbors();
+        self.from_delaunay = self
+            .positions
+            .values()
+            .filter(|m| m.tick == tick && neighbours.binary_search(&m.id).is_ok())
+            .count() as u32;
+        if self.brain.law().kind.needs_neighbor_w() {
+            let w = self.brain.w();
+            let msg = Message::W(WMsg::new(self.id, tick, [w.x, w.y]));
+            self.nb.publish(&self.session, &msg, &self.traffic).await?;
+            self.stage = Stage::WaitingW(tick);
+            if self.lockstep {
+                self.ack(tick, Phase::PositionsComplete).await?;
+                self.barrier_at = Instant::now();
+                self.deadline = Some(tokio::time::Instant::now() + RECHECK);
+                if self.all_w(tick) {
+                    return self.finish(tick).await;
+                }
+            }
+            return Ok(());
+        }
+        self.finish(tick).await
+    }
+
+    async fn finish(&mut self, tick: u64) -> Result<(), String> {
+        let Some((p, arrived)) = self.pose else {
+            return Ok(());
+        };
+        self.stage = Stage::Idle;
+        self.deadline = None;
+        let pose = Pose::from_array(p.pose);
+        let neighbours = self
+            .brain
+            .integrals()
+            .dg_dx_neighbors
+            .iter()
+            .map(|(j, _)| *j)
+            .collect::<Vec<_>>();
+        let neighbor_w: Vec<(u32, Vec2)> = neighbours
+            .iter()
+            .filter_map(|j| self.ws.get(j))
+            .filter(|m| {
+                if self.lockstep {
+                    m.tick == tick
+                } else {
+                    m.tick + STALE_TICKS >= tick
+                }
+            })
+            .map(|m| (m.id, Vec2::new(m.w[0], m.w[1])))
+            .collect();
+        let d = self.brain.decide(pose, &neighbor_w);
+        let command = match d.command {
+            Command::Velocity(u) => WireCommand::Velocity([u.x, u.y]),
+            Command::Unicycle { v, omega } => WireCommand::Unicycle { v, omega },
+        };
+        let status = match d.status {
+            LawStatus::Ok => 0,
+            LawStatus::Infeasible => 1,
+            LawStatus::Failed | LawStatus::NotLocal => 2,
+            LawStatus::MissingNeighborData => 3,
+            LawStatus::Degenerate => 4,
+        };
+        let stats = NetStats::new(
+            self.positions_this_tick,
+            self.from_delaunay,
+            self.traffic.bytes_in(),
+            self.traffic.bytes_out(),
+            self.traffic.rejected(),
+        );
+        let msg = CommandMsg::new(
+            self.id,
+            tick,
+            command,
+            [d.u.x, d.u.y],
+            d.delta,
+            self.brain.integrals().j,
+            status,
+            self.certified,
+            arrived.elapsed().as_micros().min(u32::MAX as u128) as u32,
+            self.brain.cell().neighbors(),
+            stats,
+        );
+        let bytes = self.traffic.encode(&Message::Command(msg));
+        self.session
+            .put(self.keys.command(self.id), bytes)
+            .await
+            .map_err(|e| e.to_string())
+    }
+}

@@ -1,0 +1,517 @@
+//! The world's loop.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+use coverage_dynamics::{apply, Command, Pose};
+use coverage_geometry::Vec2;
+use coverage_laws::LawKind;
+use coverage_scenario::Scenario;
+use coverage_sim::{min_pairwise_distance, Metrics, Observer};
+use coverage_wire::{
+    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, Phase, PoseMsg, WireCommand,
+};
+use coverage_zenoh::zenoh::sample::SampleKind;
+use coverage_zenoh::zenoh::Session;
+use coverage_zenoh::Traffic;
+use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
+
+use crate::outputs::{Outputs, RobotRecord};
+use crate::{Mode, WorldArgs};
+
+#[derive(Debug)]
+pub(crate) enum Event {
+    Ack(AckMsg),
+    Command(CommandMsg),
+    Hello(HelloMsg),
+    Alive(u32, bool),
+}
+
+/// Everything checked before the network is touched.
+#[derive(Debug)]
+pub(crate) struct Setup {
+    pub scenario: Scenario,
+    pub args: WorldArgs,
+    pub config: coverage_zenoh::zenoh::Config,
+}
+
+impl Setup {
+    pub(crate) fn new(args: &WorldArgs) -> Result<Self, String> {
+        let text = std::fs::read_to_string(&args.scenario)
+            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
+        let scenario =
+            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
+                .map_err(|e| e.to_string())?;
+        if scenario.law.kind == LawKind::LeeCentralized {
+            return Err(format!(
+                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run distributed; use `swarm compare` for it",
+                args.scenario.display()
+            ));
+        }
+        for (name, v) in [
+            ("--start-timeout", args.start_timeout),
+            ("--tick-timeout", args.tick_timeout),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} {v}: expected a positive number of seconds"));
+            }
+        }
+        let config = args.zenoh.to_config("router")?;
+        Ok(Self {
+            scenario,
+            args: args.clone(),
+            config,
+        })
+    }
+}
+
+struct Member {
+    pose: Pose,
+    /// The last command received and its tick.
+    last: Option<CommandMsg>,
+    joined_at: u64,
+}
+
+pub(crate) struct World {
+    scenario: Scenario,
+    args: WorldArgs,
+    keys: Keys,
+    session: Session,
+    traffic: Traffic,
+    rx: UnboundedReceiver<Event>,
+    members: BTreeMap<u32, Member>,
+    hellos: BTreeMap<u32, HelloMsg>,
+    alive: BTreeSet<u32>,
+    acks: BTreeSet<(u32, u64, u8)>,
+    commands: BTreeMap<u32, CommandMsg>,
+    lockstep: bool,
+    /// Real time: when each tick's poses went out, and when its last command
+    /// arrived (with how many had arrived).
+    published: BTreeMap<u64, Instant>,
+    arrivals: BTreeMap<u64, (usize, Instant)>,
+}
+
+fn phase_code(p: Phase) -> u8 {
+    match p {
+        Phase::Poses => 0,
+        Phase::PositionsComplete => 1,
+        Phase::WComplete => 2,
+        _ => 3,
+    }
+}
+
+pub(crate) async fn run(setup: Setup) -> Result<(), String> {
+    let session = coverage_zenoh::zenoh::open(setup.config.clone())
+        .await
+        .map_err(|e| format!("cannot open a Zenoh session: {e}"))?;
+    let keys = Keys::new(&setup.args.prefix);
+    let traffic = Traffic::default();
+    let (tx, rx) = unbounded_channel();
+    let mut subs = Vec::new();
+    for key in [keys.all_commands(), keys.all_acks(), keys.all_hellos()] {
+        let (t, tx) = (traffic.clone(), tx.clone());
+        let sub = session
+            .declare_subscriber(key)
+            .callback(move |s| {
+                let ev = match t.decode_sample(&s) {
+                    Some(Message::Command(c)) => Event::Command(c),
+                    Some(Message::Ack(a)) => Event::Ack(a),
+                    Some(Message::Hello(h)) => Event::Hello(h),
+                    Some(_) => {
+                        t.reject();
+                        return;
+                    }
+                    None => return,
+                };
+                let _ = tx.send(ev);
+            })
+            .await
+            .map_err(|e| e.to_string())?;
+        subs.push(sub);
+    }
+    let (k2, tx2) = (keys.clone(), tx.clone());
+    let _alive = session
+        .liveliness()
+        .declare_subscriber(keys.all_alive())
+        .history(true)
+        .callback(move |s| {
+            if let Some(id) = k2.robot_id(s.key_expr().as_str()) {
+                let _ = tx2.send(Event::Alive(id, s.kind() == SampleKind::Put));
+            }
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    let mut world = World {
+        lockstep: setup.args.clock == Mode::Lockstep,
+        scenario: setup.scenario,
+        args: setup.args,
+        keys,
+        session,
+        traffic,
+        rx,
+        members: BTreeMap::new(),
+        hellos: BTreeMap::new(),
+        alive: BTreeSet::new(),
+        acks: BTreeSet::new(),
+        commands: BTreeMap::new(),
+        published: BTreeMap::new(),
+        arrivals: BTreeMap::new(),
+    };
+    world.wait_for_start().await;
+    let result = world.run_ticks().await;
+    // Tell every robot to stop, whatever happened.
+    let steps = world.scenario.steps() as u64;
+    for _ in 0..3 {
+        let _ = world.clock(steps, Phase::Finished).await;
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    drop(subs);
+    result
+}
+
+impl World {
+    fn handle(&mut self, ev: Event) {
+        match ev {
+            Event::Ack(a) => {
+                self.acks.insert((a.id, a.tick, phase_code(a.phase)));
+            }
+            Event::Command(c) => {
+                if self.members.contains_key(&c.id) {
+                    let newer = self.commands.get(&c.id).is_none_or(|old| c.tick > old.tick);
+                    if newer {
+                        let a = self.arrivals.entry(c.tick).or_insert((0, Instant::now()));
+                        a.0 += 1;
+                        a.1 = Instant::now();
+                        self.commands.insert(c.id, c);
+                    }
+                }
+            }
+            Event::Hello(h) => {
+                self.hellos.insert(h.id, h);
+            }
+            Event::Alive(id, true) => {
+                self.alive.insert(id);
+            }
+            Event::Alive(id, false) => {
+                self.alive.remove(&id);
+                if self.members.remove(&id).is_some() {
+                    eprintln!(
+                        "sim-world: robot {id} is gone (liveliness lost); it no longer takes part"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Processes events until `done(self)` or the timeout; returns whether
+    /// `done` held.
+    async fn pump_until(&mut self, timeout: Duration, done: impl Fn(&World) -> bool) -> bool {
+        let end = tokio::time::Instant::now() + timeout;
+        loop {
+            while let Ok(ev) = self.rx.try_recv() {
+                self.handle(ev);
+            }
+            if done(self) {
+                return true;
+            }
+            match tokio::time::timeout_at(end, self.rx.recv()).await {
+                Ok(Some(ev)) => self.handle(ev),
+                Ok(None) | Err(_) => return done(self),
+            }
+        }
+    }
+
+    /// Robots that are alive and said hello but are not members yet join
+    /// (from the next tick), at their own pose or their scenario pose.
+    fn admit(&mut self, tick: u64) {
+        let ready: Vec<u32> = self
+            .alive
+            .iter()
+            .copied()
+            .filter(|id| !self.members.contains_key(id) && self.hellos.contains_key(id))
+            .collect();
+        for id in ready {
+            let pose = self.hellos[&id]
+                .pose
+                .or_else(|| self.scenario.robots.initial.get(id as usize).copied())
+                .unwrap_or_else(|| {
+                    let c = self.scenario.rect().center();
+                    [c.x, c.y, 0.0]
+                });
+            if tick > 0 {
+                eprintln!("sim-world: robot {id} joins at tick {tick}");
+            }
+            self.members.insert(
+                id,
+                Member {
+                    pose: Pose::from_array(pose),
+                    last: None,
+                    joined_at: tick,
+                },
+            );
+        }
+    }
+
+    async fn wait_for_start(&mut self) {
+        let expect = self.args.expect.unwrap_or(self.scenario.robot_count());
+        let timeout = Duration::from_secs_f64(self.args.start_timeout);
+        let ok = self
+            .pump_until(timeout, |w| {
+                w.alive
+                    .iter()
+                    .filter(|id| w.hellos.contains_key(id))
+                    .count()
+                    >= expect
+            })
+            .await;
+        if !ok {
+            eprintln!(
+                "sim-world: only {} of {expect} robots came within {:.0} s; starting with them",
+                self.alive.len(),
+                timeout.as_secs_f64()
+            );
+        }
+        self.admit(0);
+    }
+
+    async fn put(&self, key: String, m: &Message) -> Result<(), String> {
+        let bytes = self.traffic.encode(m);
+        self.session
+            .put(key, bytes)
+            .await
+            .map_err(|e| e.to_string())
+    }
+
+    async fn clock(&self, tick: u64, phase: Phase) -> Result<(), String> {
+        self.clock_with(tick, phase, Vec::new()).await
+    }
+
+    async fn clock_with(&self, tick: u64, phase: Phase, occupancy: Vec<u16>) -> Result<(), String> {
+        let t = tick as f64 * self.scenario.time.dt;
+        let m = Message::Clock(
+            ClockMsg::new(tick, t, 0, phase, self.lockstep).with_occupancy(occupancy),
+        );
+        self.put(self.keys.clock(), &m).await
+    }
+
+    /// Robots per neighbourhood cell, from where the members stand (the
+    /// cell each one publishes on).
+    fn occupancy(&self, missing: &BTreeSet<u32>) -> Vec<u16> {
+        let grid = coverage_wire::NeighbourGrid::for_arena(
+            self.scenario.arena.x,
+            self.scenario.arena.y,
+            self.scenario.robot_count(),
+        );
+        let domain = self.scenario.rect();
+        let points: Vec<[f64; 2]> = self
+            .members
+            .iter()
+            .filter(|(id, _)| !missing.contains(id))
+            .map(|(_, m)| {
+                let p = domain.project(m.pose.controlled_point(&self.scenario.dynamics));
+                [p.x, p.y]
+            })
+            .collect();
+        grid.occupancy(&points)
+    }
+
+    async fn publish_poses(&self, tick: u64) -> Result<(), String> {
+        let t = tick as f64 * self.scenario.time.dt;
+        self.clock(tick, Phase::Poses).await?;
+        for (id, m) in &self.members {
+            let p = m.pose;
+            let msg = Message::Pose(PoseMsg::new(tick, t, [p.x, p.y, p.theta], 0));
+            self.put(self.keys.pose(*id), &msg).await?;
+        }
+        Ok(())
+    }
+
+    /// Lockstep: waits for every member's acknowledgement of `phase`;
+    /// returns the members that did not answer in time.
+    async fn barrier(&mut self, tick: u64, phase: Phase, among: &BTreeSet<u32>) -> BTreeSet<u32> {
+        let code = phase_code(phase);
+        let timeout = Duration::from_secs_f64(self.args.tick_timeout);
+        let ids = among.clone();
+        self.pump_until(timeout, |w| {
+            ids.iter()
+                .all(|id| w.acks.contains(&(*id, tick, code)) || !w.members.contains_key(id))
+        })
+        .await;
+        among
+            .iter()
+            .copied()
+            .filter(|id| !self.acks.contains(&(*id, tick, code)) && self.members.contains_key(id))
+            .collect()
+    }
+
+    async fn run_ticks(&mut self) -> Result<(), String> {
+        let scenario = self.scenario.clone();
+        let steps = scenario.steps();
+        let dt = scenario.time.dt;
+        let dynamics = scenario.dynamics;
+        let domain = scenario.rect();
+        let mut observer = Observer::new(domain, scenario.quadrature_settings());
+        let mut metrics = Metrics::new(dt);
+        let mut out = Outputs::new(&scenario, &self.args);
+        let lee = scenario.law.kind.needs_neighbor_w();
+        let hold = self.args.hold_ticks;
+        let started = Instant::now();
+        for k in 0..=steps {
+            let tick = k as u64;
+            if self.lockstep {
+                // Joins and failures take effect between ticks.
+                while let Ok(ev) = self.rx.try_recv() {
+                    self.handle(ev);
+                }
+                self.admit(tick);
+            } else {
+                // Real time: tick k starts at k · dt.
+                let at = started + Duration::from_secs_f64(k as f64 * dt);
+                self.pump_until(at.saturating_duration_since(Instant::now()), |_| false)
+                    .await;
+                self.admit(tick);
+                if k > 0 {
+                    self.step_realtime(tick - 1, hold, &mut out, &mut metrics, &dynamics, dt);
+                }
+            }
+            let ids: Vec<u32> = self.members.keys().copied().collect();
+            let poses: Vec<Pose> = ids.iter().map(|id| self.members[id].pose).collect();
+            let points: Vec<Vec2> = poses
+                .iter()
+                .map(|p| p.controlled_point(&dynamics))
+                .collect();
+            let t = k as f64 * dt;
+            let (j, h) = observer
+                .observe(&points, &scenario.density, t)
+                .map_err(|e| format!("observer: {e}"))?;
+            let centres: Vec<Vec2> = poses.iter().map(|p| p.position()).collect();
+            let outside = centres.iter().any(|c| !domain.contains(*c, 0.0));
+            metrics.record_state(k, j, h, min_pairwise_distance(&centres), outside);
+            out.record_state(k, t, &ids, &poses, &points, &observer);
+            if self.args.progress {
+                println!("progress {k} {steps}");
+            }
+            if k == steps {
+                break;
+            }
+            let sent = Instant::now();
+            self.publish_poses(tick).await?;
+            if !self.lockstep {
+                self.published.insert(tick, sent);
+                continue;
+            }
+            let live: BTreeSet<u32> = ids.iter().copied().collect();
+            let mut missing = self.barrier(tick, Phase::Poses, &live).await;
+            self.clock_with(tick, Phase::PositionsComplete, self.occupancy(&missing))
+                .await?;
+            if lee {
+                let answering: BTreeSet<u32> = live.difference(&missing).copied().collect();
+                missing.extend(
+                    self.barrier(tick, Phase::PositionsComplete, &answering)
+                        .await,
+                );
+                self.clock(tick, Phase::WComplete).await?;
+            }
+            let timeout = Duration::from_secs_f64(self.args.tick_timeout);
+            let expect: Vec<u32> = live.difference(&missing).copied().collect();
+            self.pump_until(timeout, |w| {
+                expect.iter().all(|id| {
+                    w.commands.get(id).is_some_and(|c| c.tick == tick)
+                        || !w.members.contains_key(id)
+                })
+            })
+            .await;
+            let latency = sent.elapsed();
+            let (mut effort, mut applied) = (0.0, 0.0);
+            for id in &ids {
+                let cmd = self.commands.get(id).filter(|c| c.tick == tick).cloned();
+                if cmd.is_none() {
+                    eprintln!("sim-world: robot {id} did not answer tick {tick} in time; treated as stopped");
+                }
+                let Some(m) = self.members.get_mut(id) else {
+                    continue;
+                };
+                let (next, a) = apply(&dynamics, m.pose, to_command(cmd.as_ref()), dt);
+                m.pose = next;
+                if let Some(c) = &cmd {
+                    effort += c.u[0] * c.u[0] + c.u[1] * c.u[1];
+                    out.record_command(*id, c, latency, true);
+                } else {
+                    out.record_missing(*id);
+                }
+                applied += a.point_velocity.norm_squared();
+                m.last = cmd;
+            }
+            out.record_tick(tick, latency, missing.len());
+            metrics.record_commands(effort, applied);
+        }
+        let members: Vec<RobotRecord> = self
+            .members
+            .iter()
+            .map(|(id, m)| RobotRecord {
+                id: *id,
+                joined_at: m.joined_at,
+            })
+            .collect();
+        out.finish(&metrics, &members, self.traffic.rejected())
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Real time: applies the commands for `tick` (reusing a late robot's
+    /// last command for at most `hold` ticks, then zero) and steps.
+    fn step_realtime(
+        &mut self,
+        tick: u64,
+        hold: u64,
+        out: &mut Outputs,
+        metrics: &mut Metrics,
+        dynamics: &coverage_dynamics::DynamicsParams,
+        dt: f64,
+    ) {
+        let (mut effort, mut applied) = (0.0, 0.0);
+        let mut late = 0;
+        let ids: Vec<u32> = self.members.keys().copied().collect();
+        for id in ids {
+            let latest = self.commands.get(&id).cloned();
+            let on_time = latest.as_ref().is_some_and(|c| c.tick == tick);
+            let usable = latest.filter(|c| c.tick + hold >= tick);
+            if !on_time {
+                late += 1;
+            }
+            let Some(m) = self.members.get_mut(&id) else {
+                continue;
+            };
+            if m.joined_at > tick {
+                continue;
+            }
+            let (next, a) = apply(dynamics, m.pose, to_command(usable.as_ref()), dt);
+            m.pose = next;
+            if let Some(c) = &usable {
+                effort += c.u[0] * c.u[0] + c.u[1] * c.u[1];
+                if on_time {
+                    out.record_command(id, c, Duration::ZERO, false);
+                }
+            } else {
+                out.record_missing(id);
+            }
+            applied += a.point_velocity.norm_squared();
+        }
+        let latency = match (self.published.remove(&tick), self.arrivals.remove(&tick)) {
+            (Some(sent), Some((_, last))) if late == 0 => {
+                Some(last.saturating_duration_since(sent))
+            }
+            _ => None,
+        };
+        out.record_realtime_tick(tick, late, latency);
+        metrics.record_commands(effort, applied);
+    }
+}
+
+fn to_command(c: Option<&CommandMsg>) -> Command {
+    match c.map(|c| c.command) {
+        Some(WireCommand::Velocity(u)) => Command::Velocity(Vec2::new(u[0], u[1])),
+        Some(WireCommand::Unicycle { v, omega }) => Command::Unicycle { v, omega },
+        _ => Command::Velocity(Vec2::zeros()),
+    }
+}

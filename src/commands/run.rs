@@ -1,0 +1,286 @@
+//! `swarm run`: sim-world and one robot-node process per robot on loopback
+//! Zenoh, with a progress bar; every process it started is stopped at the
+//! end, on Ctrl-C, or when one of them dies.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use coverage_laws::LawKind;
+use coverage_scenario::Scenario;
+
+use crate::{input, outdir, CliError};
+
+/// The scenario `swarm run` uses when none is given.
+pub const EMBEDDED_DEFAULT: &str = include_str!("../../configs/paper.toml");
+
+/// `swarm run [--scenario FILE] [--law L] [--mode lockstep|realtime] [--out DIR]`
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scenario (TOML); default: the paper's (configs/paper.toml, built in).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// The law every robot runs (default: the scenario's). Not lee_centralized.
+    #[arg(long)]
+    pub law: Option<String>,
+    /// Lockstep (deterministic) or real time (30 Hz for dt = 0.033 s).
+    #[arg(long, value_parser = ["lockstep", "realtime"], default_value = "lockstep")]
+    pub mode: String,
+    /// Output folder (default: a fresh folder under `runs/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scenario value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Skip the PNG/SVG figures.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Also write every pose at every tick to poses.csv.
+    #[arg(long)]
+    pub poses: bool,
+    /// Seconds a robot may take to answer a lockstep tick.
+    #[arg(long, default_value_t = 5.0)]
+    pub tick_timeout: f64,
+}
+
+/// A free TCP port on loopback (bound, read, released).
+pub fn free_port() -> Result<u16, CliError> {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| CliError::failure(format!("cannot find a free TCP port on 127.0.0.1: {e}")))
+}
+
+/// `sim-world` or `robot-node` next to this executable.
+pub fn sibling(name: &str) -> Result<PathBuf, CliError> {
+    let exe = std::env::current_exe()
+        .map_err(|e| CliError::failure(format!("cannot locate this executable: {e}")))?;
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    // Integration tests run from target/<profile>/deps.
+    for d in [
+        dir.clone(),
+        dir.parent().map(Path::to_path_buf).unwrap_or_default(),
+    ] {
+        let p = d.join(name);
+        if p.exists() {
+            return Ok(p);
+        }
+    }
+    Err(CliError::failure(format!(
+        "cannot find `{name}` next to {}; build every binary with `cargo build --release` at the workspace root",
+        exe.display()
+    )))
+}
+
+/// The processes of one run; dropping it kills whatever is still running.
+struct Processes {
+    world: Child,
+    robots: Vec<(u32, Child)>,
+}
+
+impl Drop for Processes {
+    fn drop(&mut self) {
+        let _ = self.world.kill();
+        let _ = self.world.wait();
+        for (_, r) in &mut self.robots {
+            let _ = r.kill();
+            let _ = r.wait();
+        }
+    }
+}
+
+fn load(args: &Args) -> Result<Scenario, CliError> {
+    let mut set = args.set.clone();
+    if let Some(law) = &args.law {
+        let kind = input::laws(law)?;
+        if kind.len() != 1 {
+            return Err(CliError::input(format!(
+                "--law {law}: expected exactly one law"
+            )));
+        }
+        set.push(format!("law.kind=\"{}\"", kind[0].name()));
+    }
+    let scenario = match &args.scenario {
+        Some(p) => input::scenario(p, &set)?,
+        None => Scenario::from_toml_with(EMBEDDED_DEFAULT, "configs/paper.toml (built in)", &set)
+            .map_err(|e| CliError::input(e.to_string()))?,
+    };
+    if scenario.law.kind == LawKind::LeeCentralized {
+        return Err(CliError::input(
+            "law lee_centralized needs every robot's state and cannot run as separate robots; use `swarm compare` for it",
+        ));
+    }
+    Ok(scenario)
+}
+
+/// Runs the subcommand.
+///
+/// # Errors
+/// [`CliError`] for bad input (status 2), a process that dies, or Ctrl-C.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let scenario = load(args)?;
+    let dir = outdir::prepare(args.out.as_deref(), "run", &scenario.name)?;
+    let scenario_path = dir.join("scenario.toml");
+    std::fs::write(&scenario_path, scenario.to_toml())
+        .map_err(|e| CliError::failure(format!("{}: {e}", scenario_path.display())))?;
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs)
+        .map_err(|e| CliError::failure(format!("{}: {e}", logs.display())))?;
+    let world_bin = sibling("sim-world")?;
+    let robot_bin = sibling("robot-node")?;
+    let port = free_port()?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let prefix = format!("coverage/run-{}-{nanos}", std::process::id());
+
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // If a handler is already installed (a second run in one process), keep it.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+
+    let log = |name: &str| -> Result<Stdio, CliError> {
+        let p = logs.join(name);
+        std::fs::File::create(&p)
+            .map(Stdio::from)
+            .map_err(|e| CliError::failure(format!("{}: {e}", p.display())))
+    };
+    let mut world = Command::new(&world_bin);
+    world
+        .arg("--scenario")
+        .arg(&scenario_path)
+        .arg("--clock")
+        .arg(&args.mode)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--listen")
+        .arg(&endpoint)
+        .arg("--no-multicast-scouting")
+        .arg("--prefix")
+        .arg(&prefix)
+        .arg("--tick-timeout")
+        .arg(args.tick_timeout.to_string())
+        .arg("--progress")
+        .stdout(Stdio::piped())
+        .stderr(log("sim-world.log")?);
+    if !args.no_plots {
+        world.arg("--plots");
+    }
+    if args.poses {
+        world.arg("--poses");
+    }
+    let world = world
+        .spawn()
+        .map_err(|e| CliError::failure(format!("cannot start {}: {e}", world_bin.display())))?;
+    let mut procs = Processes {
+        world,
+        robots: Vec::new(),
+    };
+    for id in 0..scenario.robot_count() as u32 {
+        let child = Command::new(&robot_bin)
+            .arg("--id")
+            .arg(id.to_string())
+            .arg("--scenario")
+            .arg(&scenario_path)
+            .arg("--connect")
+            .arg(&endpoint)
+            .arg("--no-multicast-scouting")
+            .arg("--prefix")
+            .arg(&prefix)
+            .stdout(Stdio::null())
+            .stderr(log(&format!("robot-{id}.log"))?)
+            .spawn()
+            .map_err(|e| CliError::failure(format!("cannot start {}: {e}", robot_bin.display())))?;
+        procs.robots.push((id, child));
+    }
+
+    let steps = scenario.steps() as u64;
+    let bar = indicatif::ProgressBar::new(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] tick {pos}/{len} ({eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!(
+        "{} {} × {}",
+        args.mode,
+        scenario.robot_count(),
+        scenario.law.kind
+    ));
+    if let Some(out) = procs.world.stdout.take() {
+        let b = bar.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                if let Some(k) = line
+                    .strip_prefix("progress ")
+                    .and_then(|r| r.split(' ').next())
+                    .and_then(|k| k.parse().ok())
+                {
+                    b.set_position(k);
+                }
+            }
+        });
+    }
+    let started = Instant::now();
+    let status = loop {
+        if interrupted.load(Ordering::SeqCst) {
+            bar.abandon();
+            return Err(CliError {
+                status: 130,
+                message: "interrupted; every process of the run was stopped".into(),
+            });
+        }
+        if let Ok(Some(s)) = procs.world.try_wait() {
+            break s;
+        }
+        for (id, r) in &mut procs.robots {
+            // A robot stops by itself (status 0) once the world says the run
+            // is over, possibly while the world still writes its outputs.
+            if let Ok(Some(s)) = r.try_wait().map(|s| s.filter(|s| !s.success())) {
+                bar.abandon();
+                return Err(CliError::failure(format!(
+                    "robot-node {id} exited early ({s}); see {}; every process of the run was stopped",
+                    logs.join(format!("robot-{id}.log")).display()
+                )));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    bar.finish_and_clear();
+    if !status.success() {
+        return Err(CliError::failure(format!(
+            "sim-world failed ({status}); see {}",
+            logs.join("sim-world.log").display()
+        )));
+    }
+    // Robots stop on the world's Finished clock; give them a moment.
+    let grace = Instant::now() + Duration::from_secs(3);
+    for (_, r) in &mut procs.robots {
+        while Instant::now() < grace && matches!(r.try_wait(), Ok(None)) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    drop(procs);
+    let summary = std::fs::read_to_string(dir.join("metrics.json")).unwrap_or_default();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap_or_default();
+    let m = &v["laws"][scenario.law.kind.name()];
+    println!(
+        "{} run of {} robots, {} ticks in {:.1} s: ∫J dt = {:.4}, ∫‖u‖² = {:.4}, J(T) = {:.3e}",
+        args.mode,
+        scenario.robot_count(),
+        steps,
+        started.elapsed().as_secs_f64(),
+        m["integral_J"].as_f64().unwrap_or(f64::NAN),
+        m["integral_effort"].as_f64().unwrap_or(f64::NAN),
+        m["final_J"].as_f64().unwrap_or(f64::NAN),
+    );
+    println!("outputs in {}", dir.display());
+    Ok(())
+}
