@@ -19,7 +19,10 @@ pub(crate) struct Neighbourhood {
     keys: Keys,
     id: u32,
     cell: Option<CellKey>,
-    pub rings: i32,
+    /// Every robot within this distance of the robot publishes on a
+    /// watched cell.
+    pub radius: f64,
+    watched: Vec<CellKey>,
     subs: HashMap<CellKey, Subscriber<()>>,
     /// The key the robot publishes on (its current cell).
     own_key: Option<String>,
@@ -32,19 +35,20 @@ impl std::fmt::Debug for Neighbourhood {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Neighbourhood")
             .field("cell", &self.cell)
-            .field("rings", &self.rings)
+            .field("radius", &self.radius)
             .finish_non_exhaustive()
     }
 }
 
 impl Neighbourhood {
-    pub fn new(grid: NeighbourGrid, keys: Keys, id: u32, rings: i32) -> Self {
+    pub fn new(grid: NeighbourGrid, keys: Keys, id: u32, radius: f64) -> Self {
         Self {
             grid,
             keys,
             id,
             cell: None,
-            rings,
+            radius,
+            watched: Vec::new(),
             subs: HashMap::new(),
             own_key: None,
             queryable: None,
@@ -53,13 +57,13 @@ impl Neighbourhood {
     }
 
     /// Moves the robot's own key to the cell of `point` and its
-    /// subscriptions to the block of `rings` rings around it, re-declaring
-    /// only what changed. Returns the cells newly subscribed to.
+    /// subscriptions to the cells within `radius` of it, re-declaring only
+    /// what changed. Returns the cells newly subscribed to.
     pub async fn update(
         &mut self,
         session: &Session,
         point: [f64; 2],
-        rings: i32,
+        radius: f64,
         traffic: &Traffic,
         tx: &UnboundedSender<Event>,
     ) -> Result<Vec<CellKey>, String> {
@@ -83,9 +87,10 @@ impl Neighbourhood {
             );
             self.cell = Some(cell);
         }
-        self.rings = rings;
-        let wanted: Vec<CellKey> = self.grid.block(cell, rings);
+        self.radius = radius;
+        let wanted: Vec<CellKey> = self.grid.cells_within(point, radius);
         self.subs.retain(|c, _| wanted.contains(c));
+        self.watched = wanted.clone();
         let mut fresh = Vec::new();
         for c in wanted {
             if self.subs.contains_key(&c) {
@@ -147,22 +152,15 @@ impl Neighbourhood {
 
     /// The cells currently watched.
     pub fn block(&self) -> Vec<CellKey> {
-        self.cell
-            .map(|c| self.grid.block(c, self.rings))
-            .unwrap_or_default()
+        self.watched.clone()
     }
 
-    /// The cells of the block of `rings` rings that the current block does
-    /// not cover.
-    pub fn cells_beyond(&self, rings: i32) -> Vec<CellKey> {
-        let Some(cell) = self.cell else {
-            return Vec::new();
-        };
-        let have = self.grid.block(cell, self.rings);
+    /// The cells within `radius` of `point` that are not watched.
+    pub fn cells_beyond(&self, point: [f64; 2], radius: f64) -> Vec<CellKey> {
         self.grid
-            .block(cell, rings)
+            .cells_within(point, radius)
             .into_iter()
-            .filter(|c| !have.contains(c))
+            .filter(|c| !self.watched.contains(c))
             .collect()
     }
 }

@@ -47,8 +47,16 @@ const STALE_TICKS: u64 = 3;
 const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
 /// How often a robot repeats its hello until the world answers.
 const HELLO_PERIOD: Duration = Duration::from_millis(200);
-/// Ticks of comfortable slack before the subscription block shrinks.
-const SHRINK_AFTER: u32 = 30;
+/// Ticks of comfortable slack before the watched radius shrinks.
+const SHRINK_AFTER: u32 = 10;
+/// The watched radius to start with, in mean robot spacings (an interior
+/// Voronoi cell needs about 1.4).
+const START_RADIUS: f64 = 1.6;
+/// Margins on the radius the certificate asks for: grow to 1.1× it, shrink
+/// when the radius exceeds 1.3× it, to 1.15× it.
+const GROW: f64 = 1.1;
+const SHRINK_ABOVE: f64 = 1.3;
+const SHRINK_TO: f64 = 1.15;
 
 impl Setup {
     pub(crate) fn new(args: &RobotArgs) -> Result<Self, String> {
@@ -123,6 +131,12 @@ struct Robot {
     from_delaunay: u32,
     slack_ticks: u32,
     certified: bool,
+    /// Lockstep: whether every robot the barrier announced was heard.
+    complete: bool,
+    /// Real time: the robots heard last tick; once all of them have sent
+    /// this tick's position the robot computes without waiting for the
+    /// deadline.
+    heard_last: Vec<u32>,
     realtime_wait: Duration,
 }
 
@@ -157,7 +171,12 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     let mut robot = Robot {
         id,
         brain: RobotBrain::new(id, &setup.scenario, law),
-        nb: Neighbourhood::new(setup.grid, keys.clone(), id, 0),
+        nb: Neighbourhood::new(
+            setup.grid,
+            keys.clone(),
+            id,
+            START_RADIUS * setup.grid.spacing(),
+        ),
         scenario: setup.scenario.clone(),
         keys: keys.clone(),
         session: session.clone(),
@@ -175,6 +194,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         from_delaunay: 0,
         slack_ticks: 0,
         certified: false,
+        complete: true,
+        heard_last: Vec::new(),
         realtime_wait: Duration::from_secs_f64(setup.realtime_wait * setup.scenario.time.dt),
     };
     // Own pose and the clock.
@@ -210,13 +231,10 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         0.5 * (robot.scenario.arena.x[0] + robot.scenario.arena.x[1]),
         0.5 * (robot.scenario.arena.y[0] + robot.scenario.arena.y[1]),
     ]);
-    let rings = robot
-        .nb
-        .grid
-        .rings_for(start_point, 2.5 * robot.nb.grid.size);
+    let radius = robot.nb.radius;
     robot
         .nb
-        .update(&session, start_point, rings, &traffic, &tx)
+        .update(&session, start_point, radius, &traffic, &tx)
         .await?;
     let nonce =
         std::process::id() as u64 ^ (Instant::now().elapsed().as_nanos() as u64).rotate_left(17);
@@ -263,8 +281,17 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
             }
             Event::Position(m) => {
                 robot.on_position(m);
-                if let Stage::Completing(k) = robot.stage {
-                    robot.try_complete(k, false).await?;
+                match robot.stage {
+                    Stage::Completing(k) => robot.try_complete(k, false).await?,
+                    Stage::Gathering(k) if !robot.lockstep && robot.heard_all_again(k) => {
+                        robot.deadline = None;
+                        robot.after_positions(k).await?;
+                        if let Stage::WaitingW(_) = robot.stage {
+                            robot.deadline =
+                                Some(tokio::time::Instant::now() + robot.realtime_wait / 2);
+                        }
+                    }
+                    _ => {}
                 }
             }
             Event::W(m) => {
@@ -316,7 +343,7 @@ impl Robot {
             .update(
                 &self.session,
                 [projected.x, projected.y],
-                self.nb.rings,
+                self.nb.radius,
                 &self.traffic,
                 &self.tx,
             )
@@ -415,6 +442,7 @@ impl Robot {
             short = self.shortfall(tick, &block);
         }
         if short.is_empty() || self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
+            self.complete = short.is_empty();
             if !short.is_empty() {
                 eprintln!("robot-node {}: tick {tick}: still missing robots in {} cells after {COMPLETE_TIMEOUT:?}; going on", self.id, short.len());
             }
@@ -423,6 +451,15 @@ impl Robot {
         }
         self.deadline = Some(tokio::time::Instant::now() + RECHECK);
         Ok(())
+    }
+
+    /// Real time: whether everyone heard last tick has sent tick `k`.
+    fn heard_all_again(&self, k: u64) -> bool {
+        !self.heard_last.is_empty()
+            && self
+                .heard_last
+                .iter()
+                .all(|j| self.positions.get(j).is_some_and(|m| m.tick >= k))
     }
 
     fn all_w(&self, tick: u64) -> bool {
@@ -499,23 +536,19 @@ impl Robot {
         let own = self.point().unwrap_or_else(Vec2::zeros);
         let site = self.brain.project(own);
         let site_a = [site.x, site.y];
-        let grid = self.nb.grid;
-        let mut rings = self.nb.rings;
+        let mut radius = self.nb.radius;
         let mut known = self.known(tick);
-        let mut obs = self
-            .brain
-            .locate(own, &known, grid.known_radius(site_a, rings))
-            .ok();
-        let max_rings = grid.nx.max(grid.ny);
+        let mut obs = self.brain.locate(own, &known, radius).ok();
+        let arena = self.scenario.rect().diagonal();
         while let Some(o) = obs {
-            if o.certified || rings >= max_rings {
+            if o.certified || radius > 2.0 * arena {
                 break;
             }
-            let need = grid.rings_for(site_a, o.required_radius).max(rings + 1);
+            let need = (GROW * o.required_radius).max(radius * 1.25);
             if self.lockstep {
                 // Query the farther cells until they hold as many robots as
                 // the barrier's counts say (or the time runs out).
-                let cells = self.nb.cells_beyond(need);
+                let cells = self.nb.cells_beyond(site_a, need);
                 let mut short = cells.clone();
                 while !short.is_empty() {
                     self.fetch(&short).await;
@@ -529,38 +562,43 @@ impl Robot {
                 }
                 known = self.known(tick);
             }
-            rings = need;
-            obs = self
-                .brain
-                .locate(own, &known, grid.known_radius(site_a, rings))
-                .ok();
+            radius = need;
+            obs = self.brain.locate(own, &known, radius).ok();
             if !self.lockstep {
                 break;
             }
         }
-        self.certified = obs.is_some_and(|o| o.certified);
-        // Keep the subscriptions as wide as this tick needed; shrink after a
-        // long comfortable spell.
+        // A cell is certified only if nobody the counts announced is missing.
+        self.certified = obs.is_some_and(|o| o.certified) && (self.complete || !self.lockstep);
+        // Watch as far as this tick needed; narrow after a comfortable spell.
         if let Some(o) = obs {
-            if rings > 0 && grid.known_radius(site_a, rings - 1) >= 1.2 * o.required_radius {
+            if radius > SHRINK_ABOVE * o.required_radius {
                 self.slack_ticks += 1;
             } else {
                 self.slack_ticks = 0;
             }
             if self.slack_ticks > SHRINK_AFTER {
-                rings -= 1;
+                radius = SHRINK_TO * o.required_radius;
                 self.slack_ticks = 0;
             }
         }
-        if rings != self.nb.rings {
+        if radius != self.nb.radius {
             // Declared now, before this tick's command: causally before the
-            // next tick's positions, so nothing is missed there.
+            // next tick's positions at the router.
             self.nb
-                .update(&self.session, site_a, rings, &self.traffic, &self.tx)
+                .update(&self.session, site_a, radius, &self.traffic, &self.tx)
                 .await?;
         }
         if obs.is_some() {
             self.brain.integrate(&self.scenario.density, p.time);
+        }
+        if !self.lockstep {
+            self.heard_last = self
+                .positions
+                .values()
+                .filter(|m| m.tick == tick)
+                .map(|m| m.id)
+                .collect();
         }
         let neighbours = self.brain.cell().neighbors();
         self.from_delaunay = self

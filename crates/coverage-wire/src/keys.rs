@@ -198,44 +198,30 @@ impl NeighbourGrid {
         occ
     }
 
-    /// The block of cells within `rings` rings around `c`.
-    pub fn block(&self, c: CellKey, rings: i32) -> Vec<CellKey> {
+    /// The mean robot spacing the grid was made for (twice the cell size).
+    pub fn spacing(&self) -> f64 {
+        2.0 * self.size
+    }
+
+    /// The cells that meet the disc of radius `r` around `p`: whoever is
+    /// within `r` of `p` publishes on one of them (every process publishes
+    /// and looks up positions projected onto the arena).
+    pub fn cells_within(&self, p: [f64; 2], r: f64) -> Vec<CellKey> {
+        let lo = self.cell_of([p[0] - r, p[1] - r]);
+        let hi = self.cell_of([p[0] + r, p[1] + r]);
         let mut out = Vec::new();
-        for y in (c.y - rings).max(0)..=(c.y + rings).min(self.ny - 1) {
-            for x in (c.x - rings).max(0)..=(c.x + rings).min(self.nx - 1) {
-                out.push(CellKey { x, y });
+        for y in lo.y..=hi.y {
+            for x in lo.x..=hi.x {
+                // Nearest point of the cell to p.
+                let x0 = self.origin[0] + x as f64 * self.size;
+                let y0 = self.origin[1] + y as f64 * self.size;
+                let nx = p[0].clamp(x0, x0 + self.size);
+                let ny = p[1].clamp(y0, y0 + self.size);
+                if (nx - p[0]).hypot(ny - p[1]) <= r {
+                    out.push(CellKey { x, y });
+                }
             }
         }
         out
-    }
-
-    /// The radius around `p` within which a watcher of `block(cell_of(p), rings)`
-    /// hears every robot: the distance from `p` to the nearest side of the
-    /// block that is not an arena wall (infinite if the block is the arena).
-    pub fn known_radius(&self, p: [f64; 2], rings: i32) -> f64 {
-        let c = self.cell_of(p);
-        let mut r = f64::INFINITY;
-        if c.x - rings > 0 {
-            r = r.min(p[0] - (self.origin[0] + (c.x - rings) as f64 * self.size));
-        }
-        if c.x + rings < self.nx - 1 {
-            r = r.min(self.origin[0] + (c.x + rings + 1) as f64 * self.size - p[0]);
-        }
-        if c.y - rings > 0 {
-            r = r.min(p[1] - (self.origin[1] + (c.y - rings) as f64 * self.size));
-        }
-        if c.y + rings < self.ny - 1 {
-            r = r.min(self.origin[1] + (c.y + rings + 1) as f64 * self.size - p[1]);
-        }
-        r.max(0.0)
-    }
-
-    /// The fewest rings whose known radius around `p` is at least `radius`.
-    pub fn rings_for(&self, p: [f64; 2], radius: f64) -> i32 {
-        let mut rings = 0;
-        while rings < self.nx.max(self.ny) && self.known_radius(p, rings) < radius {
-            rings += 1;
-        }
-        rings
     }
 }

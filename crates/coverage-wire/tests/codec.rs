@@ -103,14 +103,23 @@ fn keys_are_built_in_one_place() {
 }
 
 #[test]
-fn the_known_radius_is_what_the_watched_block_covers() {
-    let g = NeighbourGrid::for_arena([0.0, 10.0], [0.0, 10.0], 100); // 1 m cells
-    assert_eq!(g.size, 1.0);
-    let p = [4.3, 5.6];
-    assert!((g.known_radius(p, 0) - 0.3).abs() < 1e-12);
-    assert!((g.known_radius(p, 2) - 2.3).abs() < 1e-12);
-    assert_eq!(g.known_radius(p, 10), f64::INFINITY);
-    assert_eq!(g.rings_for(p, 2.0), 2);
-    assert_eq!(g.block(g.cell_of(p), 1).len(), 9);
-    assert_eq!(g.block(g.cell_of([0.1, 0.1]), 1).len(), 4);
+fn the_cells_within_a_radius_hold_every_robot_within_it() {
+    let g = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 50);
+    for k in 0..500 {
+        let f = |a: u32| ((k * 7919 + a * 104729) % 1000) as f64 / 1000.0;
+        let p = [-1.6 + 3.2 * f(1), -1.0 + 2.0 * f(2)];
+        let r = 0.05 + 1.5 * f(3);
+        let cells = g.cells_within(p, r);
+        for j in 0..200 {
+            let h = |a: u32| ((j * 6271 + a * 3571 + k) % 1000) as f64 / 1000.0;
+            let q = [-1.6 + 3.2 * h(1), -1.0 + 2.0 * h(2)];
+            if (q[0] - p[0]).hypot(q[1] - p[1]) <= r {
+                assert!(
+                    cells.contains(&g.cell_of(q)),
+                    "{q:?} within {r} of {p:?} but its cell is not watched"
+                );
+            }
+        }
+        assert!(cells.len() <= g.len());
+    }
 }

@@ -1,0 +1,197 @@
+//! Helpers for tests that start processes: fresh folders, free ports, and a
+//! guard that kills every child on drop (also when the test fails).
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::Receiver;
+use std::time::{Duration, Instant};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coverage-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The paper scenario cut to `seconds`, written into `dir`.
+pub fn paper(dir: &Path, seconds: f64, law: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("configs/paper.toml")).unwrap();
+    let text = text
+        .replace("duration = 60.0", &format!("duration = {seconds}"))
+        .replace("kind = \"min_energy\"", &format!("kind = \"{law}\""));
+    let p = dir.join("scenario.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Children killed on drop.
+#[derive(Default)]
+pub struct Procs(pub Vec<Child>);
+
+impl Drop for Procs {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+pub struct World {
+    pub endpoint: String,
+    pub prefix: String,
+    pub out: PathBuf,
+    pub progress: Receiver<u64>,
+}
+
+/// Starts sim-world (lockstep, router on a free port) writing into
+/// `dir/out`; its `progress` lines arrive on the returned channel.
+pub fn start_world(procs: &mut Procs, dir: &Path, scenario: &Path, extra: &[&str]) -> World {
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let prefix = format!("coverage/test-{}-{port}", std::process::id());
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+        .arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(&out)
+        .args([
+            "--listen",
+            &endpoint,
+            "--no-multicast-scouting",
+            "--prefix",
+            &prefix,
+            "--progress",
+            "--poses",
+        ])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(dir.join("world.log")).unwrap())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    procs.0.push(child);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if let Some(k) = line
+                .strip_prefix("progress ")
+                .and_then(|r| r.split(' ').next())
+                .and_then(|k| k.parse().ok())
+            {
+                let _ = tx.send(k);
+            }
+        }
+    });
+    World {
+        endpoint,
+        prefix,
+        out,
+        progress: rx,
+    }
+}
+
+pub fn start_robot(
+    procs: &mut Procs,
+    dir: &Path,
+    scenario: &Path,
+    world: &World,
+    id: u32,
+    extra: &[&str],
+) {
+    let child = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+        .args(["--id", &id.to_string()])
+        .arg("--scenario")
+        .arg(scenario)
+        .args([
+            "--connect",
+            &world.endpoint,
+            "--no-multicast-scouting",
+            "--prefix",
+            &world.prefix,
+        ])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(dir.join(format!("robot-{id}.log"))).unwrap())
+        .spawn()
+        .unwrap();
+    procs.0.push(child);
+}
+
+/// Waits (bounded) for the world, the first child, to exit successfully.
+pub fn wait_world(procs: &mut Procs, limit: Duration) {
+    let end = Instant::now() + limit;
+    loop {
+        if let Some(s) = procs.0[0].try_wait().unwrap() {
+            assert!(s.success(), "sim-world failed: {s}");
+            return;
+        }
+        assert!(
+            Instant::now() < end,
+            "sim-world did not finish within {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Runs `swarm compare` on `scenario` for one law with poses; returns the
+/// poses file.
+pub fn compare_poses(dir: &Path, scenario: &Path, law: &str) -> PathBuf {
+    let out = dir.join("compare");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .arg("compare")
+        .arg("--scenario")
+        .arg(scenario)
+        .args(["--laws", law, "--poses", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out.join(format!("poses_{law}.csv"))
+}
+
+pub fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(
+        &std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    )
+    .unwrap()
+}
+
+/// Processes whose command line mentions `needle` (from /proc).
+pub fn processes_mentioning(needle: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in dir.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name
+            .to_str()
+            .filter(|s| s.chars().all(|c| c.is_ascii_digit()))
+        else {
+            continue;
+        };
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            if cmd.contains(needle) && !cmd.contains("cargo") {
+                out.push(format!("{pid}: {cmd}"));
+            }
+        }
+    }
+    out
+}

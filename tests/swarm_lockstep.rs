@@ -1,0 +1,280 @@
+//! The decentralized swarm over loopback Zenoh reproduces the in-process
+//! simulation bit for bit in lockstep, joins a robot started by hand, and
+//! shrugs off garbage on every key.
+
+mod common;
+
+use std::process::Command;
+use std::time::Duration;
+
+use common::*;
+
+fn run_and_compare(law: &str) {
+    let dir = tmp(&format!("lockstep-{law}"));
+    let scenario = root().join("configs/paper.toml");
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(["run", "--law", law, "--poses", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "swarm run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let left = processes_mentioning(out.to_str().unwrap());
+    assert!(left.is_empty(), "swarm run left processes behind: {left:?}");
+    let expected = compare_poses(&dir, &scenario, law);
+    let a = std::fs::read(out.join("poses.csv")).unwrap();
+    let b = std::fs::read(&expected).unwrap();
+    assert_eq!(a.len(), b.len(), "{law}: different number of pose rows");
+    assert!(
+        a == b,
+        "{law}: the lockstep run differs from the in-process run"
+    );
+    // Same figures too.
+    let m = json(&out.join("metrics.json"));
+    let c = json(&dir.join("compare/metrics.json"));
+    assert_eq!(m["laws"][law]["integral_J"], c["laws"][law]["integral_J"]);
+    assert_eq!(
+        m["laws"][law]["integral_effort"],
+        c["laws"][law]["integral_effort"]
+    );
+    let net = json(&out.join("network.json"));
+    assert_eq!(net["robots"].as_array().unwrap().len(), 6);
+    for r in net["robots"].as_array().unwrap() {
+        for key in [
+            "id",
+            "position_msgs_per_tick_mean",
+            "position_msgs_per_tick_max",
+            "delaunay_share",
+            "bytes_in",
+            "bytes_out",
+        ] {
+            assert!(r.get(key).is_some(), "network.json robot lacks {key}");
+        }
+    }
+    assert!(net["mean_delaunay_degree"].as_f64().unwrap() > 1.0);
+}
+
+#[test]
+fn lockstep_min_energy_reproduces_the_in_process_run() {
+    run_and_compare("min_energy");
+}
+
+#[test]
+fn lockstep_lee_neumann_reproduces_the_in_process_run() {
+    run_and_compare("lee_neumann");
+}
+
+#[test]
+fn a_robot_started_by_hand_joins_a_running_swarm() {
+    let dir = tmp("join");
+    let scenario = paper(&dir, 6.0, "lloyd");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &[]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    // Once the run is under way, a seventh robot joins near a corner.
+    loop {
+        let k = world
+            .progress
+            .recv_timeout(Duration::from_secs(60))
+            .expect("the world never started");
+        if k >= 20 {
+            break;
+        }
+    }
+    start_robot(
+        &mut procs,
+        &dir,
+        &scenario,
+        &world,
+        6,
+        &["--pose", "1.4,0.8,3.14"],
+    );
+    wait_world(&mut procs, Duration::from_secs(120));
+    let m = json(&world.out.join("metrics.json"));
+    let law = &m["laws"]["lloyd"];
+    let joins = law["joins"].as_array().unwrap();
+    assert_eq!(joins.len(), 1, "{joins:?}");
+    assert_eq!(joins[0]["id"], 6);
+    assert!(law["robots_final"]
+        .as_array()
+        .unwrap()
+        .contains(&serde_json::json!(6)));
+    // It moved: the swarm covered for it and it covered its own cell.
+    let poses = std::fs::read_to_string(world.out.join("poses.csv")).unwrap();
+    let mine: Vec<(f64, f64)> = poses
+        .lines()
+        .filter(|l| l.split(',').nth(1) == Some("6"))
+        .map(|l| {
+            let f: Vec<f64> = l
+                .split(',')
+                .skip(2)
+                .take(2)
+                .map(|v| v.parse().unwrap())
+                .collect();
+            (f[0], f[1])
+        })
+        .collect();
+    assert!(mine.len() > 20, "robot 6 took part in {} ticks", mine.len());
+    let (first, last) = (mine[0], mine[mine.len() - 1]);
+    assert!(
+        (first.0 - last.0).hypot(first.1 - last.1) > 0.01,
+        "robot 6 did not move"
+    );
+    let net = json(&world.out.join("network.json"));
+    let r6 = net["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == 6)
+        .expect("robot 6 in network.json");
+    assert!(
+        r6["mean_delaunay_degree"].as_f64().unwrap() >= 1.0,
+        "robot 6 has no neighbours"
+    );
+}
+
+#[test]
+fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
+    use coverage_wire::{CellKey, Keys, NeighbourGrid};
+    use coverage_zenoh::zenoh;
+
+    let dir = tmp("garbage");
+    let scenario = paper(&dir, 3.0, "min_energy");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &[]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap();
+    let keys = Keys::new(&world.prefix);
+    let grid = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 6);
+    let mut targets = vec![keys.clock()];
+    for id in 0..6 {
+        targets.extend([
+            keys.pose(id),
+            keys.command(id),
+            keys.ack(id),
+            keys.hello(id),
+        ]);
+    }
+    for y in 0..grid.ny {
+        for x in 0..grid.nx {
+            targets.push(keys.neighbourhood(CellKey { x, y }, 99));
+        }
+    }
+    let valid = coverage_wire::encode(&coverage_wire::Message::Position(
+        coverage_wire::PositionMsg::new(99, 0, [0.0, 0.0]),
+    ));
+    let payloads: Vec<Vec<u8>> = vec![
+        b"garbage".to_vec(),
+        vec![0xff; 40],
+        valid[..valid.len() - 3].to_vec(),
+        [valid.as_slice(), &[7u8]].concat(),
+        Vec::new(),
+    ];
+    let sent = rt.block_on(async {
+        let mut config = zenoh::Config::default();
+        config.insert_json5("mode", "\"client\"").unwrap();
+        config
+            .insert_json5("connect/endpoints", &format!("[\"{}\"]", world.endpoint))
+            .unwrap();
+        config
+            .insert_json5("scouting/multicast/enabled", "false")
+            .unwrap();
+        let s = zenoh::open(config).await.unwrap();
+        let mut sent = 0;
+        // Keep injecting while the world runs (it finishes by itself).
+        for _ in 0..400 {
+            for t in &targets {
+                for p in &payloads {
+                    s.put(t.clone(), p.clone()).await.unwrap();
+                    sent += 1;
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
+            if world.progress.try_iter().last().is_some_and(|k| k >= 90) {
+                break;
+            }
+        }
+        sent
+    });
+    assert!(sent > 0);
+    wait_world(&mut procs, Duration::from_secs(120));
+    let net = json(&world.out.join("network.json"));
+    assert!(
+        net["world_rejected_payloads"].as_u64().unwrap() > 0,
+        "the world counted no rejected payload"
+    );
+    for r in net["robots"].as_array().unwrap() {
+        assert!(
+            r["rejected_payloads"].as_u64().unwrap() > 0,
+            "robot {} counted no rejected payload",
+            r["id"]
+        );
+    }
+    // And nothing of it changed the run.
+    let expected = compare_poses(&dir, &scenario, "min_energy");
+    assert!(
+        std::fs::read(world.out.join("poses.csv")).unwrap() == std::fs::read(expected).unwrap()
+    );
+}
+
+#[test]
+fn ctrl_c_stops_every_process_of_the_run() {
+    let dir = tmp("interrupt");
+    let scenario = paper(&dir, 600.0, "min_energy");
+    let out = dir.join("run");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(["run", "--mode", "realtime", "--no-plots", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let needle = out.to_str().unwrap().to_owned();
+    // Wait until the world and the robots are up.
+    let start = std::time::Instant::now();
+    while processes_mentioning(&needle).len() < 7 {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let end = std::time::Instant::now() + Duration::from_secs(20);
+    let code = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s.code();
+        }
+        if std::time::Instant::now() > end {
+            let _ = child.kill();
+            panic!("swarm run did not stop on SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(code, Some(130));
+    let mut err = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(err.contains("interrupted"), "{err}");
+    std::thread::sleep(Duration::from_millis(200));
+    let left = processes_mentioning(&needle);
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+}
