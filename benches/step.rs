@@ -11,7 +11,10 @@ use coverage_density::Density;
 use coverage_dynamics::Pose;
 use coverage_geometry::{CellBuilder, Rect, Vec2};
 use coverage_integrals::Integrator;
-use coverage_laws::{Controller, CoverageQp, LawKind, LawParams, QpLayout};
+use coverage_laws::{
+    safety_rows, Controller, CoverageQp, LawKind, LawParams, QpLayout, SafeQp, SafetyInput,
+    SafetyParams,
+};
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 
@@ -79,6 +82,48 @@ fn bench(c: &mut Criterion) {
     c.bench_function("clarabel QP eq. (18)", |b| {
         b.iter(|| qp.solve(black_box(a), black_box(bb)))
     });
+
+    let safety = SafetyParams {
+        safety_distance: 0.15,
+        gamma: 5.0,
+        wall_margin: 0.06,
+        wall_gamma: 2.0,
+        max_speed: Some(0.2),
+        range: 3.0,
+    };
+    let near: Vec<Vec2> = others
+        .iter()
+        .map(|o| o.1)
+        .filter(|p| (p - me).norm() < 0.6)
+        .collect();
+    let input = SafetyInput {
+        position: me,
+        others: &near,
+        arena: [domain.min, domain.max],
+    };
+    let rows = safety_rows(
+        &SafetyParams {
+            range: 10.0,
+            ..safety
+        },
+        &input,
+    );
+    let mut safe = SafeQp::new(Some(1.0), Some(0.2)).unwrap();
+    c.bench_function(
+        &format!(
+            "clarabel QP eq. (18) + speed cone + {} barrier rows",
+            rows.rows.len()
+        ),
+        |b| {
+            b.iter(|| {
+                safe.solve(
+                    Vec2::zeros(),
+                    Some((black_box(a), black_box(bb))),
+                    black_box(&rows),
+                )
+            })
+        },
+    );
 
     let scenario = Scenario::from_toml(include_str!("../configs/paper.toml"), "paper").unwrap();
     for kind in [LawKind::Lloyd, LawKind::MinEnergy] {

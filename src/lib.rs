@@ -2,6 +2,18 @@
 //! [`commands`]; this file only parses arguments and maps errors to exit
 //! codes (2 for bad input, 1 for a failure while running).
 
+/// `println!` that ignores a closed standard output.
+#[macro_export]
+macro_rules! say_line {
+    ($($t:tt)*) => { $crate::say(&format!("{}\n", format!($($t)*))) };
+}
+
+/// `print!` that ignores a closed standard output.
+#[macro_export]
+macro_rules! say_fmt {
+    ($($t:tt)*) => { $crate::say(&format!($($t)*)) };
+}
+
 pub mod commands;
 pub mod input;
 pub mod outdir;
@@ -34,6 +46,12 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// Run a real swarm: sim-world and one robot-node process per robot over loopback Zenoh.
     Run(commands::run::Args),
+}
+
+/// Writes to standard output, ignoring a closed pipe (`swarm compare | head`).
+pub fn say(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().write_all(text.as_bytes());
 }
 
 /// An error with the exit status it deserves.

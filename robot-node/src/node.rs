@@ -659,6 +659,7 @@ impl Robot {
             LawStatus::Ok => 0,
             LawStatus::Infeasible => 1,
             LawStatus::Failed | LawStatus::NotLocal => 2,
+            LawStatus::Unsafe => 5,
             LawStatus::MissingNeighborData => 3,
             LawStatus::Degenerate => 4,
         };
@@ -674,6 +675,7 @@ impl Robot {
             tick,
             command,
             [d.u.x, d.u.y],
+            [d.nominal.x, d.nominal.y],
             d.delta,
             self.brain.integrals().j,
             status,

@@ -188,6 +188,7 @@ impl Outputs {
             1 => self.statuses.infeasible += 1,
             3 => self.statuses.missing_neighbor_data += 1,
             4 => self.statuses.degenerate += 1,
+            5 => self.statuses.unsafe_fallback += 1,
             _ => self.statuses.failed += 1,
         }
     }

@@ -435,6 +435,10 @@ impl World {
                 m.pose = next;
                 if let Some(c) = &cmd {
                     effort += c.u[0] * c.u[0] + c.u[1] * c.u[1];
+                    metrics.record_safety(
+                        Vec2::new(c.u[0], c.u[1]),
+                        Vec2::new(c.nominal[0], c.nominal[1]),
+                    );
                     out.record_command(*id, c, latency, true);
                 } else {
                     out.record_missing(*id);
@@ -489,6 +493,10 @@ impl World {
             m.pose = next;
             if let Some(c) = &usable {
                 effort += c.u[0] * c.u[0] + c.u[1] * c.u[1];
+                metrics.record_safety(
+                    Vec2::new(c.u[0], c.u[1]),
+                    Vec2::new(c.nominal[0], c.nominal[1]),
+                );
                 if on_time {
                     out.record_command(id, c, Duration::ZERO, false);
                 }

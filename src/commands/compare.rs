@@ -159,8 +159,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             write_poses(&dir.join(format!("poses_{}.csv", r.law.kind.name())), r)?;
         }
     }
-    print!("{table}");
-    println!(
+    crate::say_fmt!("{table}");
+    crate::say_line!(
         "{} laws × {} ticks × {} robots in {:.2} s; outputs in {}",
         laws.len(),
         scenario.steps(),

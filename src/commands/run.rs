@@ -271,7 +271,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let summary = std::fs::read_to_string(dir.join("metrics.json")).unwrap_or_default();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap_or_default();
     let m = &v["laws"][scenario.law.kind.name()];
-    println!(
+    crate::say_line!(
         "{} run of {} robots, {} ticks in {:.1} s: ∫J dt = {:.4}, ∫‖u‖² = {:.4}, J(T) = {:.3e}",
         args.mode,
         scenario.robot_count(),
@@ -281,6 +281,6 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         m["integral_effort"].as_f64().unwrap_or(f64::NAN),
         m["final_J"].as_f64().unwrap_or(f64::NAN),
     );
-    println!("outputs in {}", dir.display());
+    crate::say_line!("outputs in {}", dir.display());
     Ok(())
 }

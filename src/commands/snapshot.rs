@@ -174,7 +174,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         time: args.time,
         robots,
     };
-    println!(
+    crate::say_line!(
         "{}",
         serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?
     );

@@ -164,7 +164,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .map_err(|e| CliError::failure(format!("{}: {e}", csv.display())))?;
     let title = format!("{}: cost against effort, min_energy swept", scenario.name);
     cost_effort_plot(&dir.join("cost_effort"), &title, &points)?;
-    print!("{}", table.replace(',', "\t"));
-    println!("outputs in {}", dir.display());
+    crate::say_fmt!("{}", table.replace(',', "\t"));
+    crate::say_line!("outputs in {}", dir.display());
     Ok(())
 }

@@ -3,7 +3,10 @@
 use coverage_integrals::CellIntegrals;
 
 use crate::lee::{lee_neumann, lee_w};
-use crate::{CoverageQp, LawKind, LawParams, QpLayout, QpStatus, Vec2};
+use crate::{
+    min_energy_closed_form, safety_rows, CoverageQp, LawKind, LawParams, QpLayout, QpStatus,
+    SafeQp, SafetyInput, SafetyParams, Vec2,
+};
 
 /// How a step ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,6 +24,9 @@ pub enum LawStatus {
     Degenerate,
     /// The law cannot run on one robot (Lee centralized).
     NotLocal,
+    /// The safety constraints could not all hold: the least-violating
+    /// command (no barrier made worse) was used.
+    Unsafe,
 }
 
 /// A robot's command and what the law reports with it.
@@ -32,24 +38,34 @@ pub struct LawOutput {
     pub delta: f64,
     /// How the step ended.
     pub status: LawStatus,
+    /// The command the law would give without safety constraints (equal to
+    /// `u` when there are none).
+    pub nominal: Vec2,
 }
 
 impl LawOutput {
-    fn stop(status: LawStatus) -> Self {
+    /// An output without safety (`nominal = u`).
+    pub fn new(u: Vec2, delta: f64, status: LawStatus) -> Self {
         Self {
-            u: Vec2::zeros(),
-            delta: 0.0,
+            u,
+            delta,
             status,
+            nominal: u,
         }
+    }
+
+    fn stop(status: LawStatus) -> Self {
+        Self::new(Vec2::zeros(), 0.0, status)
     }
 }
 
-/// A robot's law with its persistent state (the QP for the minimum-energy
-/// laws), reused every tick.
+/// A robot's law with its persistent state (the QPs of the minimum-energy
+/// laws and of the safety constraints), reused every tick.
 #[derive(Debug)]
 pub struct Controller {
     params: LawParams,
     qp: Option<CoverageQp>,
+    safety: Option<(SafetyParams, SafeQp)>,
 }
 
 impl Controller {
@@ -70,7 +86,25 @@ impl Controller {
         Self {
             params,
             qp: layout.and_then(CoverageQp::new),
+            safety: None,
         }
+    }
+
+    /// A controller whose commands also satisfy the safety constraints of
+    /// `safety` (see [`crate::SafeQp`]).
+    pub fn with_safety(params: LawParams, safety: SafetyParams) -> Self {
+        let slack = match params.kind {
+            LawKind::MinEnergyNoSlack => None,
+            _ => Some(params.slack_weight),
+        };
+        let mut c = Self::new(params);
+        c.safety = SafeQp::new(slack, safety.max_speed).map(|qp| (safety, qp));
+        c
+    }
+
+    /// Whether safety constraints are in force.
+    pub fn has_safety(&self) -> bool {
+        self.safety.is_some()
     }
 
     /// The parameters.
@@ -101,26 +135,18 @@ impl Controller {
     pub fn step(&mut self, g: &CellIntegrals, neighbor_w: &[(u32, Vec2)]) -> LawOutput {
         let kappa = self.params.kappa;
         if g.empty || g.has_tie {
-            return finite(LawOutput {
-                u: (g.centroid - g.position) * kappa,
-                delta: 0.0,
-                status: LawStatus::Degenerate,
-            });
+            return finite(LawOutput::new(
+                (g.centroid - g.position) * kappa,
+                0.0,
+                LawStatus::Degenerate,
+            ));
         }
         let out = match self.params.kind {
-            LawKind::Lloyd => LawOutput {
-                u: (g.centroid - g.position) * kappa,
-                delta: 0.0,
-                status: LawStatus::Ok,
-            },
+            LawKind::Lloyd => LawOutput::new((g.centroid - g.position) * kappa, 0.0, LawStatus::Ok),
             LawKind::QuasiStatic => {
                 // Eq. (6): u = Ġ - (κ + Ṁ/M)(x - G).
                 let u = g.dg_dt - g.error() * (kappa + g.mass_rate / g.mass);
-                LawOutput {
-                    u,
-                    delta: 0.0,
-                    status: LawStatus::Ok,
-                }
+                LawOutput::new(u, 0.0, LawStatus::Ok)
             }
             LawKind::LeeNeumann => {
                 let (u, complete) = lee_neumann(g, kappa, neighbor_w);
@@ -129,11 +155,7 @@ impl Controller {
                 } else {
                     LawStatus::MissingNeighborData
                 };
-                LawOutput {
-                    u,
-                    delta: 0.0,
-                    status,
-                }
+                LawOutput::new(u, 0.0, status)
             }
             LawKind::LeeCentralized => return LawOutput::stop(LawStatus::NotLocal),
             LawKind::MinEnergy | LawKind::MinEnergyNoSlack => {
@@ -147,19 +169,76 @@ impl Controller {
                     QpStatus::Infeasible => LawStatus::Infeasible,
                     QpStatus::Failed => LawStatus::Failed,
                 };
-                LawOutput {
-                    u: s.u,
-                    delta: s.delta,
-                    status,
-                }
+                LawOutput::new(s.u, s.delta, status)
             }
         };
         finite(out)
     }
+
+    /// One step with the safety constraints of the robot's surroundings
+    /// `input` (the same as [`Controller::step`] without safety settings).
+    ///
+    /// The minimum-energy laws solve eq. (18)/(19) with the safety rows in
+    /// one QP; every other law's command is passed through the QP as a
+    /// minimally invasive filter. If the hard constraints cannot all hold,
+    /// the robot takes the least-violating command with [`LawStatus::Unsafe`].
+    pub fn step_safe(
+        &mut self,
+        g: &CellIntegrals,
+        neighbor_w: &[(u32, Vec2)],
+        input: &SafetyInput<'_>,
+    ) -> LawOutput {
+        let Some((params, _)) = self.safety.as_ref() else {
+            return self.step(g, neighbor_w);
+        };
+        let rows = safety_rows(params, input);
+        let coverage = match self.params.kind {
+            LawKind::MinEnergy | LawKind::MinEnergyNoSlack if !(g.empty || g.has_tie) => {
+                Some(self.constraint(g))
+            }
+            _ => None,
+        };
+        // The nominal command: the law alone (for the minimum-energy laws,
+        // the closed form of their single-constraint QP).
+        let (nominal, nominal_status) = match coverage {
+            Some((a, b)) => {
+                let slack =
+                    (self.params.kind == LawKind::MinEnergy).then_some(self.params.slack_weight);
+                (min_energy_closed_form(a, b, slack).u, LawStatus::Ok)
+            }
+            None => {
+                let o = self.step(g, neighbor_w);
+                (o.u, o.status)
+            }
+        };
+        let u_ref = if coverage.is_some() {
+            Vec2::zeros()
+        } else {
+            nominal
+        };
+        let Some((_, qp)) = self.safety.as_mut() else {
+            return LawOutput::new(nominal, 0.0, nominal_status);
+        };
+        let s = qp.solve(u_ref, coverage, &rows);
+        let status = match s.status {
+            QpStatus::Solved | QpStatus::AlmostSolved => nominal_status,
+            QpStatus::Infeasible => LawStatus::Unsafe,
+            QpStatus::Failed => LawStatus::Failed,
+        };
+        finite(LawOutput {
+            u: s.u,
+            delta: s.delta,
+            status,
+            nominal,
+        })
+    }
 }
 
 fn finite(out: LawOutput) -> LawOutput {
-    if out.u.x.is_finite() && out.u.y.is_finite() && out.delta.is_finite() {
+    let ok = [out.u.x, out.u.y, out.delta, out.nominal.x, out.nominal.y]
+        .iter()
+        .all(|v| v.is_finite());
+    if ok {
         out
     } else {
         LawOutput::stop(LawStatus::Failed)

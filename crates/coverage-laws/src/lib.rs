@@ -19,6 +19,7 @@ mod gmres;
 mod lee;
 mod params;
 mod qp;
+mod safety;
 
 pub use class_k::ClassK;
 pub use closed_form::{min_energy_closed_form, ClosedForm};
@@ -27,6 +28,9 @@ pub use gmres::{gmres, GmresOutcome, SparseMatrix};
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome};
 pub use params::{LawError, LawKind, LawParams};
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, QP_TOLERANCE};
+pub use safety::{
+    safety_rows, SafeQp, SafetyError, SafetyInput, SafetyParams, SafetyRows, MAX_PAIRS,
+};
 
 /// A point or vector in the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -74,7 +74,7 @@ impl std::fmt::Debug for CoverageQp {
     }
 }
 
-fn settings() -> DefaultSettings<f64> {
+pub(crate) fn settings() -> DefaultSettings<f64> {
     // The builder only fails on a missing field; every field has a default.
     DefaultSettingsBuilder::default()
         .verbose(false)

@@ -4,7 +4,7 @@ use coverage_geometry::{
     required_radius, Cell, CellBuilder, CellError, GeometryTolerances, Rect, Vec2,
 };
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::{Controller, LawOutput, LawParams, LawStatus};
+use coverage_laws::{Controller, LawOutput, LawParams, LawStatus, SafetyInput, SafetyParams};
 use coverage_scenario::Scenario;
 
 /// What phase 1 found.
@@ -28,6 +28,8 @@ pub struct Decision {
     pub delta: f64,
     /// How the law ended.
     pub status: LawStatus,
+    /// The command the law gave before the safety constraints.
+    pub nominal: Vec2,
 }
 
 /// A robot's persistent computing state, reused every tick.
@@ -43,6 +45,7 @@ pub struct RobotBrain {
     known: Vec<(u32, Vec2)>,
     cell: Cell,
     integrals: CellIntegrals,
+    others: Vec<Vec2>,
 }
 
 impl RobotBrain {
@@ -64,11 +67,35 @@ impl RobotBrain {
             dynamics: scenario.dynamics,
             builder,
             integrator,
-            controller: Controller::new(law),
+            controller: match scenario.safety {
+                Some(safety) => Controller::with_safety(
+                    law,
+                    Self::for_controlled_points(safety, &scenario.dynamics),
+                ),
+                None => Controller::new(law),
+            },
             frame,
             known: Vec::new(),
             cell,
             integrals,
+            others: Vec::new(),
+        }
+    }
+
+    /// The barriers act on the controlled points; for a unicycle those are
+    /// `l` ahead of the axle, so the distances grow by `2l` (pairs) and `l`
+    /// (walls) for the robots' centres to keep the configured ones.
+    fn for_controlled_points(
+        s: SafetyParams,
+        d: &coverage_dynamics::DynamicsParams,
+    ) -> SafetyParams {
+        match d.model {
+            Model::SingleIntegrator => s,
+            Model::Unicycle => SafetyParams {
+                safety_distance: s.safety_distance + 2.0 * d.projection_distance,
+                wall_margin: s.wall_margin + d.projection_distance,
+                ..s
+            },
         }
     }
 
@@ -166,7 +193,19 @@ impl RobotBrain {
 
     /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`.
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[(u32, Vec2)]) -> Decision {
-        let out = self.controller.step(&self.integrals, neighbor_w);
+        let out = if self.controller.has_safety() {
+            self.others.clear();
+            self.others.extend(self.known.iter().map(|k| k.1));
+            let input = SafetyInput {
+                position: self.cell.site,
+                others: &self.others,
+                arena: [self.domain.min, self.domain.max],
+            };
+            self.controller
+                .step_safe(&self.integrals, neighbor_w, &input)
+        } else {
+            self.controller.step(&self.integrals, neighbor_w)
+        };
         self.command_for(pose, out)
     }
 
@@ -184,6 +223,7 @@ impl RobotBrain {
             command,
             delta: out.delta,
             status: out.status,
+            nominal: out.nominal,
         }
     }
 }

@@ -4,7 +4,7 @@ use coverage_density::Density;
 use coverage_dynamics::{DynamicsParams, Pose};
 use coverage_geometry::Rect;
 use coverage_integrals::QuadratureSettings;
-use coverage_laws::LawParams;
+use coverage_laws::{LawParams, SafetyParams};
 
 use crate::ScenarioError;
 
@@ -88,6 +88,9 @@ pub struct Scenario {
     /// Quadrature resolution.
     #[serde(default)]
     pub quadrature: QuadratureSpec,
+    /// Optional safety constraints (collision and wall barriers, speed bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<SafetyParams>,
 }
 
 impl Scenario {

@@ -49,9 +49,18 @@ pub struct LawMetrics {
     pub min_pairwise_distance: f64,
     /// Ticks at which some robot's centre was outside the arena.
     pub ticks_outside_arena: usize,
+    /// Share of robot-ticks at which the safety constraints changed the
+    /// command by more than [`SAFETY_CHANGE`] (0 without safety).
+    pub safety_changed_share: f64,
+    /// Mean `||u - u_nominal||` over all robot-ticks (m/s).
+    pub safety_mean_deviation: f64,
     /// Number of steps `K`.
     pub steps: usize,
 }
+
+/// A command counts as changed by the safety constraints when it moved by
+/// more than this (m/s): above the QP's own tolerance.
+pub const SAFETY_CHANGE: f64 = 1e-6;
 
 /// The observer's running bookkeeping.
 #[derive(Debug, Clone)]
@@ -64,6 +73,9 @@ pub struct Metrics {
     max_j: f64,
     min_distance: f64,
     outside: usize,
+    safety_changed: usize,
+    safety_total: usize,
+    safety_deviation: f64,
 }
 
 impl Metrics {
@@ -78,6 +90,9 @@ impl Metrics {
             max_j: f64::NEG_INFINITY,
             min_distance: f64::INFINITY,
             outside: 0,
+            safety_changed: 0,
+            safety_total: 0,
+            safety_deviation: 0.0,
         }
     }
 
@@ -108,6 +123,16 @@ impl Metrics {
         self.cum_applied += self.dt * effort_applied;
     }
 
+    /// Records one robot's command against its nominal (pre-safety) one.
+    pub fn record_safety(&mut self, u: nalgebra::Vector2<f64>, nominal: nalgebra::Vector2<f64>) {
+        let d = (u - nominal).norm();
+        self.safety_total += 1;
+        self.safety_deviation += d;
+        if d > SAFETY_CHANGE {
+            self.safety_changed += 1;
+        }
+    }
+
     /// The rows so far.
     pub fn rows(&self) -> &[TickRow] {
         &self.rows
@@ -129,6 +154,8 @@ impl Metrics {
             final_h: last.map(|r| r.h).unwrap_or(f64::NAN),
             min_pairwise_distance: self.min_distance,
             ticks_outside_arena: self.outside,
+            safety_changed_share: self.safety_changed as f64 / self.safety_total.max(1) as f64,
+            safety_mean_deviation: self.safety_deviation / self.safety_total.max(1) as f64,
             steps: self.rows.len().saturating_sub(1),
         }
     }

@@ -47,6 +47,8 @@ pub struct StatusCounts {
     pub missing_neighbor_data: usize,
     /// Empty cells or coincident ties (Lloyd used).
     pub degenerate: usize,
+    /// Safety constraints that could not all hold (least-violating command).
+    pub unsafe_fallback: usize,
 }
 
 impl StatusCounts {
@@ -57,6 +59,7 @@ impl StatusCounts {
             LawStatus::Failed | LawStatus::NotLocal => self.failed += 1,
             LawStatus::MissingNeighborData => self.missing_neighbor_data += 1,
             LawStatus::Degenerate => self.degenerate += 1,
+            LawStatus::Unsafe => self.unsafe_fallback += 1,
         }
     }
 }
@@ -186,6 +189,7 @@ pub fn simulate(
         let (mut effort, mut applied) = (0.0, 0.0);
         for (pose, d) in poses.iter_mut().zip(&decisions) {
             statuses.add(d.status);
+            metrics.record_safety(d.u, d.nominal);
             let (next, a) = apply(&dynamics, *pose, d.command, dt);
             *pose = next;
             effort += d.u.norm_squared();
@@ -218,11 +222,7 @@ fn decide_all(law: LawParams, poses: &[Pose], slots: &mut [Slot], out: &mut Vec<
                 LawStatus::Failed
             };
             for (i, s) in slots.iter().enumerate() {
-                let o = LawOutput {
-                    u: sol.u[i],
-                    delta: 0.0,
-                    status,
-                };
+                let o = LawOutput::new(sol.u[i], 0.0, status);
                 out.push(s.brain.command_for(poses[i], o));
             }
         }
@@ -246,11 +246,7 @@ fn decide_all(law: LawParams, poses: &[Pose], slots: &mut [Slot], out: &mut Vec<
                 if s.observed {
                     s.brain.decide(poses[i], &neighbor_w)
                 } else {
-                    let stop = LawOutput {
-                        u: Vec2::zeros(),
-                        delta: 0.0,
-                        status: LawStatus::Failed,
-                    };
+                    let stop = LawOutput::new(Vec2::zeros(), 0.0, LawStatus::Failed);
                     s.brain.command_for(poses[i], stop)
                 }
             };

@@ -140,11 +140,14 @@ pub struct CommandMsg {
     pub command: WireCommand,
     /// The single-integrator command the law asked for.
     pub u: [f64; 2],
+    /// The command before the safety constraints (equal to `u` without).
+    pub nominal: [f64; 2],
     /// QP slack.
     pub delta: f64,
     /// `J_i`.
     pub j: f64,
-    /// Law status (0 ok, 1 infeasible, 2 failed, 3 missing neighbour data, 4 degenerate).
+    /// Law status (0 ok, 1 infeasible, 2 failed, 3 missing neighbour data,
+    /// 4 degenerate, 5 safety fallback).
     pub status: u8,
     /// Whether the cell was certified.
     pub certified: bool,
@@ -263,7 +266,7 @@ fn finite(m: &Message) -> bool {
                 WireCommand::Velocity(u) => all(&u),
                 WireCommand::Unicycle { v, omega } => v.is_finite() && omega.is_finite(),
             };
-            cmd && all(&c.u) && c.delta.is_finite() && c.j.is_finite()
+            cmd && all(&c.u) && all(&c.nominal) && c.delta.is_finite() && c.j.is_finite()
         }
         Message::Hello(h) => h.pose.is_none_or(|p| all(&p)),
     }
@@ -356,6 +359,7 @@ impl CommandMsg {
         tick: u64,
         command: WireCommand,
         u: [f64; 2],
+        nominal: [f64; 2],
         delta: f64,
         j: f64,
         status: u8,
@@ -369,6 +373,7 @@ impl CommandMsg {
             tick,
             command,
             u,
+            nominal,
             delta,
             j,
             status,
