@@ -278,3 +278,44 @@ fn ctrl_c_stops_every_process_of_the_run() {
     let left = processes_mentioning(&needle);
     assert!(left.is_empty(), "processes left behind: {left:?}");
 }
+
+#[test]
+fn lockstep_with_safety_constraints_reproduces_the_in_process_run() {
+    // 20 robots packed on a grid: many neighbours at exactly equal
+    // distances, so the barrier rows' order must not depend on the order in
+    // which a robot heard them.
+    let dir = tmp("lockstep-safety");
+    let text = std::fs::read_to_string(root().join("configs/safety.toml"))
+        .unwrap()
+        .replace("duration = 60.0", "duration = 2.0");
+    let scenario = dir.join("safety.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(["run", "--poses", "--no-plots", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "swarm run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let expected = compare_poses(&dir, &scenario, "min_energy");
+    assert!(
+        std::fs::read(out.join("poses.csv")).unwrap() == std::fs::read(expected).unwrap(),
+        "the lockstep run with safety differs"
+    );
+    let m = json(&out.join("metrics.json"));
+    assert!(
+        m["laws"]["min_energy"]["min_pairwise_distance"]
+            .as_f64()
+            .unwrap()
+            >= 0.15 - 2.0 * 0.2 * 0.033
+    );
+    assert!(m["laws"]["min_energy"]
+        .get("safety_changed_share")
+        .is_some());
+}

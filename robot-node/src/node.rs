@@ -540,11 +540,13 @@ impl Robot {
         let mut known = self.known(tick);
         let mut obs = self.brain.locate(own, &known, radius).ok();
         let arena = self.scenario.rect().diagonal();
+        // The safety barriers need every robot within their reach too.
+        let floor = GROW * self.brain.safety_reach();
         while let Some(o) = obs {
-            if o.certified || radius > 2.0 * arena {
+            if (o.certified && radius >= floor) || radius > 2.0 * arena {
                 break;
             }
-            let need = (GROW * o.required_radius).max(radius * 1.25);
+            let need = (GROW * o.required_radius).max(radius * 1.25).max(floor);
             if self.lockstep {
                 // Query the farther cells until they hold as many robots as
                 // the barrier's counts say (or the time runs out).
@@ -572,13 +574,13 @@ impl Robot {
         self.certified = obs.is_some_and(|o| o.certified) && (self.complete || !self.lockstep);
         // Watch as far as this tick needed; narrow after a comfortable spell.
         if let Some(o) = obs {
-            if radius > SHRINK_ABOVE * o.required_radius {
+            if radius > SHRINK_ABOVE * o.required_radius.max(floor) {
                 self.slack_ticks += 1;
             } else {
                 self.slack_ticks = 0;
             }
             if self.slack_ticks > SHRINK_AFTER {
-                radius = SHRINK_TO * o.required_radius;
+                radius = (SHRINK_TO * o.required_radius).max(floor);
                 self.slack_ticks = 0;
             }
         }

@@ -156,7 +156,14 @@ pub fn safety_rows(p: &SafetyParams, input: &SafetyInput<'_>) -> SafetyRows {
         .map(|q| ((x - q).norm_squared(), x - q))
         .filter(|(r2, _)| *r2 <= (p.range * p.safety_distance).powi(2) && *r2 > 0.0)
         .collect();
-    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Sorted by distance, ties broken by the offset itself, so that the rows
+    // (and so the solution, to the last bit) do not depend on the order in
+    // which the robot heard its neighbours.
+    near.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.x.total_cmp(&b.1.x))
+            .then(a.1.y.total_cmp(&b.1.y))
+    });
     for (r2, delta) in near.into_iter().take(MAX_PAIRS) {
         let h = (r2 - d2) / d2;
         rows.push(([-delta.x, -delta.y], 0.25 * p.gamma * d2 * h * h * h));

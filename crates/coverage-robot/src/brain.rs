@@ -46,6 +46,7 @@ pub struct RobotBrain {
     cell: Cell,
     integrals: CellIntegrals,
     others: Vec<Vec2>,
+    safety: Option<SafetyParams>,
 }
 
 impl RobotBrain {
@@ -79,6 +80,9 @@ impl RobotBrain {
             cell,
             integrals,
             others: Vec::new(),
+            safety: scenario
+                .safety
+                .map(|s| Self::for_controlled_points(s, &scenario.dynamics)),
         }
     }
 
@@ -97,6 +101,14 @@ impl RobotBrain {
                 ..s
             },
         }
+    }
+
+    /// How far the safety barriers look (0 without safety): a robot must
+    /// know every robot within this distance as well.
+    pub fn safety_reach(&self) -> f64 {
+        self.safety
+            .map(|s| s.range * s.safety_distance)
+            .unwrap_or(0.0)
     }
 
     /// The robot's id.
