@@ -319,3 +319,45 @@ fn lockstep_with_safety_constraints_reproduces_the_in_process_run() {
         .get("safety_changed_share")
         .is_some());
 }
+
+#[test]
+fn a_second_process_claiming_a_running_robots_id_is_refused() {
+    let dir = tmp("duplicate");
+    let scenario = paper(&dir, 4.0, "lloyd");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &[]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    let k = world
+        .progress
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the world never started");
+    assert!(k < 120);
+    let out = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+        .args(["--id", "3"])
+        .arg("--scenario")
+        .arg(&scenario)
+        .args([
+            "--connect",
+            &world.endpoint,
+            "--no-multicast-scouting",
+            "--prefix",
+            &world.prefix,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("id 3") && err.contains("already taken"),
+        "{err}"
+    );
+    // The swarm was not disturbed.
+    wait_world(&mut procs, Duration::from_secs(120));
+    let m = json(&world.out.join("metrics.json"));
+    assert_eq!(
+        m["laws"]["lloyd"]["robots_final"].as_array().unwrap().len(),
+        6
+    );
+}

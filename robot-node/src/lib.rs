@@ -54,7 +54,12 @@ where
         Ok(()) => 0,
         Err(msg) => {
             eprintln!("robot-node {}: error: {msg}", args.id);
-            1
+            // A refused id is bad input, like a bad flag.
+            if msg.contains(node::DUPLICATE_ID) {
+                2
+            } else {
+                1
+            }
         }
     }
 }

@@ -45,6 +45,8 @@ pub(crate) struct Setup {
 const STALE_TICKS: u64 = 3;
 /// How long a query for farther cells may take.
 const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// How long a starting robot waits for a router before checking its id.
+const ROUTER_WAIT: Duration = Duration::from_secs(3);
 /// How often a robot repeats its hello until the world answers.
 const HELLO_PERIOD: Duration = Duration::from_millis(200);
 /// Ticks of comfortable slack before the watched radius shrinks.
@@ -239,6 +241,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     let nonce =
         std::process::id() as u64 ^ (Instant::now().elapsed().as_nanos() as u64).rotate_left(17);
     let hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose, nonce)));
+    refuse_duplicate(&session, &keys, id).await?;
     session
         .put(keys.hello(id), hello.clone())
         .await
@@ -307,6 +310,33 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
             }
         }
     }
+}
+
+/// The message a robot gives when its id is taken.
+pub(crate) const DUPLICATE_ID: &str = "is already taken by another running robot-node";
+
+/// Refuses to start if another process holds this id's liveliness token.
+/// Waits (briefly) for a router first: a check made before the session has
+/// reached one would see nobody.
+async fn refuse_duplicate(session: &Session, keys: &Keys, id: u32) -> Result<(), String> {
+    let deadline = Instant::now() + ROUTER_WAIT;
+    while session.info().routers_zid().await.next().is_none() && Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let replies = session
+        .liveliness()
+        .get(keys.alive(id))
+        .timeout(QUERY_TIMEOUT)
+        .await
+        .map_err(|e| e.to_string())?;
+    while let Ok(reply) = replies.recv_async().await {
+        if reply.result().is_ok() {
+            return Err(format!(
+                "id {id} {DUPLICATE_ID}; refusing to start (choose another --id)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl Robot {
