@@ -361,3 +361,90 @@ fn a_second_process_claiming_a_running_robots_id_is_refused() {
         6
     );
 }
+
+#[test]
+fn robots_stop_when_the_world_is_lost_and_resume_when_it_returns() {
+    let dir = tmp("world-loss");
+    let scenario = paper(&dir, 20.0, "lloyd");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &[]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    loop {
+        let k = world
+            .progress
+            .recv_timeout(Duration::from_secs(60))
+            .expect("the world never started");
+        if k >= 30 {
+            break;
+        }
+    }
+    // The world dies.
+    procs.0[0].kill().unwrap();
+    procs.0[0].wait().unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    for (i, r) in procs.0.iter_mut().enumerate().skip(1) {
+        assert!(
+            r.try_wait().unwrap().is_none(),
+            "robot process {i} exited when the world went away"
+        );
+    }
+    for id in 0..6 {
+        let log = std::fs::read_to_string(dir.join(format!("robot-{id}.log"))).unwrap();
+        assert!(
+            log.contains("no word from the world"),
+            "robot {id} did not notice: {log}"
+        );
+    }
+    // A new world on the same endpoint and prefix picks the robots up where
+    // they stood, and its run completes.
+    let port = world.endpoint.rsplit(':').next().unwrap().to_owned();
+    let out2 = dir.join("out2");
+    let mut second = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+        .arg("--scenario")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out2)
+        .args([
+            "--listen",
+            &format!("tcp/127.0.0.1:{port}"),
+            "--no-multicast-scouting",
+            "--prefix",
+            &world.prefix,
+            "--poses",
+        ])
+        .args(["--set", "time.duration=3"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(dir.join("world2.log")).unwrap())
+        .spawn()
+        .unwrap();
+    let end = std::time::Instant::now() + Duration::from_secs(90);
+    let status = loop {
+        if let Some(s) = second.try_wait().unwrap() {
+            break s;
+        }
+        if std::time::Instant::now() > end {
+            let _ = second.kill();
+            panic!("the second world did not finish");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success());
+    let m = json(&out2.join("metrics.json"));
+    assert_eq!(
+        m["laws"]["lloyd"]["robots_final"].as_array().unwrap().len(),
+        6
+    );
+    // Tick 0 of the second world is where the robots were, not the scenario's start.
+    let poses = std::fs::read_to_string(out2.join("poses.csv")).unwrap();
+    let first: Vec<&str> = poses.lines().skip(1).take(6).collect();
+    let moved = first.iter().any(|l| {
+        let y: f64 = l.split(',').nth(3).unwrap().parse().unwrap();
+        (y + 0.8).abs() > 1e-3
+    });
+    assert!(
+        moved,
+        "the second world started from the scenario's poses: {first:?}"
+    );
+}

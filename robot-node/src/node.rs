@@ -45,6 +45,8 @@ pub(crate) struct Setup {
 const STALE_TICKS: u64 = 3;
 /// How long a query for farther cells may take.
 const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// Silence from the world after which a robot stops and waits for it.
+const WORLD_TIMEOUT: Duration = Duration::from_secs(1);
 /// How long a starting robot waits for a router before checking its id.
 const ROUTER_WAIT: Duration = Duration::from_secs(3);
 /// How often a robot repeats its hello until the world answers.
@@ -240,7 +242,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         .await?;
     let nonce =
         std::process::id() as u64 ^ (Instant::now().elapsed().as_nanos() as u64).rotate_left(17);
-    let hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose, nonce)));
+    let mut hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose, nonce)));
+    let mut last_world = tokio::time::Instant::now();
     refuse_duplicate(&session, &keys, id).await?;
     session
         .put(keys.hello(id), hello.clone())
@@ -258,6 +261,10 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         if robot.pose.is_none() && robot.deadline.is_none() {
             robot.deadline = Some(tokio::time::Instant::now() + HELLO_PERIOD);
         }
+        // A real robot must not drive blind: if the world falls silent, the
+        // robot drops its pose (sending nothing: it commands no motion) and
+        // says hello again, with its last pose, until a world answers.
+        let watchdog = last_world + WORLD_TIMEOUT;
         let ev = match robot.deadline {
             Some(d) => tokio::select! {
                 ev = rx.recv() => ev,
@@ -271,8 +278,28 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                     continue;
                 }
             },
-            None => rx.recv().await,
+            None => tokio::select! {
+                ev = rx.recv() => ev,
+                _ = tokio::time::sleep_until(watchdog), if robot.pose.is_some() => {
+                    if let Some((p, _)) = robot.pose.take() {
+                        eprintln!(
+                            "robot-node {id}: no word from the world for {:.1} s after tick {}; commanding no motion until it returns",
+                            WORLD_TIMEOUT.as_secs_f64(),
+                            p.tick
+                        );
+                        hello = traffic.encode(&Message::Hello(HelloMsg::new(id, Some(p.pose), nonce)));
+                        robot.stage = Stage::Idle;
+                        // A world that comes back starts its own clock.
+                        robot.positions.clear();
+                        robot.ws.clear();
+                    }
+                    continue;
+                }
+            },
         };
+        if !matches!(ev, Some(Event::Position(_) | Event::W(_))) {
+            last_world = tokio::time::Instant::now();
+        }
         let Some(ev) = ev else { return Ok(()) };
         match ev {
             Event::Pose(p) => robot.on_pose(p).await?,
