@@ -286,3 +286,18 @@ fn sweep_writes_the_table_and_the_plot() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("kappa"));
 }
+
+#[test]
+fn bad_kill_lists_and_lee_centralized_runs_are_refused_before_anything_starts() {
+    for (args, expected) in [
+        (vec!["run", "--kill", "99@1"], "only 6 robots"),
+        (vec!["run", "--kill", "2@soon"], "not a number"),
+        (vec!["run", "--law", "lee_centralized"], "lee_centralized"),
+        (vec!["run", "--law", "nonsense"], "unknown law"),
+    ] {
+        let out = swarm().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+}

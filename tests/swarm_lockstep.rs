@@ -448,3 +448,59 @@ fn robots_stop_when_the_world_is_lost_and_resume_when_it_returns() {
         "the second world started from the scenario's poses: {first:?}"
     );
 }
+
+#[test]
+fn killing_three_of_twelve_robots_in_real_time_is_survived() {
+    let dir = tmp("faults");
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args([
+            "run",
+            "--mode",
+            "realtime",
+            "--no-plots",
+            "--kill",
+            "2@20,5@20,9@20",
+            "--set",
+            "time.duration=32",
+            "--scenario",
+        ])
+        .arg(root().join("configs/faults.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    // swarm run fails if any process it did not kill exits.
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = json(&out.join("metrics.json"));
+    let law = &m["laws"]["lloyd"];
+    let failures = law["failures"].as_array().unwrap();
+    assert_eq!(failures.len(), 3, "{failures:?}");
+    for f in failures {
+        let killed = f["killed_at"].as_f64().unwrap();
+        assert!((20.0..20.5).contains(&killed), "{f}");
+        let detected = f["detected_after_s"]
+            .as_f64()
+            .expect("every survivor dropped it");
+        assert!(
+            detected <= 0.5,
+            "robot {} dropped only after {detected} s",
+            f["id"]
+        );
+    }
+    let recovery = law["recovery_time_s"]
+        .as_f64()
+        .expect("J came back within the margin");
+    assert!(recovery <= 15.0, "recovery took {recovery} s");
+    println!(
+        "recovery after killing 3 of 12 robots: {recovery:.2} s (margin {} m²)",
+        law["recovery_margin"]
+    );
+    let survivors: Vec<u64> = law["robots_final"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(survivors, vec![0, 1, 3, 4, 6, 7, 8, 10, 11]);
+}

@@ -23,6 +23,22 @@ const TRAIL: usize = 300;
 /// Fractions of the run at which snapshots are drawn, as in `swarm compare`.
 const SNAPSHOT_FRACTIONS: [f64; 4] = [0.0, 0.25, 0.5, 1.0];
 
+/// A robot lost during the run.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Failure {
+    pub id: u32,
+    /// Run time at which the world saw its liveliness go (s).
+    pub killed_at: f64,
+    /// J when it went.
+    pub j_before: f64,
+    /// When the last surviving neighbour stopped listing it (s).
+    pub detected_at: Option<f64>,
+}
+
+/// J counts as recovered after a failure once it is back below its level
+/// before the failure plus this margin (m²).
+pub const RECOVERY_MARGIN: f64 = 0.02;
+
 pub(crate) struct RobotRecord {
     pub id: u32,
     pub joined_at: u64,
@@ -220,6 +236,7 @@ impl Outputs {
         &mut self,
         metrics: &Metrics,
         members: &[RobotRecord],
+        failures: &[Failure],
         world_rejected: u64,
     ) -> Result<(), ReportError> {
         std::fs::create_dir_all(&self.dir).map_err(|source| ReportError::Io {
@@ -271,6 +288,35 @@ impl Outputs {
                 .filter(|m| m.joined_at > 0)
                 .map(|m| serde_json::json!({"id": m.id, "joined_at_tick": m.joined_at}))
                 .collect::<Vec<_>>()),
+        );
+        extra.insert(
+            "failures".to_owned(),
+            serde_json::json!(failures
+                .iter()
+                .map(|f| serde_json::json!({
+                    "id": f.id,
+                    "killed_at": f.killed_at,
+                    "detected_after_s": f.detected_at.map(|d| d - f.killed_at),
+                }))
+                .collect::<Vec<_>>()),
+        );
+        // From the first failure until J is back within the margin of its
+        // level before it (null if it never is).
+        let recovery = failures.first().and_then(|first| {
+            let t0 = failures
+                .iter()
+                .map(|f| f.killed_at)
+                .fold(f64::INFINITY, f64::min);
+            metrics
+                .rows()
+                .iter()
+                .find(|r| r.t > t0 && r.j <= first.j_before + RECOVERY_MARGIN)
+                .map(|r| r.t - t0)
+        });
+        extra.insert("recovery_time_s".to_owned(), serde_json::json!(recovery));
+        extra.insert(
+            "recovery_margin".to_owned(),
+            serde_json::json!(RECOVERY_MARGIN),
         );
         let report = LawReport {
             metrics: metrics.summary(),

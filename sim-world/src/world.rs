@@ -89,6 +89,10 @@ pub(crate) struct World {
     /// arrived (with how many had arrived).
     published: BTreeMap<u64, Instant>,
     arrivals: BTreeMap<u64, (usize, Instant)>,
+    /// Robots lost during the run, and the run's time and J as last observed.
+    failures: Vec<crate::outputs::Failure>,
+    now: f64,
+    last_j: f64,
 }
 
 fn phase_code(p: Phase) -> u8 {
@@ -156,6 +160,9 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         commands: BTreeMap::new(),
         published: BTreeMap::new(),
         arrivals: BTreeMap::new(),
+        failures: Vec::new(),
+        now: 0.0,
+        last_j: 0.0,
     };
     world.wait_for_start().await;
     let result = world.run_ticks().await;
@@ -195,6 +202,12 @@ impl World {
             Event::Alive(id, false) => {
                 self.alive.remove(&id);
                 if self.members.remove(&id).is_some() {
+                    self.failures.push(crate::outputs::Failure {
+                        id,
+                        killed_at: self.now,
+                        j_before: self.last_j,
+                        detected_at: None,
+                    });
                     eprintln!(
                         "sim-world: robot {id} is gone (liveliness lost); it no longer takes part"
                     );
@@ -387,6 +400,19 @@ impl World {
             let centres: Vec<Vec2> = poses.iter().map(|p| p.position()).collect();
             let outside = centres.iter().any(|c| !domain.contains(*c, 0.0));
             metrics.record_state(k, j, h, min_pairwise_distance(&centres), outside);
+            self.now = t;
+            self.last_j = j;
+            // A lost robot is dropped once no survivor counts it among its
+            // Delaunay neighbours any more.
+            for f in self.failures.iter_mut().filter(|f| f.detected_at.is_none()) {
+                let listed = self
+                    .commands
+                    .iter()
+                    .any(|(rid, c)| self.members.contains_key(rid) && c.neighbors.contains(&f.id));
+                if !listed {
+                    f.detected_at = Some(t);
+                }
+            }
             out.record_state(k, t, &ids, &poses, &points, &observer);
             if self.args.progress {
                 println!("progress {k} {steps}");
@@ -457,7 +483,7 @@ impl World {
                 joined_at: m.joined_at,
             })
             .collect();
-        out.finish(&metrics, &members, self.traffic.rejected())
+        out.finish(&metrics, &members, &self.failures, self.traffic.rejected())
             .map_err(|e| e.to_string())?;
         Ok(())
     }

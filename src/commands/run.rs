@@ -41,9 +41,46 @@ pub struct Args {
     /// Also write every pose at every tick to poses.csv.
     #[arg(long)]
     pub poses: bool,
+    /// Kill robot processes at run times, to reproduce faults: `ID@TIME,...`
+    /// (seconds of simulated time, e.g. `--kill 3@20,7@20`).
+    #[arg(long, value_name = "ID@TIME,...")]
+    pub kill: Option<String>,
     /// Seconds a robot may take to answer a lockstep tick.
     #[arg(long, default_value_t = 5.0)]
     pub tick_timeout: f64,
+}
+
+/// Parses `--kill ID@TIME,...` for a run of `robots` robots.
+///
+/// # Errors
+/// [`CliError`] (bad input) naming the entry and what was expected.
+pub fn parse_kills(list: &str, robots: usize) -> Result<Vec<(u32, f64)>, CliError> {
+    let mut out = Vec::new();
+    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let bad = |why: &str| CliError::input(format!("--kill {item}: {why}"));
+        let (id, t) = item
+            .split_once('@')
+            .ok_or_else(|| bad("expected ID@TIME"))?;
+        let id: u32 = id
+            .trim()
+            .parse()
+            .map_err(|_| bad("the id is not a non-negative integer"))?;
+        let t: f64 = t
+            .trim()
+            .parse()
+            .map_err(|_| bad("the time is not a number of seconds"))?;
+        if id as usize >= robots {
+            return Err(bad(&format!(
+                "there are only {robots} robots (ids 0 to {})",
+                robots.saturating_sub(1)
+            )));
+        }
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad("the time must be a non-negative number of seconds"));
+        }
+        out.push((id, t));
+    }
+    Ok(out)
 }
 
 /// A free TCP port on loopback (bound, read, released).
@@ -122,6 +159,11 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
 /// [`CliError`] for bad input (status 2), a process that dies, or Ctrl-C.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let scenario = load(args)?;
+    let mut kills = match &args.kill {
+        Some(list) => parse_kills(list, scenario.robot_count())?,
+        None => Vec::new(),
+    };
+    let mut killed: Vec<u32> = Vec::new();
     let dir = outdir::prepare(args.out.as_deref(), "run", &scenario.name)?;
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, scenario.to_toml())
@@ -240,7 +282,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         if let Ok(Some(s)) = procs.world.try_wait() {
             break s;
         }
-        for (id, r) in &mut procs.robots {
+        let now = bar.position() as f64 * scenario.time.dt;
+        for (id, _) in kills.iter().filter(|(_, t)| *t <= now) {
+            if let Some((_, child)) = procs.robots.iter_mut().find(|(rid, _)| rid == id) {
+                let _ = child.kill();
+                let _ = child.wait();
+                killed.push(*id);
+            }
+        }
+        kills.retain(|(_, t)| *t > now);
+        for (id, r) in procs
+            .robots
+            .iter_mut()
+            .filter(|(id, _)| !killed.contains(id))
+        {
             // A robot stops by itself (status 0) once the world says the run
             // is over, possibly while the world still writes its outputs.
             if let Ok(Some(s)) = r.try_wait().map(|s| s.filter(|s| !s.success())) {
