@@ -504,3 +504,87 @@ fn killing_three_of_twelve_robots_in_real_time_is_survived() {
         .collect();
     assert_eq!(survivors, vec![0, 1, 3, 4, 6, 7, 8, 10, 11]);
 }
+
+#[test]
+fn after_failures_at_random_times_the_survivors_cells_still_partition_the_arena() {
+    // Seeded "random" kill times; lockstep, so the robots' own cells are
+    // computed from one snapshot and must partition the arena exactly.
+    let dir = tmp("partition-after-failures");
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args([
+            "run",
+            "--no-plots",
+            "--kill",
+            "7@1.35,1@2.47,10@3.05",
+            "--set",
+            "time.duration=5",
+            "--tick-timeout",
+            "1",
+            "--scenario",
+        ])
+        .arg(root().join("configs/faults.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = json(&out.join("metrics.json"));
+    let law = &m["laws"]["lloyd"];
+    assert_eq!(law["failures"].as_array().unwrap().len(), 3);
+    assert_eq!(law["robots_final"].as_array().unwrap().len(), 9);
+    let checked = law["partition_checked_ticks"].as_u64().unwrap();
+    let gap = law["partition_error_max"].as_f64().unwrap();
+    assert!(checked > 30, "only {checked} ticks were checked");
+    assert!(
+        gap <= 1e-9,
+        "the survivors' own cells leave a relative gap of {gap}"
+    );
+}
+
+#[test]
+fn a_robot_restarted_with_the_same_id_rejoins() {
+    let dir = tmp("restart");
+    let scenario = paper(&dir, 8.0, "lloyd");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &["--tick-timeout", "1"]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    loop {
+        let k = world
+            .progress
+            .recv_timeout(Duration::from_secs(60))
+            .expect("the world never started");
+        if k >= 20 {
+            break;
+        }
+    }
+    // Robot 3 crashes (procs: the world, then robots 0..6).
+    procs.0[4].kill().unwrap();
+    procs.0[4].wait().unwrap();
+    let end = std::time::Instant::now() + Duration::from_secs(20);
+    while !std::fs::read_to_string(dir.join("world.log"))
+        .unwrap()
+        .contains("robot 3 is gone")
+    {
+        assert!(std::time::Instant::now() < end, "the world never noticed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // ... and is started again with the same id.
+    start_robot(&mut procs, &dir, &scenario, &world, 3, &[]);
+    wait_world(&mut procs, Duration::from_secs(120));
+    let m = json(&world.out.join("metrics.json"));
+    let law = &m["laws"]["lloyd"];
+    assert_eq!(law["failures"].as_array().unwrap().len(), 1);
+    assert!(
+        law["joins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|j| j["id"] == 3),
+        "{}",
+        law["joins"]
+    );
+    assert_eq!(law["robots_final"].as_array().unwrap().len(), 6);
+}

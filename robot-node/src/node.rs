@@ -739,6 +739,7 @@ impl Robot {
             self.brain.integrals().j,
             status,
             self.certified,
+            self.brain.cell().area(),
             arrived.elapsed().as_micros().min(u32::MAX as u128) as u32,
             self.brain.cell().neighbors(),
             stats,

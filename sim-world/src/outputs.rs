@@ -74,6 +74,10 @@ pub(crate) struct Outputs {
     late_robot_ticks: u64,
     missing_ticks: u64,
     ticks: u64,
+    /// The largest relative gap between the arena's area and the sum of the
+    /// robots' own cells, over ticks after every failure was detected.
+    partition_error: f64,
+    partition_ticks: u64,
 }
 
 #[derive(Serialize)]
@@ -131,6 +135,8 @@ impl Outputs {
             late_robot_ticks: 0,
             missing_ticks: 0,
             ticks: 0,
+            partition_error: 0.0,
+            partition_ticks: 0,
         }
     }
 
@@ -207,6 +213,11 @@ impl Outputs {
             5 => self.statuses.unsafe_fallback += 1,
             _ => self.statuses.failed += 1,
         }
+    }
+
+    pub fn record_partition(&mut self, relative_gap: f64) {
+        self.partition_error = self.partition_error.max(relative_gap);
+        self.partition_ticks += 1;
     }
 
     pub fn record_missing(&mut self, id: u32) {
@@ -317,6 +328,14 @@ impl Outputs {
         extra.insert(
             "recovery_margin".to_owned(),
             serde_json::json!(RECOVERY_MARGIN),
+        );
+        extra.insert(
+            "partition_error_max".to_owned(),
+            serde_json::json!(self.partition_error),
+        );
+        extra.insert(
+            "partition_checked_ticks".to_owned(),
+            serde_json::json!(self.partition_ticks),
         );
         let report = LawReport {
             metrics: metrics.summary(),

@@ -473,6 +473,7 @@ impl World {
                 m.last = cmd;
             }
             out.record_tick(tick, latency, missing.len());
+            self.check_partition(tick, &mut out);
             metrics.record_commands(effort, applied);
         }
         let members: Vec<RobotRecord> = self
@@ -486,6 +487,27 @@ impl World {
         out.finish(&metrics, &members, &self.failures, self.traffic.rejected())
             .map_err(|e| e.to_string())?;
         Ok(())
+    }
+
+    /// Whether the cells the robots computed themselves for `tick` still
+    /// partition the arena (all failures detected, every member answered).
+    fn check_partition(&self, tick: u64, out: &mut Outputs) {
+        if self.failures.iter().any(|f| f.detected_at.is_none()) {
+            return;
+        }
+        let areas: Vec<f64> = self
+            .members
+            .keys()
+            .filter_map(|id| self.commands.get(id))
+            .filter(|c| c.tick == tick)
+            .map(|c| c.cell_area)
+            .collect();
+        if areas.len() == self.members.len() && !areas.is_empty() {
+            let total: f64 = areas.iter().sum();
+            out.record_partition(
+                (total - self.scenario.rect().area()).abs() / self.scenario.rect().area(),
+            );
+        }
     }
 
     /// Real time: applies the commands for `tick` (reusing a late robot's
@@ -538,6 +560,7 @@ impl World {
             _ => None,
         };
         out.record_realtime_tick(tick, late, latency);
+        self.check_partition(tick, out);
         metrics.record_commands(effort, applied);
     }
 }

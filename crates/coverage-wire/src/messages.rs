@@ -151,6 +151,9 @@ pub struct CommandMsg {
     pub status: u8,
     /// Whether the cell was certified.
     pub certified: bool,
+    /// The area of the robot's own cell (m²): the world checks that the
+    /// survivors' cells still partition the arena.
+    pub cell_area: f64,
     /// Time from the pose's arrival to the command (µs).
     pub compute_us: u32,
     /// Delaunay neighbours.
@@ -266,7 +269,11 @@ fn finite(m: &Message) -> bool {
                 WireCommand::Velocity(u) => all(&u),
                 WireCommand::Unicycle { v, omega } => v.is_finite() && omega.is_finite(),
             };
-            cmd && all(&c.u) && all(&c.nominal) && c.delta.is_finite() && c.j.is_finite()
+            cmd && all(&c.u)
+                && all(&c.nominal)
+                && c.delta.is_finite()
+                && c.j.is_finite()
+                && c.cell_area.is_finite()
         }
         Message::Hello(h) => h.pose.is_none_or(|p| all(&p)),
     }
@@ -364,6 +371,7 @@ impl CommandMsg {
         j: f64,
         status: u8,
         certified: bool,
+        cell_area: f64,
         compute_us: u32,
         neighbors: Vec<u32>,
         stats: NetStats,
@@ -378,6 +386,7 @@ impl CommandMsg {
             j,
             status,
             certified,
+            cell_area,
             compute_us,
             neighbors,
             stats,

@@ -21,6 +21,7 @@ fn samples() -> Vec<Message> {
             0.5,
             0,
             true,
+            0.42,
             120,
             vec![1, 2, 5],
             NetStats::new(6, 5, 1000, 800, 0),
