@@ -10,6 +10,7 @@
 mod args;
 mod neighbourhood;
 mod node;
+mod setup;
 
 pub use args::RobotArgs;
 
@@ -29,7 +30,7 @@ where
             return code;
         }
     };
-    let setup = match node::Setup::new(&args) {
+    let setup = match setup::Setup::new(&args) {
         Ok(s) => s,
         Err(msg) => {
             eprintln!("robot-node {}: error: {msg}", args.id);
@@ -55,7 +56,7 @@ where
         Err(msg) => {
             eprintln!("robot-node {}: error: {msg}", args.id);
             // A refused id is bad input, like a bad flag.
-            if msg.contains(node::DUPLICATE_ID) {
+            if msg.contains(setup::DUPLICATE_ID) {
                 2
             } else {
                 1

@@ -5,12 +5,12 @@ use std::time::{Duration, Instant};
 
 use coverage_dynamics::{Command, Pose};
 use coverage_geometry::Vec2;
-use coverage_laws::{LawKind, LawStatus};
+use coverage_laws::LawStatus;
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, NeighbourGrid, NetStats, Phase, PoseMsg,
-    PositionMsg, WMsg, WireCommand,
+    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, NetStats, Phase, PoseMsg, PositionMsg,
+    WMsg, WireCommand,
 };
 use coverage_zenoh::zenoh::query::{ConsolidationMode, QueryTarget};
 use coverage_zenoh::zenoh::Session;
@@ -18,7 +18,7 @@ use coverage_zenoh::Traffic;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
 
 use crate::neighbourhood::Neighbourhood;
-use crate::RobotArgs;
+use crate::setup::{refuse_duplicate, Setup};
 
 /// What the Zenoh callbacks hand to the loop.
 #[derive(Debug)]
@@ -29,26 +29,12 @@ pub(crate) enum Event {
     W(WMsg),
 }
 
-/// Everything checked before the network is touched.
-#[derive(Debug)]
-pub(crate) struct Setup {
-    id: u32,
-    scenario: Scenario,
-    keys: Keys,
-    grid: NeighbourGrid,
-    config: coverage_zenoh::zenoh::Config,
-    pose: Option<[f64; 3]>,
-    realtime_wait: f64,
-}
-
 /// Positions older than this many ticks are stale (real time).
 const STALE_TICKS: u64 = 3;
 /// How long a query for farther cells may take.
 const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
 /// Silence from the world after which a robot stops and waits for it.
 const WORLD_TIMEOUT: Duration = Duration::from_secs(1);
-/// How long a starting robot waits for a router before checking its id.
-const ROUTER_WAIT: Duration = Duration::from_secs(3);
 /// How often a robot repeats its hello until the world answers.
 const HELLO_PERIOD: Duration = Duration::from_millis(200);
 /// Ticks of comfortable slack before the watched radius shrinks.
@@ -61,55 +47,6 @@ const START_RADIUS: f64 = 1.6;
 const GROW: f64 = 1.1;
 const SHRINK_ABOVE: f64 = 1.3;
 const SHRINK_TO: f64 = 1.15;
-
-impl Setup {
-    pub(crate) fn new(args: &RobotArgs) -> Result<Self, String> {
-        let text = std::fs::read_to_string(&args.scenario)
-            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
-        let scenario =
-            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
-                .map_err(|e| e.to_string())?;
-        if scenario.law.kind == LawKind::LeeCentralized {
-            return Err(format!(
-                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run on one robot; choose another law",
-                args.scenario.display()
-            ));
-        }
-        let pose = match &args.pose {
-            Some(s) => {
-                let v: Vec<f64> = s
-                    .split(',')
-                    .map(|p| p.trim().parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| format!("--pose {s}: expected three numbers x,y,θ"))?;
-                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-                    return Err(format!("--pose {s}: expected three finite numbers x,y,θ"));
-                }
-                Some([v[0], v[1], v[2]])
-            }
-            None => scenario.robots.initial.get(args.id as usize).copied(),
-        };
-        if !(args.realtime_wait.is_finite() && args.realtime_wait > 0.0 && args.realtime_wait < 1.0)
-        {
-            return Err(format!(
-                "--realtime-wait {}: expected a fraction of dt in (0, 1)",
-                args.realtime_wait
-            ));
-        }
-        let config = args.zenoh.to_config("client")?;
-        let grid =
-            NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
-        Ok(Self {
-            id: args.id,
-            keys: Keys::new(&args.prefix),
-            grid,
-            scenario,
-            config,
-            pose,
-            realtime_wait: args.realtime_wait,
-        })
-    }
-}
 
 struct Robot {
     id: u32,
@@ -339,33 +276,6 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     }
 }
 
-/// The message a robot gives when its id is taken.
-pub(crate) const DUPLICATE_ID: &str = "is already taken by another running robot-node";
-
-/// Refuses to start if another process holds this id's liveliness token.
-/// Waits (briefly) for a router first: a check made before the session has
-/// reached one would see nobody.
-async fn refuse_duplicate(session: &Session, keys: &Keys, id: u32) -> Result<(), String> {
-    let deadline = Instant::now() + ROUTER_WAIT;
-    while session.info().routers_zid().await.next().is_none() && Instant::now() < deadline {
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-    let replies = session
-        .liveliness()
-        .get(keys.alive(id))
-        .timeout(QUERY_TIMEOUT)
-        .await
-        .map_err(|e| e.to_string())?;
-    while let Ok(reply) = replies.recv_async().await {
-        if reply.result().is_ok() {
-            return Err(format!(
-                "id {id} {DUPLICATE_ID}; refusing to start (choose another --id)"
-            ));
-        }
-    }
-    Ok(())
-}
-
 impl Robot {
     fn point(&self) -> Option<Vec2> {
         self.pose
@@ -567,16 +477,7 @@ impl Robot {
                 if let Ok(sample) = reply.result() {
                     if let Some(Message::Position(m)) = self.traffic.decode_sample(sample) {
                         if m.id != self.id {
-                            let newer = self
-                                .positions
-                                .get(&m.id)
-                                .is_none_or(|old| m.tick >= old.tick);
-                            if newer {
-                                if Some(m.tick) == self.tick() {
-                                    self.positions_this_tick += 1;
-                                }
-                                self.positions.insert(m.id, m);
-                            }
+                            self.on_position(m);
                         }
                     }
                 }

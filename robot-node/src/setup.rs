@@ -1,0 +1,108 @@
+//! What a robot checks before it touches the network, and the one check
+//! it makes on the network before it announces itself.
+
+use std::time::{Duration, Instant};
+
+use coverage_laws::LawKind;
+use coverage_scenario::Scenario;
+use coverage_wire::{Keys, NeighbourGrid};
+use coverage_zenoh::zenoh::Session;
+
+use crate::RobotArgs;
+
+/// How long a starting robot waits for a router before checking its id.
+const ROUTER_WAIT: Duration = Duration::from_secs(3);
+/// How long the liveliness look-up of its id may take.
+const LOOKUP_TIMEOUT: Duration = Duration::from_millis(500);
+
+/// Everything checked before the network is touched.
+#[derive(Debug)]
+pub(crate) struct Setup {
+    pub(crate) id: u32,
+    pub(crate) scenario: Scenario,
+    pub(crate) keys: Keys,
+    pub(crate) grid: NeighbourGrid,
+    pub(crate) config: coverage_zenoh::zenoh::Config,
+    pub(crate) pose: Option<[f64; 3]>,
+    pub(crate) realtime_wait: f64,
+}
+
+impl Setup {
+    pub(crate) fn new(args: &RobotArgs) -> Result<Self, String> {
+        let text = std::fs::read_to_string(&args.scenario)
+            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
+        let scenario =
+            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
+                .map_err(|e| e.to_string())?;
+        if scenario.law.kind == LawKind::LeeCentralized {
+            return Err(format!(
+                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run on one robot; choose another law",
+                args.scenario.display()
+            ));
+        }
+        let pose = match &args.pose {
+            Some(s) => {
+                let v: Vec<f64> = s
+                    .split(',')
+                    .map(|p| p.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| format!("--pose {s}: expected three numbers x,y,θ"))?;
+                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                    return Err(format!("--pose {s}: expected three finite numbers x,y,θ"));
+                }
+                Some([v[0], v[1], v[2]])
+            }
+            None => scenario.robots.initial.get(args.id as usize).copied(),
+        };
+        if !(args.realtime_wait.is_finite() && args.realtime_wait > 0.0 && args.realtime_wait < 1.0)
+        {
+            return Err(format!(
+                "--realtime-wait {}: expected a fraction of dt in (0, 1)",
+                args.realtime_wait
+            ));
+        }
+        let config = args.zenoh.to_config("client")?;
+        let grid =
+            NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
+        Ok(Self {
+            id: args.id,
+            keys: Keys::new(&args.prefix),
+            grid,
+            scenario,
+            config,
+            pose,
+            realtime_wait: args.realtime_wait,
+        })
+    }
+}
+
+/// The message a robot gives when its id is taken.
+pub(crate) const DUPLICATE_ID: &str = "is already taken by another running robot-node";
+
+/// Refuses to start if another process holds this id's liveliness token.
+/// Waits (briefly) for a router first: a check made before the session has
+/// reached one would see nobody.
+pub(crate) async fn refuse_duplicate(
+    session: &Session,
+    keys: &Keys,
+    id: u32,
+) -> Result<(), String> {
+    let deadline = Instant::now() + ROUTER_WAIT;
+    while session.info().routers_zid().await.next().is_none() && Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let replies = session
+        .liveliness()
+        .get(keys.alive(id))
+        .timeout(LOOKUP_TIMEOUT)
+        .await
+        .map_err(|e| e.to_string())?;
+    while let Ok(reply) = replies.recv_async().await {
+        if reply.result().is_ok() {
+            return Err(format!(
+                "id {id} {DUPLICATE_ID}; refusing to start (choose another --id)"
+            ));
+        }
+    }
+    Ok(())
+}
