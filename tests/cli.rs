@@ -301,3 +301,43 @@ fn bad_kill_lists_and_lee_centralized_runs_are_refused_before_anything_starts() 
         assert!(err.contains(expected), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn every_binary_refuses_a_bad_scenario_with_status_2_naming_the_file() {
+    let dir = tmp("bad-scenario-everywhere");
+    let text = std::fs::read_to_string(root().join("configs/paper.toml")).unwrap();
+    let p = dir.join("broken.toml");
+    std::fs::write(&p, text.replace("width = 0.4", "width = -0.4")).unwrap();
+    let runs: Vec<Command> = vec![
+        {
+            let mut c = swarm();
+            c.arg("run")
+                .arg("--scenario")
+                .arg(&p)
+                .arg("--out")
+                .arg(dir.join("o"));
+            c
+        },
+        {
+            let mut c = Command::new(env!("CARGO_BIN_EXE_sim-world"));
+            c.arg("--scenario").arg(&p).arg("--out").arg(dir.join("w"));
+            c
+        },
+        {
+            let mut c = Command::new(env!("CARGO_BIN_EXE_robot-node"));
+            c.args(["--id", "0", "--scenario"]).arg(&p);
+            c
+        },
+    ];
+    for mut c in runs {
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{c:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("broken.toml") && err.contains("density.bump[0].width"),
+            "{c:?}: {err}"
+        );
+    }
+    // Nothing was started or written.
+    assert!(!dir.join("o").exists() && !dir.join("w").exists());
+}
