@@ -37,21 +37,7 @@ where
             return 2;
         }
     };
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!(
-                "robot-node {}: error: cannot start the runtime: {e}",
-                args.id
-            );
-            return 1;
-        }
-    };
-    match runtime.block_on(node::run(setup)) {
+    match coverage_zenoh::block_on(node::run(setup)) {
         Ok(()) => 0,
         Err(msg) => {
             eprintln!("robot-node {}: error: {msg}", args.id);

@@ -66,7 +66,7 @@ impl Neighbourhood {
         radius: f64,
         traffic: &Traffic,
         tx: &UnboundedSender<Event>,
-    ) -> Result<Vec<CellKey>, String> {
+    ) -> Result<(), String> {
         let cell = self.grid.cell_of(point);
         if self.cell != Some(cell) {
             let key = self.keys.neighbourhood(cell, self.id);
@@ -91,7 +91,6 @@ impl Neighbourhood {
         let wanted: Vec<CellKey> = self.grid.cells_within(point, radius);
         self.subs.retain(|c, _| wanted.contains(c));
         self.watched = wanted.clone();
-        let mut fresh = Vec::new();
         for c in wanted {
             if self.subs.contains_key(&c) {
                 continue;
@@ -115,9 +114,8 @@ impl Neighbourhood {
                 .await
                 .map_err(|e| e.to_string())?;
             self.subs.insert(c, sub);
-            fresh.push(c);
         }
-        Ok(fresh)
+        Ok(())
     }
 
     /// Publishes `m` on the robot's own cell key; a position is also kept

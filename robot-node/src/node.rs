@@ -177,9 +177,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         .nb
         .update(&session, start_point, radius, &traffic, &tx)
         .await?;
-    let nonce =
-        std::process::id() as u64 ^ (Instant::now().elapsed().as_nanos() as u64).rotate_left(17);
-    let mut hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose, nonce)));
+    let mut hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose)));
     let mut last_world = tokio::time::Instant::now();
     refuse_duplicate(&session, &keys, id).await?;
     session
@@ -224,7 +222,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                             WORLD_TIMEOUT.as_secs_f64(),
                             p.tick
                         );
-                        hello = traffic.encode(&Message::Hello(HelloMsg::new(id, Some(p.pose), nonce)));
+                        hello = traffic.encode(&Message::Hello(HelloMsg::new(id, Some(p.pose))));
                         robot.stage = Stage::Idle;
                         // A world that comes back starts its own clock.
                         robot.positions.clear();

@@ -40,18 +40,7 @@ where
             return 2;
         }
     };
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("sim-world: error: cannot start the runtime: {e}");
-            return 1;
-        }
-    };
-    match runtime.block_on(world::run(setup)) {
+    match coverage_zenoh::block_on(world::run(setup)) {
         Ok(()) => 0,
         Err(msg) => {
             eprintln!("sim-world: error: {msg}");

@@ -194,7 +194,7 @@ impl Outputs {
         }
     }
 
-    pub fn record_command(&mut self, id: u32, c: &CommandMsg, _latency: Duration, _lockstep: bool) {
+    pub fn record_command(&mut self, id: u32, c: &CommandMsg) {
         let n = self.net.entry(id).or_default();
         n.ticks += 1;
         n.positions_sum += c.stats.positions_this_tick as u64;
@@ -224,7 +224,7 @@ impl Outputs {
         self.net.entry(id).or_default().missing += 1;
     }
 
-    pub fn record_tick(&mut self, _tick: u64, latency: Duration, missing: usize) {
+    pub fn record_tick(&mut self, latency: Duration, missing: usize) {
         self.ticks += 1;
         self.latencies_ms.push(latency.as_secs_f64() * 1e3);
         if missing > 0 {
@@ -232,7 +232,7 @@ impl Outputs {
         }
     }
 
-    pub fn record_realtime_tick(&mut self, _tick: u64, late: u64, latency: Option<Duration>) {
+    pub fn record_realtime_tick(&mut self, late: u64, latency: Option<Duration>) {
         self.ticks += 1;
         if late > 0 {
             self.late_ticks += 1;

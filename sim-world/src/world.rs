@@ -465,14 +465,14 @@ impl World {
                         Vec2::new(c.u[0], c.u[1]),
                         Vec2::new(c.nominal[0], c.nominal[1]),
                     );
-                    out.record_command(*id, c, latency, true);
+                    out.record_command(*id, c);
                 } else {
                     out.record_missing(*id);
                 }
                 applied += a.point_velocity.norm_squared();
                 m.last = cmd;
             }
-            out.record_tick(tick, latency, missing.len());
+            out.record_tick(latency, missing.len());
             self.check_partition(tick, &mut out);
             metrics.record_commands(effort, applied);
         }
@@ -546,7 +546,7 @@ impl World {
                     Vec2::new(c.nominal[0], c.nominal[1]),
                 );
                 if on_time {
-                    out.record_command(id, c, Duration::ZERO, false);
+                    out.record_command(id, c);
                 }
             } else {
                 out.record_missing(id);
@@ -559,7 +559,7 @@ impl World {
             }
             _ => None,
         };
-        out.record_realtime_tick(tick, late, latency);
+        out.record_realtime_tick(late, latency);
         self.check_partition(tick, out);
         metrics.record_commands(effort, applied);
     }

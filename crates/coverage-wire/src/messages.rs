@@ -170,8 +170,6 @@ pub struct HelloMsg {
     pub id: u32,
     /// Its pose `[x, y, θ]` if it has one (a robot joining a running swarm).
     pub pose: Option<[f64; 3]>,
-    /// A random token distinguishing two processes claiming one id.
-    pub nonce: u64,
 }
 
 /// Every message.
@@ -334,8 +332,8 @@ impl AckMsg {
 
 impl HelloMsg {
     /// A hello.
-    pub fn new(id: u32, pose: Option<[f64; 3]>, nonce: u64) -> Self {
-        Self { id, pose, nonce }
+    pub fn new(id: u32, pose: Option<[f64; 3]>) -> Self {
+        Self { id, pose }
     }
 }
 

@@ -26,7 +26,7 @@ fn samples() -> Vec<Message> {
             vec![1, 2, 5],
             NetStats::new(6, 5, 1000, 800, 0),
         )),
-        Message::Hello(HelloMsg::new(9, Some([0.0, 0.0, 0.0]), 42)),
+        Message::Hello(HelloMsg::new(9, Some([0.0, 0.0, 0.0]))),
     ]
 }
 
