@@ -1,4 +1,4 @@
-//! The `swarm` command: `snapshot`, `compare`, `sweep` and `run`. Each subcommand lives in its own module under
+//! The `swarm` command: `snapshot`, `compare`, `sweep`, `run` and `router`. Each subcommand lives in its own module under
 //! [`commands`]; this file only parses arguments and maps errors to exit
 //! codes (2 for bad input, 1 for a failure while running).
 
@@ -46,6 +46,8 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// Run a real swarm: sim-world and one robot-node process per robot over loopback Zenoh.
     Run(commands::run::Args),
+    /// A Zenoh router (for compose and multi-host swarms): routes between robots, the world and other routers.
+    Router(commands::router::Args),
 }
 
 /// Writes to standard output, ignoring a closed pipe (`swarm compare | head`).
@@ -105,6 +107,7 @@ where
         Command::Compare(a) => commands::compare::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
         Command::Run(a) => commands::run::run(&a),
+        Command::Router(a) => commands::router::run(&a),
     };
     match result {
         Ok(()) => 0,

@@ -588,3 +588,37 @@ fn a_robot_restarted_with_the_same_id_rejoins() {
     );
     assert_eq!(law["robots_final"].as_array().unwrap().len(), 6);
 }
+
+#[test]
+fn robots_started_with_id_auto_are_granted_distinct_ids_and_reproduce_the_run() {
+    let dir = tmp("auto-id");
+    let scenario = paper(&dir, 4.0, "min_energy");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &[]);
+    let logs: Vec<_> = (0..6).map(|k| dir.join(format!("auto-{k}.log"))).collect();
+    for log in &logs {
+        start_robot_as(&mut procs, log, &scenario, &world, "auto", &[]);
+    }
+    wait_world(&mut procs, Duration::from_secs(120));
+    let mut granted: Vec<u32> = logs
+        .iter()
+        .filter_map(|l| {
+            let text = std::fs::read_to_string(l).unwrap();
+            text.split("the world granted id ")
+                .nth(1)?
+                .split_whitespace()
+                .next()?
+                .parse()
+                .ok()
+        })
+        .collect();
+    granted.sort_unstable();
+    assert_eq!(granted, vec![0, 1, 2, 3, 4, 5]);
+    let expected = compare_poses(&dir, &scenario, "min_energy");
+    let a = std::fs::read(world.out.join("poses.csv")).unwrap();
+    let b = std::fs::read(expected).unwrap();
+    assert!(
+        a == b,
+        "the run with granted ids differs from the in-process run"
+    );
+}

@@ -2,14 +2,15 @@ use std::path::PathBuf;
 
 use coverage_zenoh::ZenohArgs;
 
-/// `robot-node --id K --scenario FILE [--prefix P] [--pose x,y,θ] [zenoh flags]`
+/// `robot-node --id K|auto --scenario FILE [--prefix P] [--pose x,y,θ] [zenoh flags]`
 #[derive(Debug, Clone, clap::Parser)]
 #[command(name = "robot-node", version, about = "One coverage robot over Zenoh")]
 pub struct RobotArgs {
     /// The robot's id (its index in the scenario's `robots.initial`, or a new
-    /// id to join a running swarm).
-    #[arg(long)]
-    pub id: u32,
+    /// id to join a running swarm), or `auto`: ask the world for the lowest
+    /// free id (what replicas of one container image do).
+    #[arg(long, value_parser = parse_id)]
+    pub id: RobotId,
     /// The scenario (TOML), the same file the world runs.
     #[arg(long)]
     pub scenario: PathBuf,
@@ -30,4 +31,31 @@ pub struct RobotArgs {
     /// Zenoh settings.
     #[command(flatten)]
     pub zenoh: ZenohArgs,
+}
+
+/// Which id a robot runs under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotId {
+    /// The id given on the command line.
+    Fixed(u32),
+    /// An id granted by the world at start-up.
+    Auto,
+}
+
+impl std::fmt::Display for RobotId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RobotId::Fixed(id) => write!(f, "{id}"),
+            RobotId::Auto => f.write_str("auto"),
+        }
+    }
+}
+
+fn parse_id(s: &str) -> Result<RobotId, String> {
+    if s == "auto" {
+        return Ok(RobotId::Auto);
+    }
+    s.parse::<u32>()
+        .map(RobotId::Fixed)
+        .map_err(|_| format!("expected a robot id (0 to {}) or `auto`", u32::MAX))
 }

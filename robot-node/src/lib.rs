@@ -12,7 +12,7 @@ mod neighbourhood;
 mod node;
 mod setup;
 
-pub use args::RobotArgs;
+pub use args::{RobotArgs, RobotId};
 
 use clap::Parser;
 
@@ -39,6 +39,10 @@ where
     };
     match coverage_zenoh::block_on(node::run(setup)) {
         Ok(()) => 0,
+        Err(msg) if msg == coverage_zenoh::TERMINATED => {
+            eprintln!("robot-node {}: {msg}", args.id);
+            coverage_zenoh::TERMINATED_STATUS
+        }
         Err(msg) => {
             eprintln!("robot-node {}: error: {msg}", args.id);
             // A refused id is bad input, like a bad flag.

@@ -98,9 +98,10 @@ impl Neighbourhood {
             let t = traffic.clone();
             let tx = tx.clone();
             let own = self.id;
+            let keys = self.keys.clone();
             let sub = session
                 .declare_subscriber(self.keys.neighbourhood_cell(c))
-                .callback(move |sample| match t.decode_sample(&sample) {
+                .callback(move |sample| match t.decode_robot_sample(&sample, &keys) {
                     Some(Message::Position(m)) if m.id != own => {
                         let _ = tx.send(Event::Position(m));
                     }

@@ -18,7 +18,7 @@ use coverage_zenoh::Traffic;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
 
 use crate::neighbourhood::Neighbourhood;
-use crate::setup::{refuse_duplicate, Setup};
+use crate::setup::{claim_id, refuse_duplicate, Setup};
 
 /// What the Zenoh callbacks hand to the loop.
 #[derive(Debug)]
@@ -107,7 +107,15 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     let (tx, mut rx) = unbounded_channel();
     let traffic = Traffic::default();
     let keys = setup.keys.clone();
-    let id = setup.id;
+    let id = match setup.id {
+        Some(id) => id,
+        None => {
+            let id = claim_id(&session, &keys, &traffic).await?;
+            eprintln!("robot-node: the world granted id {id}");
+            id
+        }
+    };
+    let initial_pose = setup.initial_pose(id);
     let law = setup.scenario.law;
     let mut robot = Robot {
         id,
@@ -165,9 +173,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         .await
         .map_err(|e| e.to_string())?;
     // Subscribe around where the robot starts, before announcing itself.
-    let start = setup
-        .pose
-        .map(|p| Pose::from_array(p).controlled_point(&robot.scenario.dynamics));
+    let start =
+        initial_pose.map(|p| Pose::from_array(p).controlled_point(&robot.scenario.dynamics));
     let start_point = start.map(|p| [p.x, p.y]).unwrap_or([
         0.5 * (robot.scenario.arena.x[0] + robot.scenario.arena.x[1]),
         0.5 * (robot.scenario.arena.y[0] + robot.scenario.arena.y[1]),
@@ -177,7 +184,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         .nb
         .update(&session, start_point, radius, &traffic, &tx)
         .await?;
-    let mut hello = traffic.encode(&Message::Hello(HelloMsg::new(id, setup.pose)));
+    let mut hello = traffic.encode(&Message::Hello(HelloMsg::new(id, initial_pose)));
     let mut last_world = tokio::time::Instant::now();
     refuse_duplicate(&session, &keys, id).await?;
     session
@@ -473,7 +480,9 @@ impl Robot {
             };
             while let Ok(reply) = replies.recv_async().await {
                 if let Ok(sample) = reply.result() {
-                    if let Some(Message::Position(m)) = self.traffic.decode_sample(sample) {
+                    if let Some(Message::Position(m)) =
+                        self.traffic.decode_robot_sample(sample, &self.keys)
+                    {
                         if m.id != self.id {
                             self.on_position(m);
                         }

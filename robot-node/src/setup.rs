@@ -5,10 +5,11 @@ use std::time::{Duration, Instant};
 
 use coverage_laws::LawKind;
 use coverage_scenario::Scenario;
-use coverage_wire::{Keys, NeighbourGrid};
+use coverage_wire::{Keys, Message, NeighbourGrid};
 use coverage_zenoh::zenoh::Session;
+use coverage_zenoh::Traffic;
 
-use crate::RobotArgs;
+use crate::{RobotArgs, RobotId};
 
 /// How long a starting robot waits for a router before checking its id.
 const ROUTER_WAIT: Duration = Duration::from_secs(3);
@@ -18,12 +19,14 @@ const LOOKUP_TIMEOUT: Duration = Duration::from_millis(500);
 /// Everything checked before the network is touched.
 #[derive(Debug)]
 pub(crate) struct Setup {
-    pub(crate) id: u32,
+    /// The id from `--id`, or `None` to claim one from the world.
+    pub(crate) id: Option<u32>,
     pub(crate) scenario: Scenario,
     pub(crate) keys: Keys,
     pub(crate) grid: NeighbourGrid,
     pub(crate) config: coverage_zenoh::zenoh::Config,
-    pub(crate) pose: Option<[f64; 3]>,
+    /// `--pose`, if given.
+    pose: Option<[f64; 3]>,
     pub(crate) realtime_wait: f64,
 }
 
@@ -52,7 +55,7 @@ impl Setup {
                 }
                 Some([v[0], v[1], v[2]])
             }
-            None => scenario.robots.initial.get(args.id as usize).copied(),
+            None => None,
         };
         if !(args.realtime_wait.is_finite() && args.realtime_wait > 0.0 && args.realtime_wait < 1.0)
         {
@@ -65,7 +68,10 @@ impl Setup {
         let grid =
             NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
         Ok(Self {
-            id: args.id,
+            id: match args.id {
+                RobotId::Fixed(id) => Some(id),
+                RobotId::Auto => None,
+            },
             keys: Keys::new(&args.prefix),
             grid,
             scenario,
@@ -73,6 +79,53 @@ impl Setup {
             pose,
             realtime_wait: args.realtime_wait,
         })
+    }
+}
+
+impl Setup {
+    /// Where robot `id` starts: `--pose`, else its scenario pose, else the
+    /// world places it.
+    pub(crate) fn initial_pose(&self, id: u32) -> Option<[f64; 3]> {
+        self.pose
+            .or_else(|| self.scenario.robots.initial.get(id as usize).copied())
+    }
+}
+
+/// How long a robot started with `--id auto` keeps asking for an id.
+const CLAIM_TIMEOUT: Duration = Duration::from_secs(120);
+/// How long one claim waits for the world's answer.
+const CLAIM_QUERY_TIMEOUT: Duration = Duration::from_secs(1);
+/// Pause between claims while no world answers.
+const CLAIM_RETRY: Duration = Duration::from_millis(250);
+
+/// Asks the world for an id (`--id auto`), until one is granted. The world
+/// grants each id once, so replicas of one container can never share one.
+pub(crate) async fn claim_id(
+    session: &Session,
+    keys: &Keys,
+    traffic: &Traffic,
+) -> Result<u32, String> {
+    let deadline = Instant::now() + CLAIM_TIMEOUT;
+    loop {
+        if let Ok(replies) = session.get(keys.claim()).timeout(CLAIM_QUERY_TIMEOUT).await {
+            while let Ok(reply) = replies.recv_async().await {
+                if let Ok(sample) = reply.result() {
+                    match traffic.decode_sample(sample) {
+                        Some(Message::Claim(c)) => return Ok(c.id),
+                        Some(_) => traffic.reject(),
+                        None => {}
+                    }
+                }
+            }
+        }
+        if Instant::now() >= deadline {
+            return Err(format!(
+                "--id auto: no world answered on {} for {} s; is sim-world running with the same --prefix and reachable?",
+                keys.claim(),
+                CLAIM_TIMEOUT.as_secs()
+            ));
+        }
+        tokio::time::sleep(CLAIM_RETRY).await;
     }
 }
 

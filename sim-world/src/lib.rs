@@ -42,6 +42,10 @@ where
     };
     match coverage_zenoh::block_on(world::run(setup)) {
         Ok(()) => 0,
+        Err(msg) if msg == coverage_zenoh::TERMINATED => {
+            eprintln!("sim-world: {msg}");
+            coverage_zenoh::TERMINATED_STATUS
+        }
         Err(msg) => {
             eprintln!("sim-world: error: {msg}");
             1

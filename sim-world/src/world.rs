@@ -9,10 +9,11 @@ use coverage_laws::LawKind;
 use coverage_scenario::Scenario;
 use coverage_sim::{min_pairwise_distance, Metrics, Observer};
 use coverage_wire::{
-    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, Phase, PoseMsg, WireCommand,
+    AckMsg, ClaimMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, Phase, PoseMsg, WireCommand,
 };
+use coverage_zenoh::zenoh::query::Query;
 use coverage_zenoh::zenoh::sample::SampleKind;
-use coverage_zenoh::zenoh::Session;
+use coverage_zenoh::zenoh::{Session, Wait};
 use coverage_zenoh::Traffic;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
 
@@ -25,6 +26,8 @@ pub(crate) enum Event {
     Command(CommandMsg),
     Hello(HelloMsg),
     Alive(u32, bool),
+    /// A robot started with `--id auto` asks for an id.
+    Claim(Query),
 }
 
 /// Everything checked before the network is touched.
@@ -82,6 +85,8 @@ pub(crate) struct World {
     members: BTreeMap<u32, Member>,
     hellos: BTreeMap<u32, HelloMsg>,
     alive: BTreeSet<u32>,
+    /// Ids handed out to `--id auto` robots (each once).
+    claimed: BTreeSet<u32>,
     acks: BTreeSet<(u32, u64, u8)>,
     commands: BTreeMap<u32, CommandMsg>,
     lockstep: bool,
@@ -113,11 +118,11 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     let (tx, rx) = unbounded_channel();
     let mut subs = Vec::new();
     for key in [keys.all_commands(), keys.all_acks(), keys.all_hellos()] {
-        let (t, tx) = (traffic.clone(), tx.clone());
+        let (t, tx, k) = (traffic.clone(), tx.clone(), keys.clone());
         let sub = session
             .declare_subscriber(key)
             .callback(move |s| {
-                let ev = match t.decode_sample(&s) {
+                let ev = match t.decode_robot_sample(&s, &k) {
                     Some(Message::Command(c)) => Event::Command(c),
                     Some(Message::Ack(a)) => Event::Ack(a),
                     Some(Message::Hello(h)) => Event::Hello(h),
@@ -145,6 +150,14 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         })
         .await
         .map_err(|e| e.to_string())?;
+    let tx3 = tx.clone();
+    let _claims = session
+        .declare_queryable(keys.claim())
+        .callback(move |q| {
+            let _ = tx3.send(Event::Claim(q));
+        })
+        .await
+        .map_err(|e| e.to_string())?;
     let mut world = World {
         lockstep: setup.args.clock == Mode::Lockstep,
         scenario: setup.scenario,
@@ -156,6 +169,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         members: BTreeMap::new(),
         hellos: BTreeMap::new(),
         alive: BTreeSet::new(),
+        claimed: BTreeSet::new(),
         acks: BTreeSet::new(),
         commands: BTreeMap::new(),
         published: BTreeMap::new(),
@@ -196,6 +210,17 @@ impl World {
             Event::Hello(h) => {
                 self.hellos.insert(h.id, h);
             }
+            Event::Claim(query) => {
+                let id = self.free_id();
+                self.claimed.insert(id);
+                let bytes = self.traffic.encode(&Message::Claim(ClaimMsg::new(id)));
+                match query.reply(self.keys.claim(), bytes).wait() {
+                    Ok(()) => {
+                        eprintln!("sim-world: granted id {id} to a robot started with --id auto")
+                    }
+                    Err(e) => eprintln!("sim-world: could not send the grant of id {id}: {e}"),
+                }
+            }
             Event::Alive(id, true) => {
                 self.alive.insert(id);
             }
@@ -214,6 +239,19 @@ impl World {
                 }
             }
         }
+    }
+
+    /// The lowest id nobody holds, was granted, or announced itself with:
+    /// the scenario's poses are used in order, and no id is granted twice.
+    fn free_id(&self) -> u32 {
+        (0..=u32::MAX)
+            .find(|id| {
+                !self.claimed.contains(id)
+                    && !self.alive.contains(id)
+                    && !self.members.contains_key(id)
+                    && !self.hellos.contains_key(id)
+            })
+            .unwrap_or(u32::MAX)
     }
 
     /// Processes events until `done(self)` or the timeout; returns whether

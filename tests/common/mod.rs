@@ -114,8 +114,21 @@ pub fn start_robot(
     id: u32,
     extra: &[&str],
 ) {
+    let log = dir.join(format!("robot-{id}.log"));
+    start_robot_as(procs, &log, scenario, world, &id.to_string(), extra);
+}
+
+/// Starts a robot-node with `--id id` (a number or `auto`), its log in `log`.
+pub fn start_robot_as(
+    procs: &mut Procs,
+    log: &Path,
+    scenario: &Path,
+    world: &World,
+    id: &str,
+    extra: &[&str],
+) {
     let child = Command::new(env!("CARGO_BIN_EXE_robot-node"))
-        .args(["--id", &id.to_string()])
+        .args(["--id", id])
         .arg("--scenario")
         .arg(scenario)
         .args([
@@ -127,10 +140,17 @@ pub fn start_robot(
         ])
         .args(extra)
         .stdout(Stdio::null())
-        .stderr(std::fs::File::create(dir.join(format!("robot-{id}.log"))).unwrap())
+        .stderr(std::fs::File::create(log).unwrap())
         .spawn()
         .unwrap();
     procs.0.push(child);
+}
+
+/// The number of robots alive at the end of a run, from metrics.json.
+pub fn robots_final(metrics: &serde_json::Value, law: &str) -> usize {
+    metrics["laws"][law]["robots_final"]
+        .as_array()
+        .map_or(0, Vec::len)
 }
 
 /// Waits (bounded) for the world, the first child, to exit successfully.

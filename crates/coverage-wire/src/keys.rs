@@ -3,6 +3,9 @@
 //!
 //! ```text
 //! <prefix>/world/clock              world → all          ClockMsg
+//! <prefix>/world/claim              the world's queryable: a robot started
+//!                                   with `--id auto` asks, the world
+//!                                   replies ClaimMsg with a fresh id
 //! <prefix>/robot/<id>/pose          world → robot id     PoseMsg
 //! <prefix>/robot/<id>/cmd           robot id → world     CommandMsg
 //! <prefix>/robot/<id>/ack           robot id → world     AckMsg
@@ -41,6 +44,11 @@ impl Keys {
     /// The world's clock.
     pub fn clock(&self) -> String {
         format!("{}/world/clock", self.prefix)
+    }
+
+    /// The world's id queryable.
+    pub fn claim(&self) -> String {
+        format!("{}/world/claim", self.prefix)
     }
 
     /// Robot `id`'s own pose.
@@ -96,6 +104,17 @@ impl Keys {
     /// Everything published in grid cell `cell`.
     pub fn neighbourhood_cell(&self, cell: CellKey) -> String {
         format!("{}/nb/{}/{}/*", self.prefix, cell.x, cell.y)
+    }
+
+    /// The robot a key belongs to: `<prefix>/robot/<id>/...`,
+    /// `<prefix>/alive/<id>` or `<prefix>/nb/<cx>/<cy>/<id>`.
+    pub fn sender_of(&self, key: &str) -> Option<u32> {
+        let rest = key.strip_prefix(&self.prefix)?.strip_prefix('/')?;
+        let parts: Vec<&str> = rest.split('/').collect();
+        match parts.as_slice() {
+            ["nb", _, _, id] => id.parse().ok(),
+            _ => self.robot_id(key),
+        }
     }
 
     /// Robot id from a key `<prefix>/robot/<id>/...` or `<prefix>/alive/<id>`.

@@ -16,6 +16,6 @@ pub mod messages;
 
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
-    decode, encode, AckMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
-    PoseMsg, PositionMsg, WMsg, WireCommand, WireError, PROTOCOL_VERSION,
+    decode, encode, AckMsg, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats,
+    Phase, PoseMsg, PositionMsg, WMsg, WireCommand, WireError, PROTOCOL_VERSION,
 };

@@ -172,6 +172,22 @@ pub struct HelloMsg {
     pub pose: Option<[f64; 3]>,
 }
 
+/// World → a robot started with `--id auto`: the id it may use. The world
+/// hands out each id once, so two robots can never be given the same one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct ClaimMsg {
+    /// The id granted.
+    pub id: u32,
+}
+
+impl ClaimMsg {
+    /// A grant of `id`.
+    pub fn new(id: u32) -> Self {
+        Self { id }
+    }
+}
+
 /// Every message.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -190,6 +206,26 @@ pub enum Message {
     Command(CommandMsg),
     /// A robot announcing itself.
     Hello(HelloMsg),
+    /// An id granted by the world.
+    Claim(ClaimMsg),
+}
+
+impl Message {
+    /// The robot that sent a robot's message (position, `w`, ack, command,
+    /// hello); `None` for the world's messages. Receivers compare it with
+    /// the id in the key ([`crate::Keys::sender_of`]): with access control a
+    /// robot may put only on its own keys, and this check stops it from
+    /// speaking for another robot inside its own key.
+    pub fn sender(&self) -> Option<u32> {
+        match self {
+            Message::Position(m) => Some(m.id),
+            Message::W(m) => Some(m.id),
+            Message::Ack(m) => Some(m.id),
+            Message::Command(m) => Some(m.id),
+            Message::Hello(m) => Some(m.id),
+            Message::Clock(_) | Message::Pose(_) | Message::Claim(_) => None,
+        }
+    }
 }
 
 /// What goes on the wire: the protocol version, then the message.
@@ -261,7 +297,7 @@ fn finite(m: &Message) -> bool {
         Message::Pose(p) => p.time.is_finite() && all(&p.pose),
         Message::Position(p) => all(&p.point),
         Message::W(w) => all(&w.w),
-        Message::Ack(_) => true,
+        Message::Ack(_) | Message::Claim(_) => true,
         Message::Command(c) => {
             let cmd = match c.command {
                 WireCommand::Velocity(u) => all(&u),

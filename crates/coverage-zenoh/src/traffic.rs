@@ -1,7 +1,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use coverage_wire::{decode, encode, Message};
+use coverage_wire::{decode, encode, Keys, Message};
 
 /// Encodes and decodes messages, counting bytes in and out and rejected
 /// payloads. Cheap to clone (shared counters).
@@ -44,6 +44,25 @@ impl Traffic {
     /// Decodes a zenoh sample's payload.
     pub fn decode_sample(&self, sample: &zenoh::sample::Sample) -> Option<Message> {
         self.decode(&sample.payload().to_bytes())
+    }
+
+    /// Decodes a sample a robot sent: the message must name as its sender
+    /// the robot whose key it came on (a robot allowed to put only on its
+    /// own keys still cannot speak for another). Anything else is counted
+    /// as rejected and `None`.
+    pub fn decode_robot_sample(
+        &self,
+        sample: &zenoh::sample::Sample,
+        keys: &Keys,
+    ) -> Option<Message> {
+        let m = self.decode_sample(sample)?;
+        match (m.sender(), keys.sender_of(sample.key_expr().as_str())) {
+            (Some(a), Some(b)) if a == b => Some(m),
+            _ => {
+                self.reject();
+                None
+            }
+        }
     }
 
     /// Counts a payload as rejected (for a valid message on the wrong key).

@@ -1,0 +1,65 @@
+# A coverage swarm as containers: one Zenoh router, the world, and as many
+# robots as you scale to. Build the image first (no registry needed):
+#
+#   ./scripts/build-images
+#   docker compose up --scale robot=6 --abort-on-container-exit
+#
+# Each robot container runs `robot-node --id auto` and is granted a unique id
+# by the world, so replicas need no per-robot service. The run ends by itself;
+# metrics.json, timeseries.csv, network.json and the plots land in
+# ./runs/$RUN (default ./runs/compose).
+#
+# Environment (all optional):
+#   SCENARIO       file name under $SWARM_CONFIGS (default paper.toml)
+#   SWARM_CONFIGS  host folder mounted read-only at /configs (default ./configs)
+#   SWARM_RUNS     host folder for results, mounted at /runs (default ./runs)
+#   RUN            results sub-folder (default compose)
+#   CLOCK          lockstep (default, deterministic) or realtime
+#   START_TIMEOUT  seconds the world waits for the scenario's robots (default 60)
+#   IMAGE          image to run (default coverage-swarm:latest)
+#
+# Multicast scouting is off everywhere: every process connects to the router
+# over an explicit TCP endpoint (tcp/router:7447).
+version: "3.8"
+
+x-swarm: &swarm
+  image: ${IMAGE:-coverage-swarm:latest}
+  networks: [swarm]
+  stop_grace_period: 5s
+  volumes:
+    - ${SWARM_CONFIGS:-./configs}:/configs:ro
+
+services:
+  router:
+    <<: *swarm
+    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447", "--no-multicast-scouting"]
+
+  world:
+    <<: *swarm
+    depends_on: [router]
+    volumes:
+      - ${SWARM_CONFIGS:-./configs}:/configs:ro
+      - ${SWARM_RUNS:-./runs}:/runs
+    command:
+      - sim-world
+      - --scenario=/configs/${SCENARIO:-paper.toml}
+      - --clock=${CLOCK:-lockstep}
+      - --out=/runs/${RUN:-compose}
+      - --start-timeout=${START_TIMEOUT:-60}
+      - --plots
+      - --mode=client
+      - --connect=tcp/router:7447
+      - --no-multicast-scouting
+
+  robot:
+    <<: *swarm
+    depends_on: [router]
+    command:
+      - robot-node
+      - --id=auto
+      - --scenario=/configs/${SCENARIO:-paper.toml}
+      - --connect=tcp/router:7447
+      - --no-multicast-scouting
+
+networks:
+  swarm: {}

@@ -1,0 +1,52 @@
+//! `swarm router`: a Zenoh router and nothing else — Zenoh's own router
+//! mode in a session of this project's binary, so that a container image or
+//! a host needs no second program. It routes between its clients and the
+//! routers it connects to (`--connect`), with every setting a Zenoh
+//! configuration file gives (`--config`: TLS, access control) — see
+//! `docker-compose.yml` and `configs/zenoh/`.
+
+use coverage_zenoh::{zenoh, ZenohArgs};
+
+use crate::CliError;
+
+/// `swarm router [--listen ENDPOINT] [--connect ENDPOINT] [--config FILE]`
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Zenoh settings (default mode: router; default listen endpoint: Zenoh's,
+    /// `tcp/[::]:7447`).
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+/// Runs the router until SIGINT or SIGTERM.
+///
+/// # Errors
+/// Bad input for a configuration Zenoh rejects; a failure if the session
+/// cannot open (e.g. the port is taken).
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let config = args.zenoh.to_config("router").map_err(CliError::input)?;
+    let listen = config
+        .get_json("listen/endpoints")
+        .unwrap_or_else(|_| "Zenoh's default".into());
+    let connect = config
+        .get_json("connect/endpoints")
+        .unwrap_or_else(|_| "[]".into());
+    let served = coverage_zenoh::block_on(async move {
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| format!("cannot open the router: {e}"))?;
+        say_line!(
+            "swarm router {} listening on {listen}, connecting to {connect}",
+            session.zid()
+        );
+        tokio::signal::ctrl_c()
+            .await
+            .map_err(|e| format!("cannot wait for Ctrl-C: {e}"))?;
+        session.close().await.map_err(|e| e.to_string())
+    });
+    match served {
+        Ok(()) => Ok(()),
+        Err(m) if m == coverage_zenoh::TERMINATED => Ok(()),
+        Err(m) => Err(CliError::failure(m)),
+    }
+}
