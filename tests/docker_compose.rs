@@ -319,3 +319,32 @@ fn two_sites_with_linked_routers_cover_one_world_and_stay_local() {
     let j = j_series(&out);
     assert!(j[j.len() - 1] < j[0], "J did not decrease");
 }
+
+#[test]
+fn scaling_past_the_scenarios_robots_joins_the_extra_ones() {
+    let Some(compose) = docker_or_skip("scaling_past_the_scenarios_robots_joins_the_extra_ones")
+    else {
+        return;
+    };
+    let mut guard = DOCKER.lock().unwrap_or_else(|e| e.into_inner());
+    build_images(&mut guard);
+    let dir = tmp("compose-scale");
+    scenario(&dir, 3.0, 6);
+    let p = project(compose, "docker-compose.yml", "scale", &dir);
+    let (ok, log) = p.up(&["--scale", "robot=8"], &dir.join("compose.log"));
+    assert!(ok, "compose up failed:\n{log}");
+    let m = json(&dir.join("runs/run/metrics.json"));
+    assert_eq!(robots_final(&m, "min_energy"), 8);
+    let mut joined: Vec<u64> = m["laws"]["min_energy"]["joins"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["id"].as_u64().unwrap())
+        .collect();
+    joined.sort_unstable();
+    assert_eq!(
+        joined,
+        vec![6, 7],
+        "the two robots beyond the scenario join"
+    );
+}
