@@ -2,7 +2,7 @@
 # robots as you scale to. Build the image first (no registry needed):
 #
 #   ./scripts/build-images
-#   docker compose up --scale robot=6 --abort-on-container-exit
+#   docker compose up --abort-on-container-exit        # six robots (--scale robot=N for N)
 #
 # Each robot container runs `robot-node --id auto` and is granted a unique id
 # by the world, so replicas need no per-robot service. The run ends by itself;
@@ -54,6 +54,10 @@ services:
   robot:
     <<: *swarm
     depends_on: [router]
+    # Six robots by default where Compose honours it (the `docker compose`
+    # plugin; `docker-compose --compatibility`); --scale robot=N overrides.
+    deploy:
+      replicas: 6
     command:
       - robot-node
       - --id=auto
