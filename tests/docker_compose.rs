@@ -13,13 +13,16 @@ mod common;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use common::*;
 
 /// One image build and one compose project at a time.
-static DOCKER: Mutex<Option<Result<(), String>>> = Mutex::new(None);
+static DOCKER: Mutex<Built> = Mutex::new(None);
+
+/// Whether the image was built (once per test binary), and why not.
+type Built = Option<Result<(), String>>;
 
 /// How long one compose run may take.
 const RUN_LIMIT: Duration = Duration::from_secs(600);
@@ -61,8 +64,17 @@ fn docker_or_skip(test: &str) -> Option<Vec<String>> {
     }
 }
 
+/// The compose command and the lock on Docker for one test, with the image
+/// built; `None` (after saying so) without Docker.
+fn docker_ready(test: &str) -> Option<(Vec<String>, MutexGuard<'static, Built>)> {
+    let compose = docker_or_skip(test)?;
+    let mut guard = DOCKER.lock().unwrap_or_else(|e| e.into_inner());
+    build_images(&mut guard);
+    Some((compose, guard))
+}
+
 /// Builds the image once for the whole test binary.
-fn build_images(guard: &mut Option<Result<(), String>>) {
+fn build_images(guard: &mut Built) {
     let result = guard.get_or_insert_with(|| {
         let o = Command::new(root().join("scripts/build-images"))
             .env("IMAGE", "coverage-swarm:test")
@@ -219,12 +231,11 @@ fn j_series(out: &Path) -> Vec<f64> {
 
 #[test]
 fn compose_up_runs_a_swarm_of_six_containers_to_completion() {
-    let Some(compose) = docker_or_skip("compose_up_runs_a_swarm_of_six_containers_to_completion")
+    let Some((compose, _docker)) =
+        docker_ready("compose_up_runs_a_swarm_of_six_containers_to_completion")
     else {
         return;
     };
-    let mut guard = DOCKER.lock().unwrap_or_else(|e| e.into_inner());
-    build_images(&mut guard);
     let dir = tmp("compose");
     scenario(&dir, 4.0, 6);
     let p = project(compose, "docker-compose.yml", "one", &dir);
@@ -273,13 +284,11 @@ fn compose_up_runs_a_swarm_of_six_containers_to_completion() {
 
 #[test]
 fn two_sites_with_linked_routers_cover_one_world_and_stay_local() {
-    let Some(compose) =
-        docker_or_skip("two_sites_with_linked_routers_cover_one_world_and_stay_local")
+    let Some((compose, _docker)) =
+        docker_ready("two_sites_with_linked_routers_cover_one_world_and_stay_local")
     else {
         return;
     };
-    let mut guard = DOCKER.lock().unwrap_or_else(|e| e.into_inner());
-    build_images(&mut guard);
     let dir = tmp("two-sites");
     let n = 36;
     scenario(&dir, 3.0, n);
@@ -322,12 +331,11 @@ fn two_sites_with_linked_routers_cover_one_world_and_stay_local() {
 
 #[test]
 fn scaling_past_the_scenarios_robots_joins_the_extra_ones() {
-    let Some(compose) = docker_or_skip("scaling_past_the_scenarios_robots_joins_the_extra_ones")
+    let Some((compose, _docker)) =
+        docker_ready("scaling_past_the_scenarios_robots_joins_the_extra_ones")
     else {
         return;
     };
-    let mut guard = DOCKER.lock().unwrap_or_else(|e| e.into_inner());
-    build_images(&mut guard);
     let dir = tmp("compose-scale");
     scenario(&dir, 3.0, 6);
     let p = project(compose, "docker-compose.yml", "scale", &dir);

@@ -78,15 +78,7 @@ fn a_robot_started_by_hand_joins_a_running_swarm() {
         start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
     }
     // Once the run is under way, a seventh robot joins near a corner.
-    loop {
-        let k = world
-            .progress
-            .recv_timeout(Duration::from_secs(60))
-            .expect("the world never started");
-        if k >= 20 {
-            break;
-        }
-    }
+    world.wait_for_tick(20);
     start_robot(
         &mut procs,
         &dir,
@@ -371,15 +363,7 @@ fn robots_stop_when_the_world_is_lost_and_resume_when_it_returns() {
     for id in 0..6 {
         start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
     }
-    loop {
-        let k = world
-            .progress
-            .recv_timeout(Duration::from_secs(60))
-            .expect("the world never started");
-        if k >= 30 {
-            break;
-        }
-    }
+    world.wait_for_tick(30);
     // The world dies.
     procs.0[0].kill().unwrap();
     procs.0[0].wait().unwrap();
@@ -551,15 +535,7 @@ fn a_robot_restarted_with_the_same_id_rejoins() {
     for id in 0..6 {
         start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
     }
-    loop {
-        let k = world
-            .progress
-            .recv_timeout(Duration::from_secs(60))
-            .expect("the world never started");
-        if k >= 20 {
-            break;
-        }
-    }
+    world.wait_for_tick(20);
     // Robot 3 crashes (procs: the world, then robots 0..6).
     procs.0[4].kill().unwrap();
     procs.0[4].wait().unwrap();

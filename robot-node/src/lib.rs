@@ -37,20 +37,10 @@ where
             return 2;
         }
     };
-    match coverage_zenoh::block_on(node::run(setup)) {
-        Ok(()) => 0,
-        Err(msg) if msg == coverage_zenoh::TERMINATED => {
-            eprintln!("robot-node {}: {msg}", args.id);
-            coverage_zenoh::TERMINATED_STATUS
-        }
-        Err(msg) => {
-            eprintln!("robot-node {}: error: {msg}", args.id);
-            // A refused id is bad input, like a bad flag.
-            if msg.contains(setup::DUPLICATE_ID) {
-                2
-            } else {
-                1
-            }
-        }
-    }
+    // A refused id is bad input, like a bad flag.
+    coverage_zenoh::exit_status(
+        &format!("robot-node {}", args.id),
+        coverage_zenoh::block_on(node::run(setup)),
+        |msg| msg.contains(setup::DUPLICATE_ID),
+    )
 }

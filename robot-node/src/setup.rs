@@ -3,7 +3,6 @@
 
 use std::time::{Duration, Instant};
 
-use coverage_laws::LawKind;
 use coverage_scenario::Scenario;
 use coverage_wire::{Keys, Message, NeighbourGrid};
 use coverage_zenoh::zenoh::Session;
@@ -37,12 +36,9 @@ impl Setup {
         let scenario =
             Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
                 .map_err(|e| e.to_string())?;
-        if scenario.law.kind == LawKind::LeeCentralized {
-            return Err(format!(
-                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run on one robot; choose another law",
-                args.scenario.display()
-            ));
-        }
+        scenario
+            .check_distributable(&args.scenario.display().to_string())
+            .map_err(|e| e.to_string())?;
         let pose = match &args.pose {
             Some(s) => {
                 let v: Vec<f64> = s

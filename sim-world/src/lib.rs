@@ -40,15 +40,9 @@ where
             return 2;
         }
     };
-    match coverage_zenoh::block_on(world::run(setup)) {
-        Ok(()) => 0,
-        Err(msg) if msg == coverage_zenoh::TERMINATED => {
-            eprintln!("sim-world: {msg}");
-            coverage_zenoh::TERMINATED_STATUS
-        }
-        Err(msg) => {
-            eprintln!("sim-world: error: {msg}");
-            1
-        }
-    }
+    coverage_zenoh::exit_status(
+        "sim-world",
+        coverage_zenoh::block_on(world::run(setup)),
+        |_| false,
+    )
 }

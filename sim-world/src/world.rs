@@ -5,7 +5,6 @@ use std::time::{Duration, Instant};
 
 use coverage_dynamics::{apply, Command, Pose};
 use coverage_geometry::Vec2;
-use coverage_laws::LawKind;
 use coverage_scenario::Scenario;
 use coverage_sim::{min_pairwise_distance, Metrics, Observer};
 use coverage_wire::{
@@ -45,12 +44,9 @@ impl Setup {
         let scenario =
             Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
                 .map_err(|e| e.to_string())?;
-        if scenario.law.kind == LawKind::LeeCentralized {
-            return Err(format!(
-                "{}: law.kind = \"lee_centralized\" needs every robot's state and cannot run distributed; use `swarm compare` for it",
-                args.scenario.display()
-            ));
-        }
+        scenario
+            .check_distributable(&args.scenario.display().to_string())
+            .map_err(|e| e.to_string())?;
         for (name, v) in [
             ("--start-timeout", args.start_timeout),
             ("--tick-timeout", args.tick_timeout),

@@ -9,7 +9,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use coverage_laws::LawKind;
 use coverage_scenario::Scenario;
 
 use crate::{input, outdir, CliError};
@@ -140,16 +139,18 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
         }
         set.push(format!("law.kind=\"{}\"", kind[0].name()));
     }
-    let scenario = match &args.scenario {
-        Some(p) => input::scenario(p, &set)?,
-        None => Scenario::from_toml_with(EMBEDDED_DEFAULT, "configs/paper.toml (built in)", &set)
-            .map_err(|e| CliError::input(e.to_string()))?,
+    let (scenario, origin) = match &args.scenario {
+        Some(p) => (input::scenario(p, &set)?, p.display().to_string()),
+        None => {
+            let origin = "configs/paper.toml (built in)";
+            let s = Scenario::from_toml_with(EMBEDDED_DEFAULT, origin, &set)
+                .map_err(|e| CliError::input(e.to_string()))?;
+            (s, origin.to_owned())
+        }
     };
-    if scenario.law.kind == LawKind::LeeCentralized {
-        return Err(CliError::input(
-            "law lee_centralized needs every robot's state and cannot run as separate robots; use `swarm compare` for it",
-        ));
-    }
+    scenario
+        .check_distributable(&origin)
+        .map_err(|e| CliError::input(e.to_string()))?;
     Ok(scenario)
 }
 

@@ -58,6 +58,21 @@ pub struct World {
     pub progress: Receiver<u64>,
 }
 
+impl World {
+    /// Waits (bounded) until the world has reported tick `k`.
+    pub fn wait_for_tick(&self, k: u64) {
+        loop {
+            let at = self
+                .progress
+                .recv_timeout(Duration::from_secs(60))
+                .expect("the world never started");
+            if at >= k {
+                return;
+            }
+        }
+    }
+}
+
 /// Starts sim-world (lockstep, router on a free port) writing into
 /// `dir/out`; its `progress` lines arrive on the returned channel.
 pub fn start_world(procs: &mut Procs, dir: &Path, scenario: &Path, extra: &[&str]) -> World {

@@ -242,6 +242,22 @@ impl Scenario {
         (self.time.duration / self.time.dt).round() as usize
     }
 
+    /// Refuses a scenario that cannot run as separate robot processes
+    /// (`swarm run`, `sim-world`, `robot-node`): Lee's centralized law needs
+    /// every robot's state in one place.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] naming `origin` and `law.kind`.
+    pub fn check_distributable(&self, origin: &str) -> Result<(), ScenarioError> {
+        if self.law.kind == coverage_laws::LawKind::LeeCentralized {
+            return Err(ScenarioError::new(
+                origin,
+                "law.kind = \"lee_centralized\" needs every robot's state and cannot run as separate robot processes; use `swarm compare` for it",
+            ));
+        }
+        Ok(())
+    }
+
     /// Number of robots.
     pub fn robot_count(&self) -> usize {
         self.robots.initial.len()

@@ -60,3 +60,25 @@ where
             }
         })
 }
+
+/// The exit status of a process whose run ended with `result`, after
+/// saying why on standard error as `who: ...`: 0 when it finished,
+/// [`TERMINATED_STATUS`] after SIGTERM, 2 when `bad_input` says the error
+/// was the user's input, 1 otherwise.
+pub fn exit_status(who: &str, result: Result<(), String>, bad_input: impl Fn(&str) -> bool) -> i32 {
+    match result {
+        Ok(()) => 0,
+        Err(msg) if msg == TERMINATED => {
+            eprintln!("{who}: {msg}");
+            TERMINATED_STATUS
+        }
+        Err(msg) => {
+            eprintln!("{who}: error: {msg}");
+            if bad_input(&msg) {
+                2
+            } else {
+                1
+            }
+        }
+    }
+}
