@@ -40,6 +40,8 @@ services:
     volumes:
       - ${SWARM_CONFIGS:-./configs}:/configs:ro
       - ${SWARM_RUNS:-./runs}:/runs
+    ports:
+      - "${VIEW_PORT:-8080}:8080"
     command:
       - sim-world
       - --scenario=/configs/${SCENARIO:-paper.toml}
@@ -47,6 +49,8 @@ services:
       - --out=/runs/${RUN:-compose}
       - --start-timeout=${START_TIMEOUT:-60}
       - --plots
+      - --view=0.0.0.0:8080
+      - --pace=${PACE:-1}
       - --mode=client
       - --connect=tcp/router:7447
       - --no-multicast-scouting

@@ -1,4 +1,4 @@
-//! The `swarm` command: `snapshot`, `compare`, `sweep`, `run` and `router`. Each subcommand lives in its own module under
+//! The `swarm` command: `snapshot`, `compare`, `sweep`, `run`, `router` and `replay`. Each subcommand lives in its own module under
 //! [`commands`]; this file only parses arguments and maps errors to exit
 //! codes (2 for bad input, 1 for a failure while running).
 
@@ -48,6 +48,8 @@ enum Command {
     Run(commands::run::Args),
     /// A Zenoh router (for compose and multi-host swarms): routes between robots, the world and other routers.
     Router(commands::router::Args),
+    /// Serve the live view from a recording (run.mcap); write its poses and snapshot figures.
+    Replay(commands::replay::Args),
 }
 
 /// Writes to standard output, ignoring a closed pipe (`swarm compare | head`).
@@ -108,6 +110,7 @@ where
         Command::Sweep(a) => commands::sweep::run(&a),
         Command::Run(a) => commands::run::run(&a),
         Command::Router(a) => commands::router::run(&a),
+        Command::Replay(a) => commands::replay::run(&a),
     };
     match result {
         Ok(()) => 0,

@@ -104,6 +104,19 @@ struct Project {
 }
 
 impl Project {
+    fn set_env(&mut self, key: &str, value: &str) {
+        self.env.retain(|(k, _)| k != key);
+        self.env.push((key.into(), value.into()));
+    }
+
+    fn env_value(&self, key: &str) -> String {
+        self.env
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_default()
+    }
+
     fn command(&self) -> Command {
         let mut c = Command::new(&self.compose[0]);
         c.args(&self.compose[1..])
@@ -215,6 +228,8 @@ fn project(compose: Vec<String>, file: &str, tag: &str, dir: &Path) -> Project {
             ("SWARM_RUNS".into(), runs.display().to_string()),
             ("RUN".into(), "run".into()),
             ("START_TIMEOUT".into(), "120".into()),
+            ("PACE".into(), "0".into()),
+            ("VIEW_PORT".into(), common::free_port().to_string()),
         ],
     }
 }
@@ -238,9 +253,36 @@ fn compose_up_runs_a_swarm_of_six_containers_to_completion() {
     };
     let dir = tmp("compose");
     scenario(&dir, 4.0, 6);
-    let p = project(compose, "docker-compose.yml", "one", &dir);
+    let mut p = project(compose, "docker-compose.yml", "one", &dir);
+    // At real time, so that the live view published from the world's
+    // container can be watched from the host meanwhile.
+    p.set_env("PACE", "1");
+    let port: u16 = p.env_value("VIEW_PORT").parse().unwrap();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let watcher = {
+        let done = done.clone();
+        std::thread::spawn(move || {
+            let mut most = 0;
+            while !done.load(std::sync::atomic::Ordering::SeqCst) {
+                if let Some(n) = common::cdp::try_http_get(port, "/state.json")
+                    .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                    .and_then(|v| v["robots"].as_u64())
+                {
+                    most = most.max(n);
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+            most
+        })
+    };
     let (ok, log) = p.up(&["--scale", "robot=6"], &dir.join("compose.log"));
+    done.store(true, std::sync::atomic::Ordering::SeqCst);
+    let seen = watcher.join().unwrap();
     assert!(ok, "compose up failed:\n{log}");
+    assert_eq!(
+        seen, 6,
+        "the view on host port {port} never showed 6 robots"
+    );
     let out = dir.join("runs/run");
     let m = json(&out.join("metrics.json"));
     let law = &m["laws"]["min_energy"];

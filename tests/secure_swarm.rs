@@ -39,6 +39,7 @@ fn forged(id: u32) -> Vec<Message> {
             0,
             Vec::new(),
             NetStats::default(),
+            0,
         )),
         Message::Clock(ClockMsg::new(MARK, 0.0, 0, Phase::Finished, true)),
         Message::Pose(PoseMsg::new(MARK, 0.0, [0.0, 0.0, 0.0], 0)),

@@ -14,7 +14,15 @@ fn run_and_compare(law: &str) {
     let scenario = root().join("configs/paper.toml");
     let out = dir.join("run");
     let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(["run", "--law", law, "--poses", "--no-plots", "--out"])
+        .args([
+            "run",
+            "--no-view",
+            "--law",
+            law,
+            "--poses",
+            "--no-plots",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -134,7 +142,6 @@ fn a_robot_started_by_hand_joins_a_running_swarm() {
 #[test]
 fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
     use coverage_wire::{CellKey, Keys, NeighbourGrid};
-    use coverage_zenoh::zenoh;
 
     let dir = tmp("garbage");
     let scenario = paper(&dir, 3.0, "min_energy");
@@ -175,15 +182,7 @@ fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
         Vec::new(),
     ];
     let sent = rt.block_on(async {
-        let mut config = zenoh::Config::default();
-        config.insert_json5("mode", "\"client\"").unwrap();
-        config
-            .insert_json5("connect/endpoints", &format!("[\"{}\"]", world.endpoint))
-            .unwrap();
-        config
-            .insert_json5("scouting/multicast/enabled", "false")
-            .unwrap();
-        let s = zenoh::open(config).await.unwrap();
+        let s = client_session(&world.endpoint).await;
         let mut sent = 0;
         // Keep injecting while the world runs (it finishes by itself).
         for _ in 0..400 {
@@ -227,7 +226,14 @@ fn ctrl_c_stops_every_process_of_the_run() {
     let scenario = paper(&dir, 600.0, "min_energy");
     let out = dir.join("run");
     let mut child = Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(["run", "--mode", "realtime", "--no-plots", "--scenario"])
+        .args([
+            "run",
+            "--no-view",
+            "--mode",
+            "realtime",
+            "--no-plots",
+            "--scenario",
+        ])
         .arg(&scenario)
         .arg("--out")
         .arg(&out)
@@ -284,7 +290,7 @@ fn lockstep_with_safety_constraints_reproduces_the_in_process_run() {
     std::fs::write(&scenario, text).unwrap();
     let out = dir.join("run");
     let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(["run", "--poses", "--no-plots", "--scenario"])
+        .args(["run", "--no-view", "--poses", "--no-plots", "--scenario"])
         .arg(&scenario)
         .arg("--out")
         .arg(&out)
@@ -440,6 +446,7 @@ fn killing_three_of_twelve_robots_in_real_time_is_survived() {
     let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
         .args([
             "run",
+            "--no-view",
             "--mode",
             "realtime",
             "--no-plots",
@@ -498,6 +505,7 @@ fn after_failures_at_random_times_the_survivors_cells_still_partition_the_arena(
     let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
         .args([
             "run",
+            "--no-view",
             "--no-plots",
             "--kill",
             "7@1.35,1@2.47,10@3.05",

@@ -9,8 +9,8 @@ use coverage_laws::LawStatus;
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    AckMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, NetStats, Phase, PoseMsg, PositionMsg,
-    WMsg, WireCommand,
+    AckMsg, ClockMsg, CommandMsg, DensityMsg, HelloMsg, Keys, Message, NetStats, Phase, PoseMsg,
+    PositionMsg, WMsg, WireCommand,
 };
 use coverage_zenoh::zenoh::query::{ConsolidationMode, QueryTarget};
 use coverage_zenoh::zenoh::Session;
@@ -27,6 +27,7 @@ pub(crate) enum Event {
     Clock(ClockMsg),
     Position(PositionMsg),
     W(WMsg),
+    Density(DensityMsg),
 }
 
 /// Positions older than this many ticks are stale (real time).
@@ -160,6 +161,18 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         })
         .await
         .map_err(|e| e.to_string())?;
+    let (t3, tx3) = (traffic.clone(), tx.clone());
+    let _density_sub = session
+        .declare_subscriber(keys.density())
+        .callback(move |s| match t3.decode_sample(&s) {
+            Some(Message::Density(d)) => {
+                let _ = tx3.send(Event::Density(d));
+            }
+            Some(_) => t3.reject(),
+            None => {}
+        })
+        .await
+        .map_err(|e| e.to_string())?;
     let (t2, tx2) = (traffic.clone(), tx.clone());
     let _clock_sub = session
         .declare_subscriber(keys.clock())
@@ -239,12 +252,18 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                 }
             },
         };
-        if !matches!(ev, Some(Event::Position(_) | Event::W(_))) {
+        if !matches!(
+            ev,
+            Some(Event::Position(_) | Event::W(_) | Event::Density(_))
+        ) {
             last_world = tokio::time::Instant::now();
         }
         let Some(ev) = ev else { return Ok(()) };
         match ev {
             Event::Pose(p) => robot.on_pose(p).await?,
+            Event::Density(d) => {
+                robot.on_density(&d);
+            }
             Event::Clock(c) => {
                 if c.phase == Phase::Finished {
                     return Ok(());
@@ -304,9 +323,67 @@ impl Robot {
         }
     }
 
+    /// Takes a density update if it is the next version; returns whether
+    /// it did. Anything else (a repeat, a gap, an invalid update) is left:
+    /// a gap is closed by [`Robot::sync_density`] when a pose asks for a
+    /// version the robot lacks.
+    fn on_density(&mut self, d: &DensityMsg) -> bool {
+        let density = &mut self.scenario.density;
+        if d.version != density.latest_version() + 1 {
+            return false;
+        }
+        match density.push_update(d.to_update()) {
+            Ok(()) => true,
+            Err(e) => {
+                eprintln!(
+                    "robot-node {}: density update {} refused: {e}",
+                    self.id, d.version
+                );
+                false
+            }
+        }
+    }
+
+    /// Asks the world for every density update and takes the ones missing,
+    /// until the robot holds `version` (or the query times out).
+    async fn sync_density(&mut self, version: u32) {
+        let query = self
+            .session
+            .get(self.keys.density())
+            .target(QueryTarget::All)
+            .consolidation(ConsolidationMode::None)
+            .timeout(QUERY_TIMEOUT);
+        let mut updates = Vec::new();
+        if let Ok(replies) = query.await {
+            while let Ok(reply) = replies.recv_async().await {
+                if let Ok(sample) = reply.result() {
+                    if let Some(Message::Density(d)) = self.traffic.decode_sample(sample) {
+                        updates.push(d);
+                    }
+                }
+            }
+        }
+        updates.sort_by_key(|d| d.version);
+        for d in &updates {
+            self.on_density(d);
+        }
+        let have = self.scenario.density.latest_version();
+        if have < version {
+            eprintln!(
+                "robot-node {}: the pose asks for density version {version}, the world gave up to {have}; computing with {have}",
+                self.id
+            );
+        }
+    }
+
     async fn on_pose(&mut self, p: PoseMsg) -> Result<(), String> {
         if self.tick().is_some_and(|t| p.tick <= t) {
             return Ok(()); // stale or duplicate
+        }
+        // The world announces an update before the first pose that names
+        // its version; one still in flight is fetched before computing.
+        if p.density_version > self.scenario.density.latest_version() {
+            self.sync_density(p.density_version).await;
         }
         self.pose = Some((p, Instant::now()));
         let point = self.point().unwrap_or_else(Vec2::zeros);
@@ -651,6 +728,7 @@ impl Robot {
             arrived.elapsed().as_micros().min(u32::MAX as u128) as u32,
             self.brain.cell().neighbors(),
             stats,
+            self.scenario.density.version_at(p.time),
         );
         let bytes = self.traffic.encode(&Message::Command(msg));
         self.session

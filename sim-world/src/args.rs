@@ -54,6 +54,26 @@ pub struct WorldArgs {
     /// Also write every pose at every tick to poses.csv.
     #[arg(long)]
     pub poses: bool,
+    /// Serve the live view in a browser at this address (e.g.
+    /// `127.0.0.1:8080`; port 0 picks a free one). The URL is printed as
+    /// `view: http://...` on stdout.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub view: Option<String>,
+    /// Record the run to this MCAP file (default: `run.mcap` in `--out`).
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not record the run.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Lockstep: run no faster than this many times real time (1: one tick
+    /// per dt of wall time, to watch it; 0: as fast as possible, the
+    /// default). Results do not depend on it.
+    #[arg(long, value_name = "X")]
+    pub pace: Option<f64>,
+    /// Seconds the view keeps serving after the run ends (so a page can
+    /// show the last frame).
+    #[arg(long, default_value_t = 0.0)]
+    pub view_linger: f64,
     /// Print `progress K_DONE K_TOTAL` lines on stdout (for launchers).
     #[arg(long)]
     pub progress: bool,

@@ -13,6 +13,7 @@
 
 mod args;
 mod outputs;
+mod view;
 mod world;
 
 pub use args::{Mode, WorldArgs};

@@ -194,6 +194,12 @@ impl Outputs {
         }
     }
 
+    /// The density as the run ended (with the operator's updates): what the
+    /// figures draw and `scenario.toml` records.
+    pub fn set_density(&mut self, density: &coverage_density::Density) {
+        self.scenario.density = density.clone();
+    }
+
     pub fn record_command(&mut self, id: u32, c: &CommandMsg) {
         let n = self.net.entry(id).or_default();
         n.ticks += 1;
@@ -361,6 +367,11 @@ impl Outputs {
         write_metrics(&self.dir, &self.scenario.name, &[(law, report)], &top)?;
         write_timeseries(&self.dir, &[(law, metrics.rows())])?;
         self.write_network(world_rejected)?;
+        // The scenario as it ended, operator edits included as
+        // `[[density.update]]`: `swarm compare` on it replays the edits.
+        let path = self.dir.join("scenario.toml");
+        std::fs::write(&path, self.scenario.to_toml())
+            .map_err(|source| ReportError::Io { path, source })?;
         if let Some(csv) = &self.poses_csv {
             let path = self.dir.join("poses.csv");
             std::fs::write(&path, csv).map_err(|source| ReportError::Io { path, source })?;

@@ -3,13 +3,17 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
+use coverage_density::DensityUpdate;
 use coverage_dynamics::{apply, Command, Pose};
 use coverage_geometry::Vec2;
+use coverage_record::Recorder;
 use coverage_scenario::Scenario;
 use coverage_sim::{min_pairwise_distance, Metrics, Observer};
 use coverage_wire::{
-    AckMsg, ClaimMsg, ClockMsg, CommandMsg, HelloMsg, Keys, Message, Phase, PoseMsg, WireCommand,
+    AckMsg, ClaimMsg, ClockMsg, CommandMsg, DensityMsg, EditMsg, HelloMsg, Keys, Message, Phase,
+    PoseMsg, ViewMsg, ViewRobot, WireCommand, MAX_PAYLOAD,
 };
+use coverage_zenoh::zenoh::pubsub::Publisher;
 use coverage_zenoh::zenoh::query::Query;
 use coverage_zenoh::zenoh::sample::SampleKind;
 use coverage_zenoh::zenoh::{Session, Wait};
@@ -27,7 +31,16 @@ pub(crate) enum Event {
     Alive(u32, bool),
     /// A robot started with `--id auto` asks for an id.
     Claim(Query),
+    /// An operator's edit of the density.
+    Edit(EditMsg),
+    /// Someone (a robot that missed an update, a view) asks for every
+    /// density update.
+    DensityQuery(Query),
 }
+
+/// An edit takes effect at the earliest this many ticks after the tick at
+/// which the world schedules it, so every robot has it before it starts.
+const EDIT_LEAD_TICKS: f64 = 2.0;
 
 /// Everything checked before the network is touched.
 #[derive(Debug)]
@@ -54,6 +67,18 @@ impl Setup {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} {v}: expected a positive number of seconds"));
             }
+        }
+        if args.pace.is_some_and(|p| !(p.is_finite() && p >= 0.0)) {
+            return Err(format!(
+                "--pace {}: expected a non-negative multiple of real time (0: as fast as possible)",
+                args.pace.unwrap_or(f64::NAN)
+            ));
+        }
+        if !(args.view_linger.is_finite() && args.view_linger >= 0.0) {
+            return Err(format!(
+                "--view-linger {}: expected a non-negative number of seconds",
+                args.view_linger
+            ));
         }
         let config = args.zenoh.to_config("router")?;
         Ok(Self {
@@ -94,6 +119,14 @@ pub(crate) struct World {
     failures: Vec<crate::outputs::Failure>,
     now: f64,
     last_j: f64,
+    /// The operator's latest edit not yet scheduled (edits arriving while
+    /// one is pending replace it: only the newest wish matters).
+    pending_edit: Option<EditMsg>,
+    recorder: Option<Recorder>,
+    view_pub: Publisher<'static>,
+    /// `Σ dt ‖u‖²` so far.
+    effort_total: f64,
+    _view: Option<crate::view::ViewLink>,
 }
 
 fn phase_code(p: Phase) -> u8 {
@@ -146,6 +179,66 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         })
         .await
         .map_err(|e| e.to_string())?;
+    let (t4, tx4) = (traffic.clone(), tx.clone());
+    subs.push(
+        session
+            .declare_subscriber(keys.edit())
+            .callback(move |s| match t4.decode_sample(&s) {
+                Some(Message::Edit(e)) => {
+                    let _ = tx4.send(Event::Edit(e));
+                }
+                Some(_) => t4.reject(),
+                None => {}
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+    );
+    let tx5 = tx.clone();
+    let _density_queries = session
+        .declare_queryable(keys.density())
+        .callback(move |q| {
+            let _ = tx5.send(Event::DensityQuery(q));
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    let view_pub = session
+        .declare_publisher(keys.view())
+        .await
+        .map_err(|e| e.to_string())?;
+    let view = match &setup.args.view {
+        Some(addr) => {
+            let info = coverage_view::ViewInfo {
+                name: setup.scenario.name.clone(),
+                arena_x: setup.scenario.arena.x,
+                arena_y: setup.scenario.arena.y,
+                mode: "live".into(),
+            };
+            let link =
+                crate::view::start(addr, &session, &keys, info, setup.scenario.density.clone())
+                    .await?;
+            {
+                use std::io::Write;
+                let mut out = std::io::stdout();
+                let _ = writeln!(out, "view: {}", link.view.url());
+                let _ = out.flush();
+            }
+            Some(link)
+        }
+        None => None,
+    };
+    let recorder = if setup.args.no_record {
+        None
+    } else {
+        let path = setup
+            .args
+            .record
+            .clone()
+            .unwrap_or_else(|| setup.args.out.join("run.mcap"));
+        Some(
+            Recorder::create(&path, &setup.scenario.to_toml(), &setup.scenario.density)
+                .map_err(|e| e.to_string())?,
+        )
+    };
     let tx3 = tx.clone();
     let _claims = session
         .declare_queryable(keys.claim())
@@ -173,9 +266,20 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         failures: Vec::new(),
         now: 0.0,
         last_j: 0.0,
+        pending_edit: None,
+        recorder,
+        view_pub,
+        effort_total: 0.0,
+        _view: view,
     };
     world.wait_for_start().await;
-    let result = world.run_ticks().await;
+    let mut result = world.run_ticks().await;
+    if let Some(rec) = world.recorder.take() {
+        match rec.finish() {
+            Ok(path) => eprintln!("sim-world: recorded the run to {}", path.display()),
+            Err(e) => result = result.and(Err(format!("recording: {e}"))),
+        }
+    }
     // Tell every robot to stop, whatever happened.
     let steps = world.scenario.steps() as u64;
     for _ in 0..3 {
@@ -183,6 +287,9 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
     drop(subs);
+    if world._view.is_some() && world.args.view_linger > 0.0 {
+        tokio::time::sleep(Duration::from_secs_f64(world.args.view_linger)).await;
+    }
     result
 }
 
@@ -215,6 +322,21 @@ impl World {
                         eprintln!("sim-world: granted id {id} to a robot started with --id auto")
                     }
                     Err(e) => eprintln!("sim-world: could not send the grant of id {id}: {e}"),
+                }
+            }
+            Event::Edit(e) => {
+                if self.pending_edit.is_some() {
+                    eprintln!("sim-world: a newer edit replaces the one not yet scheduled");
+                }
+                self.pending_edit = Some(e);
+            }
+            Event::DensityQuery(query) => {
+                for u in &self.scenario.density.updates {
+                    let bytes = self.traffic.encode(&Message::Density(DensityMsg::from(u)));
+                    if let Err(e) = query.reply(self.keys.density(), bytes).wait() {
+                        eprintln!("sim-world: could not answer a density query: {e}");
+                        break;
+                    }
                 }
             }
             Event::Alive(id, true) => {
@@ -336,7 +458,14 @@ impl World {
     async fn clock_with(&self, tick: u64, phase: Phase, occupancy: Vec<u16>) -> Result<(), String> {
         let t = tick as f64 * self.scenario.time.dt;
         let m = Message::Clock(
-            ClockMsg::new(tick, t, 0, phase, self.lockstep).with_occupancy(occupancy),
+            ClockMsg::new(
+                tick,
+                t,
+                self.scenario.density.latest_version(),
+                phase,
+                self.lockstep,
+            )
+            .with_occupancy(occupancy),
         );
         self.put(self.keys.clock(), &m).await
     }
@@ -365,9 +494,10 @@ impl World {
     async fn publish_poses(&self, tick: u64) -> Result<(), String> {
         let t = tick as f64 * self.scenario.time.dt;
         self.clock(tick, Phase::Poses).await?;
+        let version = self.scenario.density.latest_version();
         for (id, m) in &self.members {
             let p = m.pose;
-            let msg = Message::Pose(PoseMsg::new(tick, t, [p.x, p.y, p.theta], 0));
+            let msg = Message::Pose(PoseMsg::new(tick, t, [p.x, p.y, p.theta], version));
             self.put(self.keys.pose(*id), &msg).await?;
         }
         Ok(())
@@ -407,6 +537,11 @@ impl World {
             let tick = k as u64;
             if self.lockstep {
                 // Joins and failures take effect between ticks.
+                if let Some(pace) = self.args.pace.filter(|p| *p > 0.0) {
+                    let at = started + Duration::from_secs_f64(k as f64 * dt / pace);
+                    self.pump_until(at.saturating_duration_since(Instant::now()), |_| false)
+                        .await;
+                }
                 while let Ok(ev) = self.rx.try_recv() {
                     self.handle(ev);
                 }
@@ -421,6 +556,7 @@ impl World {
                     self.step_realtime(tick - 1, hold, &mut out, &mut metrics, &dynamics, dt);
                 }
             }
+            self.schedule_edit(tick).await?;
             let ids: Vec<u32> = self.members.keys().copied().collect();
             let poses: Vec<Pose> = ids.iter().map(|id| self.members[id].pose).collect();
             let points: Vec<Vec2> = poses
@@ -429,7 +565,7 @@ impl World {
                 .collect();
             let t = k as f64 * dt;
             let (j, h) = observer
-                .observe(&points, &scenario.density, t)
+                .observe(&points, &self.scenario.density, t)
                 .map_err(|e| format!("observer: {e}"))?;
             let centres: Vec<Vec2> = poses.iter().map(|p| p.position()).collect();
             let outside = centres.iter().any(|c| !domain.contains(*c, 0.0));
@@ -448,6 +584,8 @@ impl World {
                 }
             }
             out.record_state(k, t, &ids, &poses, &points, &observer);
+            self.publish_view(tick, steps as u64, j, &ids, &poses, &points, &observer)
+                .await?;
             if self.args.progress {
                 println!("progress {k} {steps}");
             }
@@ -500,12 +638,16 @@ impl World {
                         Vec2::new(c.nominal[0], c.nominal[1]),
                     );
                     out.record_command(*id, c);
+                    if let Some(rec) = &mut self.recorder {
+                        rec.command(t, c).map_err(|e| e.to_string())?;
+                    }
                 } else {
                     out.record_missing(*id);
                 }
                 applied += a.point_velocity.norm_squared();
                 m.last = cmd;
             }
+            self.effort_total += effort * dt;
             out.record_tick(latency, missing.len());
             self.check_partition(tick, &mut out);
             metrics.record_commands(effort, applied);
@@ -518,8 +660,134 @@ impl World {
                 joined_at: m.joined_at,
             })
             .collect();
+        out.set_density(&self.scenario.density);
         out.finish(&metrics, &members, &self.failures, self.traffic.rejected())
             .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Schedules the operator's pending edit as the next density update,
+    /// once the previous update has started: it starts at the earliest
+    /// [`EDIT_LEAD_TICKS`] ticks from now, and not before the previous
+    /// transition is over. Announced before this tick's poses, which name
+    /// its version, so every robot computes with it from the same tick.
+    async fn schedule_edit(&mut self, tick: u64) -> Result<(), String> {
+        let dt = self.scenario.time.dt;
+        let now = tick as f64 * dt;
+        let density = &self.scenario.density;
+        if density.updates.last().is_some_and(|u| u.start > now) {
+            return Ok(()); // the previous one has not started yet
+        }
+        let Some(edit) = self.pending_edit.take() else {
+            return Ok(());
+        };
+        let earliest = density.updates.last().map_or(0.0, |u| u.end());
+        let update = DensityUpdate {
+            version: density.latest_version() + 1,
+            start: (now + EDIT_LEAD_TICKS * dt).max(earliest),
+            duration: edit.transition.clamp(dt, coverage_view::TRANSITION_RANGE.1),
+            bumps: edit.to_bumps(),
+        };
+        let summary = format!(
+            "density version {}: {} bumps from t = {:.3} s over {:.2} s",
+            update.version,
+            update.bumps.len(),
+            update.start,
+            update.duration
+        );
+        if let Err(e) = self.scenario.density.push_update(update.clone()) {
+            eprintln!("sim-world: operator edit refused: {e}");
+            return Ok(());
+        }
+        eprintln!("sim-world: {summary}");
+        if let Some(rec) = &mut self.recorder {
+            rec.density_update(now, self.scenario.density.base, &update)
+                .map_err(|e| e.to_string())?;
+        }
+        self.put(
+            self.keys.density(),
+            &Message::Density(DensityMsg::from(&update)),
+        )
+        .await
+    }
+
+    /// The tick's frame for observers: on the view key if anyone listens,
+    /// and into the recording.
+    #[allow(clippy::too_many_arguments)]
+    async fn publish_view(
+        &mut self,
+        tick: u64,
+        steps: u64,
+        j: f64,
+        ids: &[u32],
+        poses: &[Pose],
+        points: &[Vec2],
+        observer: &Observer,
+    ) -> Result<(), String> {
+        let listened = self
+            .view_pub
+            .matching_status()
+            .await
+            .map(|m| m.matching())
+            .unwrap_or(false);
+        if !listened && self.recorder.is_none() {
+            return Ok(());
+        }
+        let domain = self.scenario.rect();
+        let robots: Vec<ViewRobot> = ids
+            .iter()
+            .enumerate()
+            .map(|(i, id)| {
+                let p = domain.project(points[i]);
+                let last = self.commands.get(id);
+                let centroid = observer
+                    .integrals
+                    .get(i)
+                    .map_or([p.x, p.y], |g| [g.centroid.x, g.centroid.y]);
+                ViewRobot::new(
+                    *id,
+                    [poses[i].x, poses[i].y, poses[i].theta],
+                    [p.x, p.y],
+                    centroid,
+                    last.map_or(0, |c| c.density_version),
+                    last.map_or(0, |c| c.status),
+                )
+            })
+            .collect();
+        let cells: Vec<Vec<[f32; 2]>> = observer
+            .cells
+            .iter()
+            .take(ids.len())
+            .map(|c| {
+                c.vertices
+                    .iter()
+                    .map(|v| [v.x as f32, v.y as f32])
+                    .collect()
+            })
+            .collect();
+        let t = tick as f64 * self.scenario.time.dt;
+        let mut frame = ViewMsg::new(
+            tick,
+            t,
+            steps,
+            self.scenario.density.version_at(t),
+            j,
+            self.effort_total,
+            robots,
+            cells,
+        );
+        if let Some(rec) = &mut self.recorder {
+            rec.frame(&frame).map_err(|e| e.to_string())?;
+        }
+        if listened {
+            let mut bytes = self.traffic.encode(&Message::View(frame.clone()));
+            if bytes.len() > MAX_PAYLOAD {
+                // Too many cells for one payload: the poses still go.
+                frame.cells.clear();
+                bytes = self.traffic.encode(&Message::View(frame));
+            }
+            self.view_pub.put(bytes).await.map_err(|e| e.to_string())?;
+        }
         Ok(())
     }
 
@@ -581,6 +849,12 @@ impl World {
                 );
                 if on_time {
                     out.record_command(id, c);
+                    if let Some(rec) = &mut self.recorder {
+                        if let Err(e) = rec.command(tick as f64 * dt, c) {
+                            eprintln!("sim-world: recording: {e}; recording stops");
+                            self.recorder = None;
+                        }
+                    }
                 }
             } else {
                 out.record_missing(id);
@@ -593,6 +867,7 @@ impl World {
             }
             _ => None,
         };
+        self.effort_total += effort * dt;
         out.record_realtime_tick(late, latency);
         self.check_partition(tick, out);
         metrics.record_commands(effort, applied);

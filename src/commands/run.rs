@@ -47,6 +47,44 @@ pub struct Args {
     /// Seconds a robot may take to answer a lockstep tick.
     #[arg(long, default_value_t = 5.0)]
     pub tick_timeout: f64,
+    /// Where the live view is served (the URL is printed). Default
+    /// 127.0.0.1:8080, or a free port if that one is taken.
+    #[arg(long, value_name = "HOST:PORT", conflicts_with = "no_view")]
+    pub view: Option<String>,
+    /// Serve no live view.
+    #[arg(long)]
+    pub no_view: bool,
+    /// Lockstep: run no faster than X times real time (default: 1 while the
+    /// view is served, as fast as possible otherwise). Results do not
+    /// depend on it.
+    #[arg(long, value_name = "X")]
+    pub pace: Option<f64>,
+    /// Seconds the view stays up after the run (to look at the last frame).
+    #[arg(long, default_value_t = 0.0)]
+    pub view_linger: f64,
+    /// Record the run to this MCAP file (default: run.mcap in the output folder).
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not record the run.
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// The view's address: `--view`, else the documented default if it is
+/// free, else a free port on loopback; `None` with `--no-view`.
+fn view_addr(args: &Args) -> Option<String> {
+    if args.no_view {
+        return None;
+    }
+    if let Some(a) = &args.view {
+        return Some(a.clone());
+    }
+    let default = coverage_view::DEFAULT_ADDR;
+    Some(if std::net::TcpListener::bind(default).is_ok() {
+        default.to_owned()
+    } else {
+        "127.0.0.1:0".to_owned()
+    })
 }
 
 /// Parses `--kill ID@TIME,...` for a run of `robots` robots.
@@ -219,6 +257,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if args.poses {
         world.arg("--poses");
     }
+    let view = view_addr(args);
+    if let Some(addr) = &view {
+        world.arg("--view").arg(addr);
+        world.arg("--view-linger").arg(args.view_linger.to_string());
+    }
+    if let Some(pace) = args.pace.or(view.as_ref().map(|_| 1.0)) {
+        world.arg("--pace").arg(pace.to_string());
+    }
+    if args.no_record {
+        world.arg("--no-record");
+    } else if let Some(r) = &args.record {
+        world.arg("--record").arg(r);
+    }
     let world = world
         .spawn()
         .map_err(|e| CliError::failure(format!("cannot start {}: {e}", world_bin.display())))?;
@@ -267,6 +318,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                     .and_then(|k| k.parse().ok())
                 {
                     b.set_position(k);
+                } else if line.starts_with("view: ") {
+                    if b.is_hidden() {
+                        crate::say_line!("{line}");
+                    } else {
+                        b.println(&line);
+                    }
                 }
             }
         });

@@ -2,6 +2,8 @@
 //! guard that kills every child on drop (also when the test fails).
 #![allow(dead_code)]
 
+pub mod cdp;
+
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -229,4 +231,28 @@ pub fn processes_mentioning(needle: &str) -> Vec<String> {
         }
     }
     out
+}
+
+/// A Zenoh client session to `endpoint`, retried for up to 30 s: the world
+/// may still be opening its router.
+pub async fn client_session(endpoint: &str) -> coverage_zenoh::zenoh::Session {
+    use coverage_zenoh::zenoh;
+    let end = Instant::now() + Duration::from_secs(30);
+    loop {
+        let mut config = zenoh::Config::default();
+        config.insert_json5("mode", "\"client\"").unwrap();
+        config
+            .insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]"))
+            .unwrap();
+        config
+            .insert_json5("scouting/multicast/enabled", "false")
+            .unwrap();
+        match zenoh::open(config).await {
+            Ok(s) => return s,
+            Err(_) if Instant::now() < end => {
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+            Err(e) => panic!("cannot connect to {endpoint} within 30 s: {e}"),
+        }
+    }
 }

@@ -8,12 +8,16 @@
 //! A [`Density`] is the configuration (it deserialises from the scenario's
 //! `[density]` table); [`Density::at`] freezes it at one time into a
 //! [`DensityFrame`], whose per-bump values the quadrature reuses at every node.
+//! A density may carry versioned [`DensityUpdate`]s (operator edits): the
+//! bumps cross-fade smoothly into new ones, with `∂phi/∂t` still exact.
 
 mod frame;
 mod spec;
+mod update;
 
 pub use frame::{BumpFrame, DensityFrame};
 pub use spec::{Bump, Density, DensityError, Orbit, Weight};
+pub use update::DensityUpdate;
 
 /// A point or vector in the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -1,7 +1,8 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-use crate::{BumpFrame, DensityFrame, Vec2};
+use crate::update::{blend_into, smoothstep};
+use crate::{BumpFrame, DensityFrame, DensityUpdate, Vec2};
 
 /// A time-varying weight `mean + amplitude · sin(2π · frequency · t + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -106,6 +107,10 @@ pub struct Density {
     /// The bumps (the TOML array-of-tables `[[density.bump]]`).
     #[serde(default, rename = "bump")]
     pub bumps: Vec<Bump>,
+    /// Versioned changes of the bumps, in order (the TOML array-of-tables
+    /// `[[density.update]]`; operator edits are appended at run time).
+    #[serde(default, rename = "update", skip_serializing_if = "Vec::is_empty")]
+    pub updates: Vec<DensityUpdate>,
 }
 
 /// Why a density is invalid. Each variant names the field.
@@ -126,6 +131,62 @@ pub enum DensityError {
         /// What was given.
         got: f64,
     },
+    /// An update's field is out of range (`field` may name one of its bumps,
+    /// as in `bump[1].width`).
+    #[error("density.update[{index}].{field}: expected {expected}, got {got}")]
+    Update {
+        /// Index of the update in `[[density.update]]`.
+        index: usize,
+        /// Dotted field name inside the update.
+        field: String,
+        /// What was expected.
+        expected: String,
+        /// What was given.
+        got: f64,
+    },
+}
+
+/// Checks one bump: `Err((field, expected, got))`.
+fn check_bump(b: &Bump) -> Result<(), (&'static str, &'static str, f64)> {
+    for (k, v) in b.center.iter().enumerate() {
+        if !v.is_finite() {
+            let field = if k == 0 { "center[0]" } else { "center[1]" };
+            return Err((field, "a finite number", *v));
+        }
+    }
+    if !(b.width.is_finite() && b.width > 0.0) {
+        return Err(("width", "a positive finite number (m²)", b.width));
+    }
+    let w = b.weight;
+    for (field, v) in [
+        ("weight.mean", w.mean),
+        ("weight.amplitude", w.amplitude),
+        ("weight.frequency", w.frequency),
+        ("weight.phase", w.phase),
+    ] {
+        if !v.is_finite() {
+            return Err((field, "a finite number", v));
+        }
+    }
+    if w.mean < w.amplitude.abs() {
+        return Err((
+            "weight.mean",
+            "at least |weight.amplitude| (a weight that never goes negative)",
+            w.mean,
+        ));
+    }
+    if let Some(o) = b.orbit {
+        if !(o.radius.is_finite() && o.radius >= 0.0) {
+            return Err(("orbit.radius", "a non-negative finite number", o.radius));
+        }
+        if !(o.period.is_finite() && o.period > 0.0) {
+            return Err(("orbit.period", "a positive finite number (s)", o.period));
+        }
+        if !o.phase.is_finite() {
+            return Err(("orbit.phase", "a finite number", o.phase));
+        }
+    }
+    Ok(())
 }
 
 impl Density {
@@ -158,6 +219,7 @@ impl Density {
                     orbit: None,
                 },
             ],
+            updates: Vec::new(),
         }
     }
 
@@ -166,6 +228,7 @@ impl Density {
         Self {
             base,
             bumps: Vec::new(),
+            updates: Vec::new(),
         }
     }
 
@@ -178,72 +241,108 @@ impl Density {
             return Err(DensityError::Base(self.base));
         }
         for (index, b) in self.bumps.iter().enumerate() {
-            let bad = |field, expected, got| DensityError::Bump {
+            check_bump(b).map_err(|(field, expected, got)| DensityError::Bump {
                 index,
                 field,
                 expected,
                 got,
-            };
-            for (k, v) in b.center.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(bad(
-                        if k == 0 { "center[0]" } else { "center[1]" },
-                        "a finite number",
-                        *v,
-                    ));
-                }
-            }
-            if !(b.width.is_finite() && b.width > 0.0) {
-                return Err(bad("width", "a positive finite number (m²)", b.width));
-            }
-            let w = b.weight;
-            for (field, v) in [
-                ("weight.mean", w.mean),
-                ("weight.amplitude", w.amplitude),
-                ("weight.frequency", w.frequency),
-                ("weight.phase", w.phase),
-            ] {
-                if !v.is_finite() {
-                    return Err(bad(field, "a finite number", v));
-                }
-            }
-            if w.mean < w.amplitude.abs() {
-                return Err(bad(
-                    "weight.mean",
-                    "at least |weight.amplitude| (a weight that never goes negative)",
-                    w.mean,
-                ));
-            }
-            if let Some(o) = b.orbit {
-                if !(o.radius.is_finite() && o.radius >= 0.0) {
-                    return Err(bad(
-                        "orbit.radius",
-                        "a non-negative finite number",
-                        o.radius,
-                    ));
-                }
-                if !(o.period.is_finite() && o.period > 0.0) {
-                    return Err(bad(
-                        "orbit.period",
-                        "a positive finite number (s)",
-                        o.period,
-                    ));
-                }
-                if !o.phase.is_finite() {
-                    return Err(bad("orbit.phase", "a finite number", o.phase));
-                }
-            }
+            })?;
+        }
+        for index in 0..self.updates.len() {
+            self.check_update(index)?;
         }
         Ok(())
     }
 
+    /// Checks update `index` against the one before it.
+    fn check_update(&self, index: usize) -> Result<(), DensityError> {
+        let u = &self.updates[index];
+        let bad = |field: String, expected: String, got: f64| DensityError::Update {
+            index,
+            field,
+            expected,
+            got,
+        };
+        let (min_version, min_start) = match index.checked_sub(1).map(|i| &self.updates[i]) {
+            None => (1, 0.0),
+            Some(p) => (p.version.saturating_add(1), p.end()),
+        };
+        if u.version < min_version {
+            return Err(bad(
+                "version".into(),
+                format!("at least {min_version} (versions increase)"),
+                f64::from(u.version),
+            ));
+        }
+        if !(u.start.is_finite() && u.start >= min_start) {
+            return Err(bad(
+                "start".into(),
+                format!("a time ≥ {min_start} s (after the previous update has finished)"),
+                u.start,
+            ));
+        }
+        if !(u.duration.is_finite() && u.duration > 0.0) {
+            return Err(bad(
+                "duration".into(),
+                "a positive number of seconds (the transition keeps phi smooth in time)".into(),
+                u.duration,
+            ));
+        }
+        for (j, b) in u.bumps.iter().enumerate() {
+            check_bump(b).map_err(|(field, expected, got)| {
+                bad(format!("bump[{j}].{field}"), expected.into(), got)
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Appends `update` (an operator edit) after checking it against the
+    /// updates already there.
+    ///
+    /// # Errors
+    /// The first invalid field; the density is left unchanged.
+    pub fn push_update(&mut self, update: DensityUpdate) -> Result<(), DensityError> {
+        self.updates.push(update);
+        let checked = self.check_update(self.updates.len() - 1);
+        if checked.is_err() {
+            self.updates.pop();
+        }
+        checked
+    }
+
+    /// The version in force at `t`: that of the last update started by `t`
+    /// (0 before any).
+    pub fn version_at(&self, t: f64) -> u32 {
+        self.updates
+            .iter()
+            .take_while(|u| u.start <= t)
+            .last()
+            .map_or(0, |u| u.version)
+    }
+
+    /// The newest version known (0 without updates).
+    pub fn latest_version(&self) -> u32 {
+        self.updates.last().map_or(0, |u| u.version)
+    }
+
+    /// The bumps in force once every update started by `t` has finished
+    /// (what an operator edits).
+    pub fn target_bumps(&self, t: f64) -> &[Bump] {
+        match self.updates.iter().take_while(|u| u.start <= t).last() {
+            Some(u) => &u.bumps,
+            None => &self.bumps,
+        }
+    }
+
     /// The density frozen at time `t`.
     pub fn at(&self, t: f64) -> DensityFrame {
-        DensityFrame {
+        let mut frame = DensityFrame {
             time: t,
             base: self.base,
-            bumps: self.bumps.iter().map(|b| b.frame(t)).collect(),
-        }
+            bumps: Vec::new(),
+        };
+        self.at_into(t, &mut frame);
+        frame
     }
 
     /// As [`Density::at`], reusing `frame`'s buffer.
@@ -251,6 +350,28 @@ impl Density {
         frame.time = t;
         frame.base = self.base;
         frame.bumps.clear();
-        frame.bumps.extend(self.bumps.iter().map(|b| b.frame(t)));
+        let started = self.updates.iter().take_while(|u| u.start <= t).count();
+        let Some(current) = started.checked_sub(1).map(|i| &self.updates[i]) else {
+            frame.bumps.extend(self.bumps.iter().map(|b| b.frame(t)));
+            return;
+        };
+        let s = (t - current.start) / current.duration;
+        if s >= 1.0 {
+            frame.bumps.extend(current.bumps.iter().map(|b| b.frame(t)));
+            return;
+        }
+        let before = match started.checked_sub(2) {
+            Some(i) => &self.updates[i].bumps,
+            None => &self.bumps,
+        };
+        let (sigma, dsigma) = smoothstep(s);
+        blend_into(
+            before,
+            &current.bumps,
+            t,
+            sigma,
+            dsigma / current.duration,
+            &mut frame.bumps,
+        );
     }
 }

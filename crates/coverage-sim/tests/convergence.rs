@@ -23,6 +23,7 @@ fn static_scenario(dt: f64, duration: f64) -> Scenario {
             weight: Weight::constant(20.0),
             orbit: None,
         }],
+        updates: Vec::new(),
     };
     s.time.dt = dt;
     s.time.duration = duration;

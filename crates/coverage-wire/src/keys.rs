@@ -6,6 +6,11 @@
 //! <prefix>/world/claim              the world's queryable: a robot started
 //!                                   with `--id auto` asks, the world
 //!                                   replies ClaimMsg with a fresh id
+//! <prefix>/world/density            world → all          DensityMsg (one per
+//!                                   update); also the world's queryable,
+//!                                   replying every update so far
+//! <prefix>/world/view               world → observers    ViewMsg, per tick
+//! <prefix>/operator/edit            operator → world     EditMsg
 //! <prefix>/robot/<id>/pose          world → robot id     PoseMsg
 //! <prefix>/robot/<id>/cmd           robot id → world     CommandMsg
 //! <prefix>/robot/<id>/ack           robot id → world     AckMsg
@@ -49,6 +54,21 @@ impl Keys {
     /// The world's id queryable.
     pub fn claim(&self) -> String {
         format!("{}/world/claim", self.prefix)
+    }
+
+    /// The world's density updates (and its queryable of them).
+    pub fn density(&self) -> String {
+        format!("{}/world/density", self.prefix)
+    }
+
+    /// The world's per-tick frames for observers.
+    pub fn view(&self) -> String {
+        format!("{}/world/view", self.prefix)
+    }
+
+    /// Operators' edits of the density.
+    pub fn edit(&self) -> String {
+        format!("{}/operator/edit", self.prefix)
     }
 
     /// Robot `id`'s own pose.

@@ -11,11 +11,15 @@
 //! See PROTOCOL.md for who publishes and who subscribes, and the message
 //! flow of one control step.
 
+pub mod density;
 pub mod keys;
 pub mod messages;
+pub mod view;
 
+pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS};
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
     decode, encode, AckMsg, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats,
-    Phase, PoseMsg, PositionMsg, WMsg, WireCommand, WireError, PROTOCOL_VERSION,
+    Phase, PoseMsg, PositionMsg, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
 };
+pub use view::{ViewMsg, ViewRobot};

@@ -2,8 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Bumped on every incompatible change of a message.
-pub const PROTOCOL_VERSION: u16 = 1;
+use crate::density::{DensityMsg, EditMsg, MAX_BUMPS};
+use crate::view::ViewMsg;
+
+/// Bumped on every incompatible change of a message (2: commands carry the
+/// density version they were computed with).
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -160,6 +164,8 @@ pub struct CommandMsg {
     pub neighbors: Vec<u32>,
     /// Network counters.
     pub stats: NetStats,
+    /// The density version the robot computed with.
+    pub density_version: u32,
 }
 
 /// A robot announcing itself (and, optionally, where it stands).
@@ -208,6 +214,12 @@ pub enum Message {
     Hello(HelloMsg),
     /// An id granted by the world.
     Claim(ClaimMsg),
+    /// A versioned density update.
+    Density(DensityMsg),
+    /// An operator's edit of the bumps.
+    Edit(EditMsg),
+    /// The world's per-tick frame for observers.
+    View(ViewMsg),
 }
 
 impl Message {
@@ -223,7 +235,12 @@ impl Message {
             Message::Ack(m) => Some(m.id),
             Message::Command(m) => Some(m.id),
             Message::Hello(m) => Some(m.id),
-            Message::Clock(_) | Message::Pose(_) | Message::Claim(_) => None,
+            Message::Clock(_)
+            | Message::Pose(_)
+            | Message::Claim(_)
+            | Message::Density(_)
+            | Message::Edit(_)
+            | Message::View(_) => None,
         }
     }
 }
@@ -255,6 +272,9 @@ pub enum WireError {
     /// A number in it is NaN or infinite.
     #[error("payload carries a non-finite number")]
     NonFinite,
+    /// More bumps than [`MAX_BUMPS`].
+    #[error("payload carries {0} bumps, more than {MAX_BUMPS}")]
+    TooManyBumps(usize),
 }
 
 /// Encodes `message` in an envelope of the current version.
@@ -287,6 +307,14 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if !finite(&env.message) {
         return Err(WireError::NonFinite);
     }
+    let bumps = match &env.message {
+        Message::Density(d) => d.bumps.len(),
+        Message::Edit(e) => e.bumps.len(),
+        _ => 0,
+    };
+    if bumps > MAX_BUMPS {
+        return Err(WireError::TooManyBumps(bumps));
+    }
     Ok(env.message)
 }
 
@@ -310,6 +338,23 @@ fn finite(m: &Message) -> bool {
                 && c.cell_area.is_finite()
         }
         Message::Hello(h) => h.pose.is_none_or(|p| all(&p)),
+        Message::Density(d) => {
+            d.start.is_finite()
+                && d.duration.is_finite()
+                && d.bumps.iter().all(|b| b.numbers().all(f64::is_finite))
+        }
+        Message::Edit(e) => {
+            e.transition.is_finite() && e.bumps.iter().all(|b| b.numbers().all(f64::is_finite))
+        }
+        Message::View(v) => {
+            v.time.is_finite()
+                && v.j.is_finite()
+                && v.effort.is_finite()
+                && v.robots
+                    .iter()
+                    .all(|r| all(&r.pose) && all(&r.point) && all(&r.centroid))
+                && v.cells.iter().flatten().flatten().all(|x| x.is_finite())
+        }
     }
 }
 
@@ -409,6 +454,7 @@ impl CommandMsg {
         compute_us: u32,
         neighbors: Vec<u32>,
         stats: NetStats,
+        density_version: u32,
     ) -> Self {
         Self {
             id,
@@ -424,6 +470,7 @@ impl CommandMsg {
             compute_us,
             neighbors,
             stats,
+            density_version,
         }
     }
 }

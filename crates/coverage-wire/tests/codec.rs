@@ -25,9 +25,60 @@ fn samples() -> Vec<Message> {
             120,
             vec![1, 2, 5],
             NetStats::new(6, 5, 1000, 800, 0),
+            2,
         )),
         Message::Hello(HelloMsg::new(9, Some([0.0, 0.0, 0.0]))),
+        Message::Claim(ClaimMsg::new(4)),
+        Message::Density(DensityMsg::from(&update())),
+        Message::Edit(EditMsg::new(1, 0.5, &update().bumps)),
+        Message::View(ViewMsg::new(
+            7,
+            0.231,
+            120,
+            1,
+            0.8,
+            0.05,
+            vec![ViewRobot::new(
+                3,
+                [0.1, 0.2, 0.3],
+                [0.15, 0.2],
+                [0.0, 0.1],
+                1,
+                0,
+            )],
+            vec![vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]],
+        )),
     ]
+}
+
+fn update() -> coverage_density::DensityUpdate {
+    let mut bumps = coverage_density::Density::paper().bumps;
+    bumps[0].orbit = Some(coverage_density::Orbit {
+        radius: 0.1,
+        period: 3.0,
+        phase: 0.2,
+    });
+    coverage_density::DensityUpdate {
+        version: 3,
+        start: 1.5,
+        duration: 0.5,
+        bumps,
+    }
+}
+
+#[test]
+fn density_updates_cross_the_wire_unchanged() {
+    let u = update();
+    let Message::Density(d) = decode(&encode(&Message::Density(DensityMsg::from(&u)))).unwrap()
+    else {
+        panic!("not a density message");
+    };
+    assert_eq!(d.to_update(), u);
+    let many = EditMsg::new(0, 0.5, &vec![u.bumps[0]; MAX_BUMPS + 1]);
+    assert_eq!(
+        decode(&encode(&Message::Edit(many))),
+        Err(WireError::TooManyBumps(MAX_BUMPS + 1))
+    );
 }
 
 #[test]
@@ -76,7 +127,7 @@ proptest! {
     }
 
     #[test]
-    fn mutated_messages_never_panic(k in 0usize..7, flips in prop::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
+    fn mutated_messages_never_panic(k in 0usize..11, flips in prop::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
         let mut bytes = encode(&samples()[k]);
         for (at, v) in flips {
             let n = bytes.len();

@@ -1,0 +1,450 @@
+//! Recordings of coverage runs in MCAP, and reading them back.
+//!
+//! A recording has one JSON channel per topic (see [`records`]): poses,
+//! cells, metrics (per tick), the density and its updates, and each
+//! command. Message log times are the run's simulated time in nanoseconds,
+//! so Foxglove plays a recording at the run's own pace. [`read`] rebuilds
+//! the per-tick [`ViewMsg`] frames and the density schedule from it, which
+//! is what `swarm replay` serves and `swarm snapshot --from` draws.
+
+pub mod records;
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use coverage_density::{Density, DensityUpdate};
+use coverage_wire::{CommandMsg, ViewMsg, ViewRobot, WireCommand};
+use records::{
+    CellRecord, CellsRecord, CommandRecord, DensityRecord, MetricsRecord, PosesRecord, RobotPose,
+    ScenarioRecord, CELLS, COMMANDS, DENSITY, METRICS, POSES, SCENARIO,
+};
+
+/// The MCAP profile of our recordings.
+pub const PROFILE: &str = "coverage-swarm";
+/// Nanoseconds per second of simulated time (the log time's unit).
+const NANOS: f64 = 1e9;
+const TOPICS: [&str; 6] = [SCENARIO, POSES, CELLS, METRICS, DENSITY, COMMANDS];
+
+/// Why a recording could not be written or read. Each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The file could not be created, written or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The recording.
+        path: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// The MCAP layer refused.
+    #[error("{path}: MCAP: {message}")]
+    Mcap {
+        /// The recording.
+        path: PathBuf,
+        /// What the MCAP library said.
+        message: String,
+    },
+    /// A message of the recording is not what its topic promises.
+    #[error("{path}: message {index} on {topic}: {message}")]
+    Content {
+        /// The recording.
+        path: PathBuf,
+        /// Its topic.
+        topic: String,
+        /// Its index in the file.
+        index: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Writes a run's recording.
+pub struct Recorder {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: BTreeMap<&'static str, u16>,
+    sequence: u32,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .finish()
+    }
+}
+
+fn nanos(t: f64) -> u64 {
+    (t.max(0.0) * NANOS).round() as u64
+}
+
+impl Recorder {
+    /// Creates `path` (and its folder), records the scenario's text and its
+    /// density as version 0.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn create(
+        path: &Path,
+        scenario_toml: &str,
+        density: &Density,
+    ) -> Result<Self, RecordError> {
+        let io = |source| RecordError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let file = File::create(path).map_err(io)?;
+        let mcap_err = |e: mcap::McapError| RecordError::Mcap {
+            path: path.to_owned(),
+            message: e.to_string(),
+        };
+        let mut writer = mcap::WriteOptions::new()
+            .compression(None)
+            .profile(PROFILE)
+            .create(BufWriter::new(file))
+            .map_err(mcap_err)?;
+        let mut channels = BTreeMap::new();
+        for topic in TOPICS {
+            let schema = records::schema(topic);
+            let name = format!("coverage{}", topic.replace('/', "."));
+            let sid = writer
+                .add_schema(&name, "jsonschema", schema.as_bytes())
+                .map_err(mcap_err)?;
+            let cid = writer
+                .add_channel(sid, topic, "json", &BTreeMap::new())
+                .map_err(mcap_err)?;
+            channels.insert(topic, cid);
+        }
+        let mut r = Self {
+            path: path.to_owned(),
+            writer,
+            channels,
+            sequence: 0,
+        };
+        r.write(
+            SCENARIO,
+            0.0,
+            &ScenarioRecord {
+                toml: scenario_toml.to_owned(),
+            },
+        )?;
+        r.write(
+            DENSITY,
+            0.0,
+            &DensityRecord {
+                version: 0,
+                start: 0.0,
+                duration: 0.0,
+                base: density.base,
+                bumps: density.bumps.clone(),
+            },
+        )?;
+        for u in &density.updates {
+            r.density_update(u.start, density.base, u)?;
+        }
+        Ok(r)
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn write<T: serde::Serialize>(
+        &mut self,
+        topic: &'static str,
+        time: f64,
+        record: &T,
+    ) -> Result<(), RecordError> {
+        let data = serde_json::to_vec(record).map_err(|e| RecordError::Mcap {
+            path: self.path.clone(),
+            message: e.to_string(),
+        })?;
+        self.sequence += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channels[topic],
+            sequence: self.sequence,
+            log_time: nanos(time),
+            publish_time: nanos(time),
+        };
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| RecordError::Mcap {
+                path: self.path.clone(),
+                message: e.to_string(),
+            })
+    }
+
+    /// Records a tick: poses, cells and metrics from the world's frame.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn frame(&mut self, f: &ViewMsg) -> Result<(), RecordError> {
+        let robots = f
+            .robots
+            .iter()
+            .map(|r| RobotPose {
+                id: r.id,
+                pose: r.pose,
+                point: r.point,
+                density_version: r.density_version,
+                status: r.status,
+            })
+            .collect();
+        self.write(
+            POSES,
+            f.time,
+            &PosesRecord {
+                tick: f.tick,
+                time: f.time,
+                steps: f.steps,
+                robots,
+            },
+        )?;
+        let cells = f
+            .robots
+            .iter()
+            .zip(&f.cells)
+            .map(|(r, c)| CellRecord {
+                id: r.id,
+                vertices: c.clone(),
+                centroid: r.centroid,
+            })
+            .collect();
+        self.write(
+            CELLS,
+            f.time,
+            &CellsRecord {
+                tick: f.tick,
+                time: f.time,
+                cells,
+            },
+        )?;
+        self.write(
+            METRICS,
+            f.time,
+            &MetricsRecord {
+                tick: f.tick,
+                time: f.time,
+                j: f.j,
+                effort: f.effort,
+                density_version: f.density_version,
+            },
+        )
+    }
+
+    /// Records a command the world applied at `time`.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn command(&mut self, time: f64, c: &CommandMsg) -> Result<(), RecordError> {
+        let unicycle = match c.command {
+            WireCommand::Unicycle { v, omega } => Some([v, omega]),
+            _ => None,
+        };
+        self.write(
+            COMMANDS,
+            time,
+            &CommandRecord {
+                tick: c.tick,
+                time,
+                id: c.id,
+                u: c.u,
+                nominal: c.nominal,
+                unicycle,
+                j_i: c.j,
+                status: c.status,
+                certified: c.certified,
+                density_version: c.density_version,
+            },
+        )
+    }
+
+    /// Records a density update announced at `time`.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn density_update(
+        &mut self,
+        time: f64,
+        base: f64,
+        u: &DensityUpdate,
+    ) -> Result<(), RecordError> {
+        self.write(
+            DENSITY,
+            time,
+            &DensityRecord {
+                version: u.version,
+                start: u.start,
+                duration: u.duration,
+                base,
+                bumps: u.bumps.clone(),
+            },
+        )
+    }
+
+    /// Writes the summary and closes the file.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn finish(mut self) -> Result<PathBuf, RecordError> {
+        let mcap_err = |e: mcap::McapError| RecordError::Mcap {
+            path: self.path.clone(),
+            message: e.to_string(),
+        };
+        self.writer.finish().map_err(mcap_err)?;
+        let mut inner = self.writer.into_inner();
+        inner.flush().map_err(|source| RecordError::Io {
+            path: self.path.clone(),
+            source,
+        })?;
+        Ok(self.path)
+    }
+}
+
+/// A recording read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// The density with every update of the run.
+    pub density: Density,
+    /// One frame per tick, in order.
+    pub frames: Vec<ViewMsg>,
+    /// Commands recorded.
+    pub commands: usize,
+    /// The scenario the run started from (TOML), if recorded.
+    pub scenario_toml: Option<String>,
+}
+
+/// Reads a recording written by [`Recorder`].
+///
+/// # Errors
+/// [`RecordError`] naming the file and, for bad content, the message.
+pub fn read(path: &Path) -> Result<Recording, RecordError> {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let stream = mcap::MessageStream::new(&bytes).map_err(|e| RecordError::Mcap {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    let mut density: Option<Density> = None;
+    let mut poses: BTreeMap<u64, PosesRecord> = BTreeMap::new();
+    let mut cells: BTreeMap<u64, CellsRecord> = BTreeMap::new();
+    let mut metrics: BTreeMap<u64, MetricsRecord> = BTreeMap::new();
+    let mut commands = 0;
+    let mut scenario_toml = None;
+    for (index, m) in stream.enumerate() {
+        let m = m.map_err(|e| RecordError::Mcap {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        let topic = m.channel.topic.clone();
+        let bad = |message: String| RecordError::Content {
+            path: path.to_owned(),
+            topic: topic.clone(),
+            index,
+            message,
+        };
+        fn parse<T: serde::de::DeserializeOwned>(data: &[u8]) -> Result<T, String> {
+            serde_json::from_slice(data).map_err(|e| e.to_string())
+        }
+        match topic.as_str() {
+            POSES => {
+                let r: PosesRecord = parse(&m.data).map_err(bad)?;
+                poses.insert(r.tick, r);
+            }
+            CELLS => {
+                let r: CellsRecord = parse(&m.data).map_err(bad)?;
+                cells.insert(r.tick, r);
+            }
+            METRICS => {
+                let r: MetricsRecord = parse(&m.data).map_err(bad)?;
+                metrics.insert(r.tick, r);
+            }
+            DENSITY => {
+                let r: DensityRecord = parse(&m.data).map_err(bad)?;
+                match &mut density {
+                    None if r.version == 0 => {
+                        let d = Density {
+                            base: r.base,
+                            bumps: r.bumps,
+                            updates: Vec::new(),
+                        };
+                        d.validate().map_err(|e| bad(e.to_string()))?;
+                        density = Some(d);
+                    }
+                    None => return Err(bad("an update before the density itself".into())),
+                    Some(d) => d
+                        .push_update(DensityUpdate {
+                            version: r.version,
+                            start: r.start,
+                            duration: r.duration,
+                            bumps: r.bumps,
+                        })
+                        .map_err(|e| bad(e.to_string()))?,
+                }
+            }
+            COMMANDS => commands += 1,
+            SCENARIO => {
+                let r: ScenarioRecord = parse(&m.data).map_err(bad)?;
+                scenario_toml = Some(r.toml);
+            }
+            _ => {}
+        }
+    }
+    let density = density.ok_or_else(|| RecordError::Content {
+        path: path.to_owned(),
+        topic: DENSITY.into(),
+        index: 0,
+        message: "the recording has no density".into(),
+    })?;
+    let frames = poses
+        .into_values()
+        .map(|p| {
+            let c = cells.remove(&p.tick);
+            let m = metrics.get(&p.tick).copied();
+            let by_id: BTreeMap<u32, &CellRecord> = c
+                .as_ref()
+                .map(|c| c.cells.iter().map(|x| (x.id, x)).collect())
+                .unwrap_or_default();
+            let robots: Vec<ViewRobot> = p
+                .robots
+                .iter()
+                .map(|r| {
+                    let centroid = by_id.get(&r.id).map_or(r.point, |c| c.centroid);
+                    ViewRobot::new(r.id, r.pose, r.point, centroid, r.density_version, r.status)
+                })
+                .collect();
+            let polys = if by_id.len() == robots.len() {
+                robots
+                    .iter()
+                    .map(|r| by_id[&r.id].vertices.clone())
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            ViewMsg::new(
+                p.tick,
+                p.time,
+                p.steps,
+                m.map_or(0, |m| m.density_version),
+                m.map_or(f64::NAN, |m| m.j),
+                m.map_or(f64::NAN, |m| m.effort),
+                robots,
+                polys,
+            )
+        })
+        .collect();
+    Ok(Recording {
+        density,
+        frames,
+        commands,
+        scenario_toml,
+    })
+}

@@ -1,0 +1,98 @@
+//! The live view of a coverage swarm, in the browser.
+//!
+//! A [`View`] serves a static page (shipped in the binary: no build step,
+//! no CDN) and a WebSocket at `/ws` that streams the world's frames — the
+//! density as a heat map at the frame's time, the clipped cells, each
+//! robot's pose, centroid and density version, J and the cumulative effort
+//! — and takes the operator's edits of the density's bumps.
+//!
+//! The crate knows no transport: its host feeds it frames
+//! ([`View::frame`]) and the density ([`View::density`]) and forwards the
+//! edits it hands out. `sim-world` feeds it from a Zenoh subscriber of the
+//! world's frames, `swarm replay` from a recording.
+
+mod hub;
+mod server;
+
+use std::sync::Arc;
+
+use coverage_density::Density;
+use coverage_wire::{EditMsg, ViewMsg};
+use tokio::sync::mpsc;
+
+pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
+
+/// The address users get when they ask for the view without one.
+pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
+
+/// Why the view could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    /// The address is not `HOST:PORT`.
+    #[error("--view {addr}: expected HOST:PORT (e.g. {DEFAULT_ADDR}): {message}")]
+    Address {
+        /// What was given.
+        addr: String,
+        /// Why it failed.
+        message: String,
+    },
+}
+
+/// A running view server.
+#[derive(Debug, Clone)]
+pub struct View {
+    hub: Arc<Hub>,
+    url: String,
+}
+
+impl View {
+    /// Binds `addr` and serves on the current Tokio runtime. `edits`
+    /// receives the operator's edits (`None`: a read-only replay).
+    ///
+    /// # Errors
+    /// [`ViewError::Address`] if `addr` cannot be bound.
+    pub async fn bind(
+        addr: &str,
+        info: ViewInfo,
+        density: Density,
+        edits: Option<mpsc::UnboundedSender<EditMsg>>,
+    ) -> Result<Self, ViewError> {
+        let bad = |message: String| ViewError::Address {
+            addr: addr.to_owned(),
+            message,
+        };
+        let listener = tokio::net::TcpListener::bind(addr)
+            .await
+            .map_err(|e| bad(e.to_string()))?;
+        let local = listener.local_addr().map_err(|e| bad(e.to_string()))?;
+        let host = if local.ip().is_unspecified() {
+            "127.0.0.1".to_owned()
+        } else {
+            local.ip().to_string()
+        };
+        let url = format!("http://{host}:{}/", local.port());
+        let hub = Hub::new(info, density, edits);
+        tokio::spawn(server::serve(listener, hub.clone()));
+        Ok(Self { hub, url })
+    }
+
+    /// Where to point a browser.
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    /// A new frame.
+    pub fn frame(&self, frame: ViewMsg) {
+        self.hub.frame(frame);
+    }
+
+    /// The density with every update known so far.
+    pub fn density(&self, density: Density) {
+        self.hub.density(density);
+    }
+
+    /// The shared state (for tests and hosts).
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+}

@@ -1,0 +1,206 @@
+//! A small HTTP/1.1 server: the page, its script, `state.json`, and the
+//! WebSocket at `/ws` that streams frames and takes edits.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use futures_util::{SinkExt, StreamExt};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{TcpListener, TcpStream};
+use tokio_tungstenite::tungstenite::handshake::derive_accept_key;
+use tokio_tungstenite::tungstenite::protocol::Role;
+use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::WebSocketStream;
+
+use crate::hub::Hub;
+
+/// The page and its script, shipped in the binary.
+const INDEX: &str = include_str!("../assets/index.html");
+const SCRIPT: &str = include_str!("../assets/view.js");
+/// Largest request head accepted.
+const MAX_HEAD: usize = 16 * 1024;
+/// Shortest interval between two frames sent to one page (at most 20/s).
+const FRAME_INTERVAL: Duration = Duration::from_millis(50);
+/// A client that sends no complete request head in this time is dropped.
+const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Accepts connections until the listener fails.
+pub(crate) async fn serve(listener: TcpListener, hub: Arc<Hub>) {
+    loop {
+        let Ok((stream, _)) = listener.accept().await else {
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            continue;
+        };
+        let hub = hub.clone();
+        tokio::spawn(async move {
+            let _ = connection(stream, hub).await;
+        });
+    }
+}
+
+struct Request {
+    method: String,
+    path: String,
+    websocket_key: Option<String>,
+}
+
+async fn read_head(stream: &mut TcpStream) -> Result<Request, String> {
+    let mut buf = Vec::with_capacity(1024);
+    let mut chunk = [0u8; 1024];
+    loop {
+        let n = stream.read(&mut chunk).await.map_err(|e| e.to_string())?;
+        if n == 0 {
+            return Err("closed".into());
+        }
+        buf.extend_from_slice(&chunk[..n]);
+        let mut headers = [httparse::EMPTY_HEADER; 48];
+        let mut req = httparse::Request::new(&mut headers);
+        match req.parse(&buf) {
+            Ok(httparse::Status::Complete(_)) => {
+                let key = req
+                    .headers
+                    .iter()
+                    .find(|h| h.name.eq_ignore_ascii_case("sec-websocket-key"))
+                    .map(|h| String::from_utf8_lossy(h.value).into_owned());
+                return Ok(Request {
+                    method: req.method.unwrap_or("GET").to_owned(),
+                    path: req.path.unwrap_or("/").to_owned(),
+                    websocket_key: key,
+                });
+            }
+            Ok(httparse::Status::Partial) if buf.len() < MAX_HEAD => {}
+            Ok(httparse::Status::Partial) => return Err("request head too large".into()),
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+}
+
+async fn respond(
+    stream: &mut TcpStream,
+    status: &str,
+    kind: &str,
+    body: &[u8],
+) -> std::io::Result<()> {
+    let head = format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).await?;
+    stream.write_all(body).await?;
+    stream.shutdown().await
+}
+
+async fn connection(mut stream: TcpStream, hub: Arc<Hub>) -> std::io::Result<()> {
+    let req = match tokio::time::timeout(HEAD_TIMEOUT, read_head(&mut stream)).await {
+        Ok(Ok(r)) => r,
+        Ok(Err(e)) => {
+            let body = format!("bad request: {e}\n");
+            return respond(
+                &mut stream,
+                "400 Bad Request",
+                "text/plain",
+                body.as_bytes(),
+            )
+            .await;
+        }
+        Err(_) => return Ok(()),
+    };
+    let path = req.path.split('?').next().unwrap_or("/");
+    if req.method != "GET" {
+        return respond(
+            &mut stream,
+            "405 Method Not Allowed",
+            "text/plain",
+            b"only GET\n",
+        )
+        .await;
+    }
+    match (path, req.websocket_key) {
+        ("/ws", Some(key)) => {
+            let head = format!(
+                "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: {}\r\n\r\n",
+                derive_accept_key(key.trim().as_bytes())
+            );
+            stream.write_all(head.as_bytes()).await?;
+            let ws = WebSocketStream::from_raw_socket(stream, Role::Server, None).await;
+            stream_to_page(ws, hub).await;
+            Ok(())
+        }
+        ("/" | "/index.html", _) => {
+            respond(
+                &mut stream,
+                "200 OK",
+                "text/html; charset=utf-8",
+                INDEX.as_bytes(),
+            )
+            .await
+        }
+        ("/view.js", _) => {
+            respond(
+                &mut stream,
+                "200 OK",
+                "text/javascript; charset=utf-8",
+                SCRIPT.as_bytes(),
+            )
+            .await
+        }
+        ("/state.json", _) => {
+            let body = hub.state_json();
+            respond(&mut stream, "200 OK", "application/json", body.as_bytes()).await
+        }
+        _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n").await,
+    }
+}
+
+/// Sends `hello`, then the density whenever its version changes and the
+/// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits.
+async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>) {
+    let mut changes = hub.subscribe();
+    if ws.send(Message::text(hub.hello_json())).await.is_err() {
+        return;
+    }
+    let mut sent_density: Option<u32> = None;
+    let mut sent_tick: Option<u64> = None;
+    let mut last_send = tokio::time::Instant::now() - FRAME_INTERVAL;
+    loop {
+        let (version, density) = hub.density_json();
+        if sent_density != Some(version) {
+            if ws.send(Message::text(density)).await.is_err() {
+                return;
+            }
+            sent_density = Some(version);
+        }
+        if let Some((tick, frame)) = hub.frame_json() {
+            if sent_tick != Some(tick) {
+                let wait = (last_send + FRAME_INTERVAL)
+                    .saturating_duration_since(tokio::time::Instant::now());
+                tokio::time::sleep(wait).await;
+                // Send the newest frame, not the one that woke us.
+                let (tick, frame) = hub.frame_json().unwrap_or((tick, frame));
+                if ws.send(Message::text(frame)).await.is_err() {
+                    return;
+                }
+                sent_tick = Some(tick);
+                last_send = tokio::time::Instant::now();
+                continue;
+            }
+        }
+        tokio::select! {
+            changed = changes.changed() => {
+                if changed.is_err() {
+                    return;
+                }
+            }
+            incoming = ws.next() => match incoming {
+                Some(Ok(Message::Text(text))) => {
+                    let reply = hub.from_page(&text);
+                    if ws.send(Message::text(reply)).await.is_err() {
+                        return;
+                    }
+                }
+                Some(Ok(Message::Close(_))) | None | Some(Err(_)) => return,
+                Some(Ok(_)) => {}
+            },
+        }
+    }
+}

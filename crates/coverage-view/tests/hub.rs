@@ -1,0 +1,137 @@
+//! What the page may send and what it is sent: edits are checked before
+//! they reach the world, a replay takes none, frames carry the heat map.
+
+use coverage_density::Density;
+use coverage_view::{Hub, ViewInfo, HISTORY_POINTS};
+use coverage_wire::{ViewMsg, ViewRobot};
+use serde_json::Value;
+use tokio::sync::mpsc;
+
+fn info(mode: &str) -> ViewInfo {
+    ViewInfo {
+        name: "paper".into(),
+        arena_x: [-1.6, 1.6],
+        arena_y: [-1.0, 1.0],
+        mode: mode.into(),
+    }
+}
+
+fn frame(tick: u64) -> ViewMsg {
+    ViewMsg::new(
+        tick,
+        tick as f64 * 0.033,
+        100,
+        0,
+        0.5,
+        0.01,
+        vec![ViewRobot::new(
+            0,
+            [0.0, 0.0, 0.0],
+            [0.05, 0.0],
+            [0.1, 0.1],
+            0,
+            0,
+        )],
+        vec![vec![[-1.6, -1.0], [1.6, -1.0], [1.6, 1.0], [-1.6, 1.0]]],
+    )
+}
+
+fn reply(hub: &Hub, text: &str) -> Value {
+    serde_json::from_str(&hub.from_page(text)).unwrap()
+}
+
+#[test]
+fn edits_are_checked_before_they_are_forwarded() {
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let hub = Hub::new(info("live"), Density::paper(), Some(tx));
+    let good = r#"{"type":"edit","based_on":0,"transition":99,"bumps":[{"center":[0.5,0.5],"width":0.1,"weight":{"mean":200}}]}"#;
+    assert_eq!(reply(&hub, good)["type"], "ack");
+    let sent = rx.try_recv().unwrap();
+    assert_eq!(sent.bumps.len(), 1);
+    assert_eq!(sent.transition, 30.0, "the transition is clamped");
+    for (bad, says) in [
+        ("not json", "unreadable"),
+        (r#"{"type":"dance"}"#, "unreadable"),
+        (
+            r#"{"type":"edit","based_on":0,"bumps":[{"center":[5.0,0.0],"width":0.1,"weight":{"mean":1}}]}"#,
+            "outside the arena",
+        ),
+        (
+            r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.0,0.0],"width":-0.1,"weight":{"mean":1}}]}"#,
+            "bump[0].width",
+        ),
+        (
+            r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.0,0.0],"width":0.1,"weight":{"mean":-5}}]}"#,
+            "weight.mean",
+        ),
+    ] {
+        let r = reply(&hub, bad);
+        assert_eq!(r["type"], "error", "{bad}");
+        assert!(r["message"].as_str().unwrap().contains(says), "{bad}: {r}");
+    }
+    let many = format!(
+        r#"{{"type":"edit","based_on":0,"bumps":[{}]}}"#,
+        vec![r#"{"center":[0,0],"width":0.1,"weight":{"mean":1}}"#; 65].join(",")
+    );
+    assert!(reply(&hub, &many)["message"]
+        .as_str()
+        .unwrap()
+        .contains("at most 64"));
+    assert!(rx.try_recv().is_err(), "no bad edit was forwarded");
+}
+
+#[test]
+fn a_replay_takes_no_edits() {
+    let hub = Hub::new(info("replay"), Density::paper(), None);
+    let r = reply(&hub, r#"{"type":"edit","based_on":0,"bumps":[]}"#);
+    assert_eq!(r["type"], "error");
+    assert!(r["message"].as_str().unwrap().contains("replay"));
+}
+
+#[test]
+fn frames_carry_the_density_sampled_at_their_time() {
+    let hub = Hub::new(info("live"), Density::paper(), None);
+    assert!(hub.frame_json().is_none());
+    hub.frame(frame(3));
+    let (tick, text) = hub.frame_json().unwrap();
+    assert_eq!(tick, 3);
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let heat = &v["heat"];
+    let (nx, ny) = (heat["nx"].as_u64().unwrap(), heat["ny"].as_u64().unwrap());
+    assert_eq!(heat["values"].as_array().unwrap().len() as u64, nx * ny);
+    // The brightest sample is at the paper's narrow bump near (0.6, 0.2).
+    let values: Vec<u64> = heat["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    let best = values
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, v)| **v)
+        .unwrap()
+        .0 as u64;
+    let x = -1.6 + (best % nx) as f64 * 3.2 / nx as f64;
+    let y = 1.0 - (best / nx) as f64 * 2.0 / ny as f64;
+    assert!(
+        (x - 0.6).abs() < 0.1 && (y - 0.2).abs() < 0.1,
+        "peak at ({x}, {y})"
+    );
+    let state: Value = serde_json::from_str(&hub.state_json()).unwrap();
+    assert_eq!(state["robots"], 1);
+}
+
+#[test]
+fn the_charts_history_stays_bounded() {
+    let hub = Hub::new(info("live"), Density::paper(), None);
+    for k in 0..(3 * HISTORY_POINTS as u64) {
+        hub.frame(frame(k));
+    }
+    let v: Value = serde_json::from_str(&hub.hello_json()).unwrap();
+    let n = v["history"].as_array().unwrap().len();
+    assert!(
+        n < HISTORY_POINTS && n > HISTORY_POINTS / 4,
+        "{n} points kept"
+    );
+}

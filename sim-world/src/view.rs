@@ -1,0 +1,69 @@
+//! The live view, fed over Zenoh like any other observer: it subscribes to
+//! the world's frames and density updates, and puts the operator's edits on
+//! the edit key, where the world's own subscriber picks them up.
+
+use coverage_density::Density;
+use coverage_view::{View, ViewInfo};
+use coverage_wire::{Keys, Message};
+use coverage_zenoh::zenoh::Session;
+use coverage_zenoh::Traffic;
+use tokio::sync::mpsc::unbounded_channel;
+
+/// The view's Zenoh side; dropping it stops the feeding.
+pub(crate) struct ViewLink {
+    pub view: View,
+    _subscribers: Vec<coverage_zenoh::zenoh::pubsub::Subscriber<()>>,
+}
+
+/// Starts the view at `addr` on `session` (any session of the run will do).
+pub(crate) async fn start(
+    addr: &str,
+    session: &Session,
+    keys: &Keys,
+    info: ViewInfo,
+    density: Density,
+) -> Result<ViewLink, String> {
+    let (edits_tx, mut edits_rx) = unbounded_channel();
+    let view = View::bind(addr, info, density.clone(), Some(edits_tx))
+        .await
+        .map_err(|e| e.to_string())?;
+    let traffic = Traffic::default();
+    let (s, k, t) = (session.clone(), keys.clone(), traffic.clone());
+    tokio::spawn(async move {
+        while let Some(edit) = edits_rx.recv().await {
+            let bytes = t.encode(&Message::Edit(edit));
+            if let Err(e) = s.put(k.edit(), bytes).await {
+                eprintln!("sim-world: view: could not send an edit: {e}");
+            }
+        }
+    });
+    let (v1, t1) = (view.clone(), traffic.clone());
+    let frames = session
+        .declare_subscriber(keys.view())
+        .callback(move |s| {
+            if let Some(Message::View(f)) = t1.decode_sample(&s) {
+                v1.frame(f);
+            }
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    let (v2, t2) = (view.clone(), traffic);
+    let known = std::sync::Mutex::new(density);
+    let updates = session
+        .declare_subscriber(keys.density())
+        .callback(move |s| {
+            let Some(Message::Density(d)) = t2.decode_sample(&s) else {
+                return;
+            };
+            let mut known = known.lock().unwrap_or_else(|e| e.into_inner());
+            if d.version == known.latest_version() + 1 && known.push_update(d.to_update()).is_ok() {
+                v2.density(known.clone());
+            }
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    Ok(ViewLink {
+        view,
+        _subscribers: vec![frames, updates],
+    })
+}
