@@ -23,6 +23,9 @@ use records::{
 
 /// The MCAP profile of our recordings.
 pub const PROFILE: &str = "coverage-swarm";
+/// Latest simulated time a recording may hold (s; about 115 days): a
+/// larger one is refused as corrupt rather than trusted by a player.
+pub const MAX_TIME: f64 = 1e7;
 /// Nanoseconds per second of simulated time (the log time's unit).
 const NANOS: f64 = 1e9;
 const TOPICS: [&str; 6] = [SCENARIO, POSES, CELLS, METRICS, DENSITY, COMMANDS];
@@ -357,6 +360,12 @@ pub fn read(path: &Path) -> Result<Recording, RecordError> {
         match topic.as_str() {
             POSES => {
                 let r: PosesRecord = parse(&m.data).map_err(bad)?;
+                if !(0.0..=MAX_TIME).contains(&r.time) {
+                    return Err(bad(format!(
+                        "time {} s is outside 0..={MAX_TIME} s",
+                        r.time
+                    )));
+                }
                 poses.insert(r.tick, r);
             }
             CELLS => {

@@ -82,3 +82,17 @@ fn a_file_that_is_not_a_recording_is_named() {
     assert!(missing.to_string().starts_with("/nonexistent/x.mcap"));
     let _ = std::fs::remove_file(&path);
 }
+
+#[test]
+fn a_frame_at_an_absurd_time_is_refused_by_name() {
+    let path = std::env::temp_dir().join(format!("absurd-{}.mcap", std::process::id()));
+    let mut rec = Recorder::create(&path, "", &Density::paper()).unwrap();
+    let mut f = frame(1, 0.0);
+    f.time = 1e300;
+    rec.frame(&f).unwrap();
+    rec.finish().unwrap();
+    let e = read(&path).unwrap_err();
+    assert!(e.to_string().contains("/world/poses"), "{e}");
+    assert!(e.to_string().contains("outside"), "{e}");
+    let _ = std::fs::remove_file(&path);
+}
