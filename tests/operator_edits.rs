@@ -202,3 +202,36 @@ fn replay_names_a_bad_recording_and_a_bad_flag() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--speed"));
 }
+
+#[test]
+fn in_real_time_every_robot_takes_an_edit_before_it_starts() {
+    let dir = tmp("edits-realtime");
+    let scenario = paper(&dir, 4.0, "min_energy");
+    let mut procs = Procs::default();
+    let world = start_world(&mut procs, &dir, &scenario, &["--clock", "realtime"]);
+    for id in 0..6 {
+        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
+    }
+    world.wait_for_tick(15);
+    let mut added = Density::paper().bumps;
+    added.push(bump(1.15, 0.65, 0.1));
+    with_session(&world, async |s, keys| {
+        s.put(keys.edit(), edit(0, &added)).await.unwrap();
+    });
+    wait_world(&mut procs, Duration::from_secs(120));
+    let rec = coverage_record::read(&world.out.join("run.mcap")).unwrap();
+    let start = rec.density.updates[0].start;
+    // A robot's command answers the pose of its tick, and a late robot's
+    // last command is shown for up to 3 ticks (`--hold-ticks`): from six
+    // ticks after the start on, every command shown used version 1.
+    let dt = 0.033;
+    for f in rec.frames.iter().filter(|f| f.time > start + 6.0 * dt) {
+        for r in &f.robots {
+            assert_eq!(r.density_version, 1, "robot {} at t = {}", r.id, f.time);
+        }
+    }
+    for id in 0..6 {
+        let log = std::fs::read_to_string(dir.join(format!("robot-{id}.log"))).unwrap();
+        assert!(!log.contains("gave up"), "robot {id}: {log}");
+    }
+}

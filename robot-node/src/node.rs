@@ -14,7 +14,7 @@ use coverage_wire::{
 };
 use coverage_zenoh::zenoh::query::{ConsolidationMode, QueryTarget};
 use coverage_zenoh::zenoh::Session;
-use coverage_zenoh::Traffic;
+use coverage_zenoh::{subscribe, Traffic};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
 
 use crate::neighbourhood::Neighbourhood;
@@ -148,43 +148,34 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         heard_last: Vec::new(),
         realtime_wait: Duration::from_secs_f64(setup.realtime_wait * setup.scenario.time.dt),
     };
-    // Own pose and the clock.
-    let (t1, tx1) = (traffic.clone(), tx.clone());
-    let _pose_sub = session
-        .declare_subscriber(keys.pose(id))
-        .callback(move |s| match t1.decode_sample(&s) {
-            Some(Message::Pose(p)) => {
-                let _ = tx1.send(Event::Pose(p));
-            }
-            Some(_) => t1.reject(),
-            None => {}
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let (t3, tx3) = (traffic.clone(), tx.clone());
-    let _density_sub = session
-        .declare_subscriber(keys.density())
-        .callback(move |s| match t3.decode_sample(&s) {
-            Some(Message::Density(d)) => {
-                let _ = tx3.send(Event::Density(d));
-            }
-            Some(_) => t3.reject(),
-            None => {}
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let (t2, tx2) = (traffic.clone(), tx.clone());
-    let _clock_sub = session
-        .declare_subscriber(keys.clock())
-        .callback(move |s| match t2.decode_sample(&s) {
-            Some(Message::Clock(c)) => {
-                let _ = tx2.send(Event::Clock(c));
-            }
-            Some(_) => t2.reject(),
-            None => {}
-        })
-        .await
-        .map_err(|e| e.to_string())?;
+    // Own pose, density updates and the clock.
+    let tx1 = tx.clone();
+    let _pose_sub = subscribe(&session, keys.pose(id), &traffic, move |m| match m {
+        Message::Pose(p) => {
+            let _ = tx1.send(Event::Pose(p));
+            true
+        }
+        _ => false,
+    })
+    .await?;
+    let tx3 = tx.clone();
+    let _density_sub = subscribe(&session, keys.density(), &traffic, move |m| match m {
+        Message::Density(d) => {
+            let _ = tx3.send(Event::Density(d));
+            true
+        }
+        _ => false,
+    })
+    .await?;
+    let tx2 = tx.clone();
+    let _clock_sub = subscribe(&session, keys.clock(), &traffic, move |m| match m {
+        Message::Clock(c) => {
+            let _ = tx2.send(Event::Clock(c));
+            true
+        }
+        _ => false,
+    })
+    .await?;
     // Subscribe around where the robot starts, before announcing itself.
     let start =
         initial_pose.map(|p| Pose::from_array(p).controlled_point(&robot.scenario.dynamics));

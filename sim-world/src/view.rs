@@ -6,7 +6,7 @@ use coverage_density::Density;
 use coverage_view::{View, ViewInfo};
 use coverage_wire::{Keys, Message};
 use coverage_zenoh::zenoh::Session;
-use coverage_zenoh::Traffic;
+use coverage_zenoh::{subscribe, Traffic};
 use tokio::sync::mpsc::unbounded_channel;
 
 /// The view's Zenoh side; dropping it stops the feeding.
@@ -37,31 +37,28 @@ pub(crate) async fn start(
             }
         }
     });
-    let (v1, t1) = (view.clone(), traffic.clone());
-    let frames = session
-        .declare_subscriber(keys.view())
-        .callback(move |s| {
-            if let Some(Message::View(f)) = t1.decode_sample(&s) {
-                v1.frame(f);
-            }
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let (v2, t2) = (view.clone(), traffic);
+    let v1 = view.clone();
+    let frames = subscribe(session, keys.view(), &traffic, move |m| match m {
+        Message::View(f) => {
+            v1.frame(f);
+            true
+        }
+        _ => false,
+    })
+    .await?;
+    let v2 = view.clone();
     let known = std::sync::Mutex::new(density);
-    let updates = session
-        .declare_subscriber(keys.density())
-        .callback(move |s| {
-            let Some(Message::Density(d)) = t2.decode_sample(&s) else {
-                return;
-            };
-            let mut known = known.lock().unwrap_or_else(|e| e.into_inner());
-            if d.version == known.latest_version() + 1 && known.push_update(d.to_update()).is_ok() {
-                v2.density(known.clone());
-            }
-        })
-        .await
-        .map_err(|e| e.to_string())?;
+    let updates = subscribe(session, keys.density(), &traffic, move |m| {
+        let Message::Density(d) = m else {
+            return false;
+        };
+        let mut known = known.lock().unwrap_or_else(|e| e.into_inner());
+        if d.version == known.latest_version() + 1 && known.push_update(d.to_update()).is_ok() {
+            v2.density(known.clone());
+        }
+        true
+    })
+    .await?;
     Ok(ViewLink {
         view,
         _subscribers: vec![frames, updates],

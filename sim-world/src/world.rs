@@ -126,7 +126,8 @@ pub(crate) struct World {
     view_pub: Publisher<'static>,
     /// `Σ dt ‖u‖²` so far.
     effort_total: f64,
-    _view: Option<crate::view::ViewLink>,
+    /// The live view, kept alive for the run (and `--view-linger`).
+    view: Option<crate::view::ViewLink>,
 }
 
 fn phase_code(p: Phase) -> u8 {
@@ -179,19 +180,16 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         })
         .await
         .map_err(|e| e.to_string())?;
-    let (t4, tx4) = (traffic.clone(), tx.clone());
+    let tx4 = tx.clone();
     subs.push(
-        session
-            .declare_subscriber(keys.edit())
-            .callback(move |s| match t4.decode_sample(&s) {
-                Some(Message::Edit(e)) => {
-                    let _ = tx4.send(Event::Edit(e));
-                }
-                Some(_) => t4.reject(),
-                None => {}
-            })
-            .await
-            .map_err(|e| e.to_string())?,
+        coverage_zenoh::subscribe(&session, keys.edit(), &traffic, move |m| match m {
+            Message::Edit(e) => {
+                let _ = tx4.send(Event::Edit(e));
+                true
+            }
+            _ => false,
+        })
+        .await?,
     );
     let tx5 = tx.clone();
     let _density_queries = session
@@ -270,7 +268,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         recorder,
         view_pub,
         effort_total: 0.0,
-        _view: view,
+        view,
     };
     world.wait_for_start().await;
     let mut result = world.run_ticks().await;
@@ -287,7 +285,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
     drop(subs);
-    if world._view.is_some() && world.args.view_linger > 0.0 {
+    if world.view.is_some() && world.args.view_linger > 0.0 {
         tokio::time::sleep(Duration::from_secs_f64(world.args.view_linger)).await;
     }
     result

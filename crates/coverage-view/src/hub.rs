@@ -141,17 +141,23 @@ impl Hub {
         .to_string()
     }
 
-    /// The `density` message: the latest version, its target bumps (what an
-    /// operator edits) and every update.
+    /// The `density` message: the version and its target bumps (what an
+    /// operator edits), and every update. Live, that is the newest version
+    /// (an edit builds on it even before it starts); in a replay, the
+    /// version in force at the frame shown.
     pub fn density_json(&self) -> (u32, String) {
         let s = self.lock();
         let d = &s.density;
-        let version = d.latest_version();
+        let at = match (&s.frame, self.edits.is_some()) {
+            (Some(f), false) => f.time,
+            _ => f64::INFINITY,
+        };
+        let version = d.version_at(at);
         let text = serde_json::json!({
             "type": "density",
             "version": version,
             "base": d.base,
-            "bumps": d.target_bumps(f64::INFINITY),
+            "bumps": d.target_bumps(at),
             "updates": d.updates,
         })
         .to_string();

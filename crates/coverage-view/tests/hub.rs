@@ -135,3 +135,31 @@ fn the_charts_history_stays_bounded() {
         "{n} points kept"
     );
 }
+
+#[test]
+fn a_replay_shows_the_version_in_force_at_the_frame_a_live_view_the_newest() {
+    let mut d = Density::paper();
+    let mut bumps = d.bumps.clone();
+    bumps.pop();
+    d.push_update(coverage_density::DensityUpdate {
+        version: 1,
+        start: 1.0,
+        duration: 0.5,
+        bumps,
+    })
+    .unwrap();
+    let replay = Hub::new(info("replay"), d.clone(), None);
+    let version = |hub: &Hub| {
+        let (v, text) = hub.density_json();
+        let j: Value = serde_json::from_str(&text).unwrap();
+        (v, j["bumps"].as_array().unwrap().len())
+    };
+    replay.frame(frame(3)); // t = 0.099 s
+    assert_eq!(version(&replay), (0, 2));
+    replay.frame(frame(60)); // t = 1.98 s
+    assert_eq!(version(&replay), (1, 1));
+    let (tx, _rx) = mpsc::unbounded_channel();
+    let live = Hub::new(info("live"), d, Some(tx));
+    live.frame(frame(3));
+    assert_eq!(version(&live), (1, 1), "live: edits build on the newest");
+}

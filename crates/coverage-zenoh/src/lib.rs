@@ -8,7 +8,7 @@ mod args;
 mod traffic;
 
 pub use args::ZenohArgs;
-pub use traffic::Traffic;
+pub use traffic::{subscribe, Traffic};
 pub use zenoh;
 
 /// The error [`block_on`] returns when the process was asked to stop with

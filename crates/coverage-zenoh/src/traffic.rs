@@ -85,3 +85,30 @@ impl Traffic {
         self.inner.rejected.load(Ordering::Relaxed)
     }
 }
+
+/// Declares a subscriber on `key` whose samples are decoded with `traffic`
+/// and handed to `take`; a message `take` does not want (it returns
+/// `false`: a valid message of the wrong kind for this key) is counted as
+/// rejected, like a payload that does not decode.
+///
+/// # Errors
+/// Zenoh's, as text.
+pub async fn subscribe(
+    session: &zenoh::Session,
+    key: String,
+    traffic: &Traffic,
+    take: impl Fn(Message) -> bool + Send + Sync + 'static,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    let traffic = traffic.clone();
+    session
+        .declare_subscriber(key)
+        .callback(move |s| {
+            if let Some(m) = traffic.decode_sample(&s) {
+                if !take(m) {
+                    traffic.reject();
+                }
+            }
+        })
+        .await
+        .map_err(|e| e.to_string())
+}
