@@ -222,7 +222,18 @@ fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
 
 #[test]
 fn ctrl_c_stops_every_process_of_the_run() {
-    let dir = tmp("interrupt");
+    signal_stops_every_process_of_the_run("-INT");
+}
+
+#[test]
+fn sigterm_stops_every_process_of_the_run_too() {
+    // What a test harness or a supervisor sends: the robots must not be
+    // left orphaned.
+    signal_stops_every_process_of_the_run("-TERM");
+}
+
+fn signal_stops_every_process_of_the_run(signal: &str) {
+    let dir = tmp(&format!("interrupt{signal}"));
     let scenario = paper(&dir, 600.0, "min_energy");
     let out = dir.join("run");
     let mut child = Command::new(env!("CARGO_BIN_EXE_swarm"))
@@ -253,7 +264,7 @@ fn ctrl_c_stops_every_process_of_the_run() {
     }
     std::thread::sleep(Duration::from_millis(500));
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
@@ -264,7 +275,7 @@ fn ctrl_c_stops_every_process_of_the_run() {
         }
         if std::time::Instant::now() > end {
             let _ = child.kill();
-            panic!("swarm run did not stop on SIGINT");
+            panic!("swarm run did not stop on {signal}");
         }
         std::thread::sleep(Duration::from_millis(20));
     };

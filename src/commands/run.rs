@@ -1,6 +1,6 @@
 //! `swarm run`: sim-world and one robot-node process per robot on loopback
 //! Zenoh, with a progress bar; every process it started is stopped at the
-//! end, on Ctrl-C, or when one of them dies.
+//! end, on Ctrl-C or SIGTERM, or when one of them dies.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

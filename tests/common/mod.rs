@@ -46,7 +46,20 @@ pub struct Procs(pub Vec<Child>);
 
 impl Drop for Procs {
     fn drop(&mut self) {
+        // SIGTERM first, so that `swarm run` stops the processes it started
+        // (a SIGKILL would leave them orphaned); SIGKILL what is left.
         for c in &mut self.0 {
+            if matches!(c.try_wait(), Ok(None)) {
+                let _ = Command::new("kill")
+                    .args(["-TERM", &c.id().to_string()])
+                    .status();
+            }
+        }
+        let end = Instant::now() + Duration::from_secs(3);
+        for c in &mut self.0 {
+            while Instant::now() < end && matches!(c.try_wait(), Ok(None)) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
             let _ = c.kill();
             let _ = c.wait();
         }
