@@ -10,7 +10,6 @@
 
 mod common;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -54,11 +53,7 @@ fn docker_or_skip(test: &str) -> Option<Vec<String>> {
     match compose_command() {
         Ok(c) => Some(c),
         Err(why) => {
-            assert!(
-                std::env::var_os("COVERAGE_REQUIRE_DOCKER").is_none(),
-                "{test}: COVERAGE_REQUIRE_DOCKER is set but {why}"
-            );
-            let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
+            skip(test, "COVERAGE_REQUIRE_DOCKER", &why);
             None
         }
     }

@@ -8,7 +8,7 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -25,15 +25,7 @@ const MOVED_TO: [f64; 2] = [1.1, -0.6];
 fn chromium_or_skip(test: &str) -> Option<PathBuf> {
     let found = find_chromium();
     if found.is_none() {
-        assert!(
-            std::env::var_os("COVERAGE_REQUIRE_BROWSER").is_none(),
-            "{test}: COVERAGE_REQUIRE_BROWSER is set but no chromium is on PATH"
-        );
-        // Straight to the terminal, past the harness's capture.
-        if let Ok(mut tty) = std::fs::OpenOptions::new().write(true).open("/dev/tty") {
-            let _ = writeln!(tty, "SKIPPED {test}: no chromium on PATH");
-        }
-        eprintln!("SKIPPED {test}: no chromium on PATH");
+        common::skip(test, "COVERAGE_REQUIRE_BROWSER", "no chromium on PATH");
     }
     found
 }

@@ -113,11 +113,11 @@ fn edits_become_versioned_updates_that_every_robot_takes_at_the_same_tick() {
             String::from_utf8_lossy(&o.stderr)
         );
     } else {
-        assert!(
-            std::env::var_os("COVERAGE_REQUIRE_MCAP_READER").is_none(),
-            "COVERAGE_REQUIRE_MCAP_READER is set but python3 cannot import mcap"
+        skip(
+            "the independent MCAP check",
+            "COVERAGE_REQUIRE_MCAP_READER",
+            "python3 cannot import mcap (pip install mcap)",
         );
-        eprintln!("SKIPPED the independent MCAP check: pip install mcap");
     }
     // The Fig. 3-like figures from the recording, at the run's fractions.
     let figs = dir.join("figures");
@@ -225,7 +225,17 @@ fn in_real_time_every_robot_takes_an_edit_before_it_starts() {
     // last command is shown for up to 3 ticks (`--hold-ticks`): from six
     // ticks after the start on, every command shown used version 1.
     let dt = 0.033;
-    for f in rec.frames.iter().filter(|f| f.time > start + 6.0 * dt) {
+    let after: Vec<_> = rec
+        .frames
+        .iter()
+        .filter(|f| f.time > start + 6.0 * dt)
+        .collect();
+    assert!(
+        after.len() > 30,
+        "only {} frames after the edit",
+        after.len()
+    );
+    for f in after {
         for r in &f.robots {
             assert_eq!(r.density_version, 1, "robot {} at t = {}", r.id, f.time);
         }

@@ -269,3 +269,15 @@ pub async fn client_session(endpoint: &str) -> coverage_zenoh::zenoh::Session {
         }
     }
 }
+
+/// Says on the terminal that `test` is skipped and why (written to the
+/// process's stderr, past the harness's capture); fails instead when the
+/// environment variable `required` is set, as CI sets it.
+pub fn skip(test: &str, required: &str, why: &str) {
+    assert!(
+        std::env::var_os(required).is_none(),
+        "{test}: {required} is set but {why}"
+    );
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
+}

@@ -141,6 +141,26 @@ impl Hub {
         .to_string()
     }
 
+    /// The time at which the density is shown: live, after every update
+    /// known (an edit builds on the newest); in a replay, the frame's time.
+    fn density_time(&self, s: &State) -> f64 {
+        match (&s.frame, self.edits.is_some()) {
+            (Some(f), false) => f.time,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The version [`Hub::density_json`] would describe (cheap: no JSON).
+    pub fn density_version(&self) -> u32 {
+        let s = self.lock();
+        s.density.version_at(self.density_time(&s))
+    }
+
+    /// The tick of the latest frame (cheap: no JSON, no heat map).
+    pub fn latest_tick(&self) -> Option<u64> {
+        self.lock().frame.as_ref().map(|f| f.tick)
+    }
+
     /// The `density` message: the version and its target bumps (what an
     /// operator edits), and every update. Live, that is the newest version
     /// (an edit builds on it even before it starts); in a replay, the
@@ -148,10 +168,7 @@ impl Hub {
     pub fn density_json(&self) -> (u32, String) {
         let s = self.lock();
         let d = &s.density;
-        let at = match (&s.frame, self.edits.is_some()) {
-            (Some(f), false) => f.time,
-            _ => f64::INFINITY,
-        };
+        let at = self.density_time(&s);
         let version = d.version_at(at);
         let text = serde_json::json!({
             "type": "density",

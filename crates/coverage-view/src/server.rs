@@ -163,27 +163,26 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>) {
     let mut sent_tick: Option<u64> = None;
     let mut last_send = tokio::time::Instant::now() - FRAME_INTERVAL;
     loop {
-        let (version, density) = hub.density_json();
-        if sent_density != Some(version) {
+        if sent_density != Some(hub.density_version()) {
+            let (version, density) = hub.density_json();
             if ws.send(Message::text(density)).await.is_err() {
                 return;
             }
             sent_density = Some(version);
         }
-        if let Some((tick, frame)) = hub.frame_json() {
-            if sent_tick != Some(tick) {
-                let wait = (last_send + FRAME_INTERVAL)
-                    .saturating_duration_since(tokio::time::Instant::now());
-                tokio::time::sleep(wait).await;
-                // Send the newest frame, not the one that woke us.
-                let (tick, frame) = hub.frame_json().unwrap_or((tick, frame));
+        if hub.latest_tick().is_some() && hub.latest_tick() != sent_tick {
+            let wait =
+                (last_send + FRAME_INTERVAL).saturating_duration_since(tokio::time::Instant::now());
+            tokio::time::sleep(wait).await;
+            // The newest frame, built (with its heat map) only now.
+            if let Some((tick, frame)) = hub.frame_json() {
                 if ws.send(Message::text(frame)).await.is_err() {
                     return;
                 }
                 sent_tick = Some(tick);
                 last_send = tokio::time::Instant::now();
-                continue;
             }
+            continue;
         }
         tokio::select! {
             changed = changes.changed() => {

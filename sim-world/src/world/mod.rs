@@ -1,9 +1,18 @@
-//! The world's loop.
+//! The world: its state and the tick loop. Start-up (the Zenoh wiring) is
+//! in [`start`], the scenario and flag checks in [`setup`], what the world
+//! publishes for observers and how operator edits become density updates
+//! in [`observers`].
+
+mod observers;
+mod setup;
+mod start;
+
+pub(crate) use setup::Setup;
+pub(crate) use start::run;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-use coverage_density::DensityUpdate;
 use coverage_dynamics::{apply, Command, Pose};
 use coverage_geometry::Vec2;
 use coverage_record::Recorder;
@@ -11,17 +20,16 @@ use coverage_scenario::Scenario;
 use coverage_sim::{min_pairwise_distance, Metrics, Observer};
 use coverage_wire::{
     AckMsg, ClaimMsg, ClockMsg, CommandMsg, DensityMsg, EditMsg, HelloMsg, Keys, Message, Phase,
-    PoseMsg, ViewMsg, ViewRobot, WireCommand, MAX_PAYLOAD,
+    PoseMsg, WireCommand,
 };
 use coverage_zenoh::zenoh::pubsub::Publisher;
 use coverage_zenoh::zenoh::query::Query;
-use coverage_zenoh::zenoh::sample::SampleKind;
 use coverage_zenoh::zenoh::{Session, Wait};
 use coverage_zenoh::Traffic;
-use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
+use tokio::sync::mpsc::UnboundedReceiver;
 
 use crate::outputs::{Outputs, RobotRecord};
-use crate::{Mode, WorldArgs};
+use crate::WorldArgs;
 
 #[derive(Debug)]
 pub(crate) enum Event {
@@ -41,53 +49,6 @@ pub(crate) enum Event {
 /// An edit takes effect at the earliest this many ticks after the tick at
 /// which the world schedules it, so every robot has it before it starts.
 const EDIT_LEAD_TICKS: f64 = 2.0;
-
-/// Everything checked before the network is touched.
-#[derive(Debug)]
-pub(crate) struct Setup {
-    pub scenario: Scenario,
-    pub args: WorldArgs,
-    pub config: coverage_zenoh::zenoh::Config,
-}
-
-impl Setup {
-    pub(crate) fn new(args: &WorldArgs) -> Result<Self, String> {
-        let text = std::fs::read_to_string(&args.scenario)
-            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
-        let scenario =
-            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
-                .map_err(|e| e.to_string())?;
-        scenario
-            .check_distributable(&args.scenario.display().to_string())
-            .map_err(|e| e.to_string())?;
-        for (name, v) in [
-            ("--start-timeout", args.start_timeout),
-            ("--tick-timeout", args.tick_timeout),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} {v}: expected a positive number of seconds"));
-            }
-        }
-        if args.pace.is_some_and(|p| !(p.is_finite() && p >= 0.0)) {
-            return Err(format!(
-                "--pace {}: expected a non-negative multiple of real time (0: as fast as possible)",
-                args.pace.unwrap_or(f64::NAN)
-            ));
-        }
-        if !(args.view_linger.is_finite() && args.view_linger >= 0.0) {
-            return Err(format!(
-                "--view-linger {}: expected a non-negative number of seconds",
-                args.view_linger
-            ));
-        }
-        let config = args.zenoh.to_config("router")?;
-        Ok(Self {
-            scenario,
-            args: args.clone(),
-            config,
-        })
-    }
-}
 
 struct Member {
     pose: Pose,
@@ -137,158 +98,6 @@ fn phase_code(p: Phase) -> u8 {
         Phase::WComplete => 2,
         _ => 3,
     }
-}
-
-pub(crate) async fn run(setup: Setup) -> Result<(), String> {
-    let session = coverage_zenoh::zenoh::open(setup.config.clone())
-        .await
-        .map_err(|e| format!("cannot open a Zenoh session: {e}"))?;
-    let keys = Keys::new(&setup.args.prefix);
-    let traffic = Traffic::default();
-    let (tx, rx) = unbounded_channel();
-    let mut subs = Vec::new();
-    for key in [keys.all_commands(), keys.all_acks(), keys.all_hellos()] {
-        let (t, tx, k) = (traffic.clone(), tx.clone(), keys.clone());
-        let sub = session
-            .declare_subscriber(key)
-            .callback(move |s| {
-                let ev = match t.decode_robot_sample(&s, &k) {
-                    Some(Message::Command(c)) => Event::Command(c),
-                    Some(Message::Ack(a)) => Event::Ack(a),
-                    Some(Message::Hello(h)) => Event::Hello(h),
-                    Some(_) => {
-                        t.reject();
-                        return;
-                    }
-                    None => return,
-                };
-                let _ = tx.send(ev);
-            })
-            .await
-            .map_err(|e| e.to_string())?;
-        subs.push(sub);
-    }
-    let (k2, tx2) = (keys.clone(), tx.clone());
-    let _alive = session
-        .liveliness()
-        .declare_subscriber(keys.all_alive())
-        .history(true)
-        .callback(move |s| {
-            if let Some(id) = k2.robot_id(s.key_expr().as_str()) {
-                let _ = tx2.send(Event::Alive(id, s.kind() == SampleKind::Put));
-            }
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let tx4 = tx.clone();
-    subs.push(
-        coverage_zenoh::subscribe(&session, keys.edit(), &traffic, move |m| match m {
-            Message::Edit(e) => {
-                let _ = tx4.send(Event::Edit(e));
-                true
-            }
-            _ => false,
-        })
-        .await?,
-    );
-    let tx5 = tx.clone();
-    let _density_queries = session
-        .declare_queryable(keys.density())
-        .callback(move |q| {
-            let _ = tx5.send(Event::DensityQuery(q));
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let view_pub = session
-        .declare_publisher(keys.view())
-        .await
-        .map_err(|e| e.to_string())?;
-    let view = match &setup.args.view {
-        Some(addr) => {
-            let info = coverage_view::ViewInfo {
-                name: setup.scenario.name.clone(),
-                arena_x: setup.scenario.arena.x,
-                arena_y: setup.scenario.arena.y,
-                mode: "live".into(),
-            };
-            let link =
-                crate::view::start(addr, &session, &keys, info, setup.scenario.density.clone())
-                    .await?;
-            {
-                use std::io::Write;
-                let mut out = std::io::stdout();
-                let _ = writeln!(out, "view: {}", link.view.url());
-                let _ = out.flush();
-            }
-            Some(link)
-        }
-        None => None,
-    };
-    let recorder = if setup.args.no_record {
-        None
-    } else {
-        let path = setup
-            .args
-            .record
-            .clone()
-            .unwrap_or_else(|| setup.args.out.join("run.mcap"));
-        Some(
-            Recorder::create(&path, &setup.scenario.to_toml(), &setup.scenario.density)
-                .map_err(|e| e.to_string())?,
-        )
-    };
-    let tx3 = tx.clone();
-    let _claims = session
-        .declare_queryable(keys.claim())
-        .callback(move |q| {
-            let _ = tx3.send(Event::Claim(q));
-        })
-        .await
-        .map_err(|e| e.to_string())?;
-    let mut world = World {
-        lockstep: setup.args.clock == Mode::Lockstep,
-        scenario: setup.scenario,
-        args: setup.args,
-        keys,
-        session,
-        traffic,
-        rx,
-        members: BTreeMap::new(),
-        hellos: BTreeMap::new(),
-        alive: BTreeSet::new(),
-        claimed: BTreeSet::new(),
-        acks: BTreeSet::new(),
-        commands: BTreeMap::new(),
-        published: BTreeMap::new(),
-        arrivals: BTreeMap::new(),
-        failures: Vec::new(),
-        now: 0.0,
-        last_j: 0.0,
-        pending_edit: None,
-        recorder,
-        view_pub,
-        effort_total: 0.0,
-        view,
-    };
-    world.wait_for_start().await;
-    let mut result = world.run_ticks().await;
-    if let Some(rec) = world.recorder.take() {
-        match rec.finish() {
-            Ok(path) => eprintln!("sim-world: recorded the run to {}", path.display()),
-            Err(e) => result = result.and(Err(format!("recording: {e}"))),
-        }
-    }
-    // Tell every robot to stop, whatever happened.
-    let steps = world.scenario.steps() as u64;
-    for _ in 0..3 {
-        let _ = world.clock(steps, Phase::Finished).await;
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-    drop(subs);
-    if world.view.is_some() && world.args.view_linger > 0.0 {
-        tokio::time::sleep(Duration::from_secs_f64(world.args.view_linger)).await;
-    }
-    result
 }
 
 impl World {
@@ -661,131 +470,6 @@ impl World {
         out.set_density(&self.scenario.density);
         out.finish(&metrics, &members, &self.failures, self.traffic.rejected())
             .map_err(|e| e.to_string())?;
-        Ok(())
-    }
-
-    /// Schedules the operator's pending edit as the next density update,
-    /// once the previous update has started: it starts at the earliest
-    /// [`EDIT_LEAD_TICKS`] ticks from now, and not before the previous
-    /// transition is over. Announced before this tick's poses, which name
-    /// its version, so every robot computes with it from the same tick.
-    async fn schedule_edit(&mut self, tick: u64) -> Result<(), String> {
-        let dt = self.scenario.time.dt;
-        let now = tick as f64 * dt;
-        let density = &self.scenario.density;
-        if density.updates.last().is_some_and(|u| u.start > now) {
-            return Ok(()); // the previous one has not started yet
-        }
-        let Some(edit) = self.pending_edit.take() else {
-            return Ok(());
-        };
-        let earliest = density.updates.last().map_or(0.0, |u| u.end());
-        let update = DensityUpdate {
-            version: density.latest_version() + 1,
-            start: (now + EDIT_LEAD_TICKS * dt).max(earliest),
-            duration: edit.transition.clamp(dt, coverage_view::TRANSITION_RANGE.1),
-            bumps: edit.to_bumps(),
-        };
-        let summary = format!(
-            "density version {}: {} bumps from t = {:.3} s over {:.2} s",
-            update.version,
-            update.bumps.len(),
-            update.start,
-            update.duration
-        );
-        if let Err(e) = self.scenario.density.push_update(update.clone()) {
-            eprintln!("sim-world: operator edit refused: {e}");
-            return Ok(());
-        }
-        eprintln!("sim-world: {summary}");
-        if let Some(rec) = &mut self.recorder {
-            rec.density_update(now, self.scenario.density.base, &update)
-                .map_err(|e| e.to_string())?;
-        }
-        self.put(
-            self.keys.density(),
-            &Message::Density(DensityMsg::from(&update)),
-        )
-        .await
-    }
-
-    /// The tick's frame for observers: on the view key if anyone listens,
-    /// and into the recording.
-    #[allow(clippy::too_many_arguments)]
-    async fn publish_view(
-        &mut self,
-        tick: u64,
-        steps: u64,
-        j: f64,
-        ids: &[u32],
-        poses: &[Pose],
-        points: &[Vec2],
-        observer: &Observer,
-    ) -> Result<(), String> {
-        let listened = self
-            .view_pub
-            .matching_status()
-            .await
-            .map(|m| m.matching())
-            .unwrap_or(false);
-        if !listened && self.recorder.is_none() {
-            return Ok(());
-        }
-        let domain = self.scenario.rect();
-        let robots: Vec<ViewRobot> = ids
-            .iter()
-            .enumerate()
-            .map(|(i, id)| {
-                let p = domain.project(points[i]);
-                let last = self.commands.get(id);
-                let centroid = observer
-                    .integrals
-                    .get(i)
-                    .map_or([p.x, p.y], |g| [g.centroid.x, g.centroid.y]);
-                ViewRobot::new(
-                    *id,
-                    [poses[i].x, poses[i].y, poses[i].theta],
-                    [p.x, p.y],
-                    centroid,
-                    last.map_or(0, |c| c.density_version),
-                    last.map_or(0, |c| c.status),
-                )
-            })
-            .collect();
-        let cells: Vec<Vec<[f32; 2]>> = observer
-            .cells
-            .iter()
-            .take(ids.len())
-            .map(|c| {
-                c.vertices
-                    .iter()
-                    .map(|v| [v.x as f32, v.y as f32])
-                    .collect()
-            })
-            .collect();
-        let t = tick as f64 * self.scenario.time.dt;
-        let mut frame = ViewMsg::new(
-            tick,
-            t,
-            steps,
-            self.scenario.density.version_at(t),
-            j,
-            self.effort_total,
-            robots,
-            cells,
-        );
-        if let Some(rec) = &mut self.recorder {
-            rec.frame(&frame).map_err(|e| e.to_string())?;
-        }
-        if listened {
-            let mut bytes = self.traffic.encode(&Message::View(frame.clone()));
-            if bytes.len() > MAX_PAYLOAD {
-                // Too many cells for one payload: the poses still go.
-                frame.cells.clear();
-                bytes = self.traffic.encode(&Message::View(frame));
-            }
-            self.view_pub.put(bytes).await.map_err(|e| e.to_string())?;
-        }
         Ok(())
     }
 

@@ -1,18 +1,22 @@
-//! The robot's event loop.
+//! The robot's event loop. What it does with density updates is in
+//! [`density`], the lockstep bookkeeping of who has been heard in
+//! [`barrier`], and the step itself (cell, integrals, law, command) in
+//! [`step`].
+
+mod barrier;
+mod density;
+mod step;
 
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-use coverage_dynamics::{Command, Pose};
+use coverage_dynamics::Pose;
 use coverage_geometry::Vec2;
-use coverage_laws::LawStatus;
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    AckMsg, ClockMsg, CommandMsg, DensityMsg, HelloMsg, Keys, Message, NetStats, Phase, PoseMsg,
-    PositionMsg, WMsg, WireCommand,
+    AckMsg, ClockMsg, DensityMsg, HelloMsg, Keys, Message, Phase, PoseMsg, PositionMsg, WMsg,
 };
-use coverage_zenoh::zenoh::query::{ConsolidationMode, QueryTarget};
 use coverage_zenoh::zenoh::Session;
 use coverage_zenoh::{subscribe, Traffic};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
@@ -314,59 +318,6 @@ impl Robot {
         }
     }
 
-    /// Takes a density update if it is the next version; returns whether
-    /// it did. Anything else (a repeat, a gap, an invalid update) is left:
-    /// a gap is closed by [`Robot::sync_density`] when a pose asks for a
-    /// version the robot lacks.
-    fn on_density(&mut self, d: &DensityMsg) -> bool {
-        let density = &mut self.scenario.density;
-        if d.version != density.latest_version() + 1 {
-            return false;
-        }
-        match density.push_update(d.to_update()) {
-            Ok(()) => true,
-            Err(e) => {
-                eprintln!(
-                    "robot-node {}: density update {} refused: {e}",
-                    self.id, d.version
-                );
-                false
-            }
-        }
-    }
-
-    /// Asks the world for every density update and takes the ones missing,
-    /// until the robot holds `version` (or the query times out).
-    async fn sync_density(&mut self, version: u32) {
-        let query = self
-            .session
-            .get(self.keys.density())
-            .target(QueryTarget::All)
-            .consolidation(ConsolidationMode::None)
-            .timeout(QUERY_TIMEOUT);
-        let mut updates = Vec::new();
-        if let Ok(replies) = query.await {
-            while let Ok(reply) = replies.recv_async().await {
-                if let Ok(sample) = reply.result() {
-                    if let Some(Message::Density(d)) = self.traffic.decode_sample(sample) {
-                        updates.push(d);
-                    }
-                }
-            }
-        }
-        updates.sort_by_key(|d| d.version);
-        for d in &updates {
-            self.on_density(d);
-        }
-        let have = self.scenario.density.latest_version();
-        if have < version {
-            eprintln!(
-                "robot-node {}: the pose asks for density version {version}, the world gave up to {have}; computing with {have}",
-                self.id
-            );
-        }
-    }
-
     async fn on_pose(&mut self, p: PoseMsg) -> Result<(), String> {
         if self.tick().is_some_and(|t| p.tick <= t) {
             return Ok(()); // stale or duplicate
@@ -439,291 +390,12 @@ impl Robot {
         }
     }
 
-    /// Cells of the watched block, with how many robots each should hold
-    /// (by the barrier's counts) and how many of them were heard.
-    fn shortfall(
-        &self,
-        tick: u64,
-        cells: &[coverage_wire::CellKey],
-    ) -> Vec<coverage_wire::CellKey> {
-        let grid = self.nb.grid;
-        let own = self
-            .point()
-            .map(|p| self.brain.project(p))
-            .map(|p| grid.cell_of([p.x, p.y]));
-        let mut heard: HashMap<usize, u16> = HashMap::new();
-        for m in self.positions.values().filter(|m| m.tick == tick) {
-            let p = self.brain.project(Vec2::new(m.point[0], m.point[1]));
-            *heard
-                .entry(grid.index(grid.cell_of([p.x, p.y])))
-                .or_default() += 1;
-        }
-        cells
-            .iter()
-            .copied()
-            .filter(|c| {
-                let i = grid.index(*c);
-                let mut expected = self.occupancy.get(i).copied().unwrap_or(0);
-                if own == Some(*c) {
-                    expected = expected.saturating_sub(1);
-                }
-                heard.get(&i).copied().unwrap_or(0) < expected
-            })
-            .collect()
-    }
-
-    /// Lockstep: computes once every robot of the watched cells has been
-    /// heard; on a re-check, queries the cells still short first.
-    async fn try_complete(&mut self, tick: u64, recheck: bool) -> Result<(), String> {
-        let block = self.nb.block();
-        let mut short = self.shortfall(tick, &block);
-        if !short.is_empty() && recheck {
-            self.fetch(&short).await;
-            short = self.shortfall(tick, &block);
-        }
-        if short.is_empty() || self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
-            self.complete = short.is_empty();
-            if !short.is_empty() {
-                eprintln!("robot-node {}: tick {tick}: still missing robots in {} cells after {COMPLETE_TIMEOUT:?}; going on", self.id, short.len());
-            }
-            self.deadline = None;
-            return self.after_positions(tick).await;
-        }
-        self.deadline = Some(tokio::time::Instant::now() + RECHECK);
-        Ok(())
-    }
-
-    /// Real time: whether everyone heard last tick has sent tick `k`.
-    fn heard_all_again(&self, k: u64) -> bool {
-        !self.heard_last.is_empty()
-            && self
-                .heard_last
-                .iter()
-                .all(|j| self.positions.get(j).is_some_and(|m| m.tick >= k))
-    }
-
-    fn all_w(&self, tick: u64) -> bool {
-        self.brain
-            .integrals()
-            .dg_dx_neighbors
-            .iter()
-            .all(|(j, _)| self.ws.get(j).is_some_and(|w| w.tick == tick))
-    }
-
     async fn ack(&self, tick: u64, phase: Phase) -> Result<(), String> {
         let bytes = self
             .traffic
             .encode(&Message::Ack(AckMsg::new(self.id, tick, phase)));
         self.session
             .put(self.keys.ack(self.id), bytes)
-            .await
-            .map_err(|e| e.to_string())
-    }
-
-    fn known(&self, tick: u64) -> Vec<(u32, Vec2)> {
-        self.positions
-            .values()
-            .filter(|m| {
-                if self.lockstep {
-                    m.tick == tick
-                } else {
-                    m.tick + STALE_TICKS >= tick
-                }
-            })
-            .map(|m| (m.id, Vec2::new(m.point[0], m.point[1])))
-            .collect()
-    }
-
-    /// Every robot's latest position in `cells`, by query.
-    async fn fetch(&mut self, cells: &[coverage_wire::CellKey]) {
-        for c in cells {
-            let query = self
-                .session
-                .get(self.keys.neighbourhood_cell(*c))
-                .target(QueryTarget::All)
-                .consolidation(ConsolidationMode::None)
-                .timeout(QUERY_TIMEOUT);
-            let Ok(replies) = query.await else {
-                continue;
-            };
-            while let Ok(reply) = replies.recv_async().await {
-                if let Ok(sample) = reply.result() {
-                    if let Some(Message::Position(m)) =
-                        self.traffic.decode_robot_sample(sample, &self.keys)
-                    {
-                        if m.id != self.id {
-                            self.on_position(m);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Cell (certified, fetching farther cells if needed), integrals, and
-    /// then either the `w` exchange or the command.
-    async fn after_positions(&mut self, tick: u64) -> Result<(), String> {
-        let Some((p, _)) = self.pose else {
-            return Ok(());
-        };
-        let own = self.point().unwrap_or_else(Vec2::zeros);
-        let site = self.brain.project(own);
-        let site_a = [site.x, site.y];
-        let mut radius = self.nb.radius;
-        let mut known = self.known(tick);
-        let mut obs = self.brain.locate(own, &known, radius).ok();
-        let arena = self.scenario.rect().diagonal();
-        // The safety barriers need every robot within their reach too.
-        let floor = GROW * self.brain.safety_reach();
-        while let Some(o) = obs {
-            if (o.certified && radius >= floor) || radius > 2.0 * arena {
-                break;
-            }
-            let need = (GROW * o.required_radius).max(radius * 1.25).max(floor);
-            if self.lockstep {
-                // Query the farther cells until they hold as many robots as
-                // the barrier's counts say (or the time runs out).
-                let cells = self.nb.cells_beyond(site_a, need);
-                let mut short = cells.clone();
-                while !short.is_empty() {
-                    self.fetch(&short).await;
-                    short = self.shortfall(tick, &cells);
-                    if self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
-                        break;
-                    }
-                    if !short.is_empty() {
-                        tokio::time::sleep(RECHECK).await;
-                    }
-                }
-                known = self.known(tick);
-            }
-            radius = need;
-            obs = self.brain.locate(own, &known, radius).ok();
-            if !self.lockstep {
-                break;
-            }
-        }
-        // A cell is certified only if nobody the counts announced is missing.
-        self.certified = obs.is_some_and(|o| o.certified) && (self.complete || !self.lockstep);
-        // Watch as far as this tick needed; narrow after a comfortable spell.
-        if let Some(o) = obs {
-            if radius > SHRINK_ABOVE * o.required_radius.max(floor) {
-                self.slack_ticks += 1;
-            } else {
-                self.slack_ticks = 0;
-            }
-            if self.slack_ticks > SHRINK_AFTER {
-                radius = (SHRINK_TO * o.required_radius).max(floor);
-                self.slack_ticks = 0;
-            }
-        }
-        if radius != self.nb.radius {
-            // Declared now, before this tick's command: causally before the
-            // next tick's positions at the router.
-            self.nb
-                .update(&self.session, site_a, radius, &self.traffic, &self.tx)
-                .await?;
-        }
-        if obs.is_some() {
-            self.brain.integrate(&self.scenario.density, p.time);
-        }
-        if !self.lockstep {
-            self.heard_last = self
-                .positions
-                .values()
-                .filter(|m| m.tick == tick)
-                .map(|m| m.id)
-                .collect();
-        }
-        let neighbours = self.brain.cell().neighbors();
-        self.from_delaunay = self
-            .positions
-            .values()
-            .filter(|m| m.tick == tick && neighbours.binary_search(&m.id).is_ok())
-            .count() as u32;
-        if self.brain.law().kind.needs_neighbor_w() {
-            let w = self.brain.w();
-            let msg = Message::W(WMsg::new(self.id, tick, [w.x, w.y]));
-            self.nb.publish(&self.session, &msg, &self.traffic).await?;
-            self.stage = Stage::WaitingW(tick);
-            if self.lockstep {
-                self.ack(tick, Phase::PositionsComplete).await?;
-                self.barrier_at = Instant::now();
-                self.deadline = Some(tokio::time::Instant::now() + RECHECK);
-                if self.all_w(tick) {
-                    return self.finish(tick).await;
-                }
-            }
-            return Ok(());
-        }
-        self.finish(tick).await
-    }
-
-    async fn finish(&mut self, tick: u64) -> Result<(), String> {
-        let Some((p, arrived)) = self.pose else {
-            return Ok(());
-        };
-        self.stage = Stage::Idle;
-        self.deadline = None;
-        let pose = Pose::from_array(p.pose);
-        let neighbours = self
-            .brain
-            .integrals()
-            .dg_dx_neighbors
-            .iter()
-            .map(|(j, _)| *j)
-            .collect::<Vec<_>>();
-        let neighbor_w: Vec<(u32, Vec2)> = neighbours
-            .iter()
-            .filter_map(|j| self.ws.get(j))
-            .filter(|m| {
-                if self.lockstep {
-                    m.tick == tick
-                } else {
-                    m.tick + STALE_TICKS >= tick
-                }
-            })
-            .map(|m| (m.id, Vec2::new(m.w[0], m.w[1])))
-            .collect();
-        let d = self.brain.decide(pose, &neighbor_w);
-        let command = match d.command {
-            Command::Velocity(u) => WireCommand::Velocity([u.x, u.y]),
-            Command::Unicycle { v, omega } => WireCommand::Unicycle { v, omega },
-        };
-        let status = match d.status {
-            LawStatus::Ok => 0,
-            LawStatus::Infeasible => 1,
-            LawStatus::Failed | LawStatus::NotLocal => 2,
-            LawStatus::Unsafe => 5,
-            LawStatus::MissingNeighborData => 3,
-            LawStatus::Degenerate => 4,
-        };
-        let stats = NetStats::new(
-            self.positions_this_tick,
-            self.from_delaunay,
-            self.traffic.bytes_in(),
-            self.traffic.bytes_out(),
-            self.traffic.rejected(),
-        );
-        let msg = CommandMsg::new(
-            self.id,
-            tick,
-            command,
-            [d.u.x, d.u.y],
-            [d.nominal.x, d.nominal.y],
-            d.delta,
-            self.brain.integrals().j,
-            status,
-            self.certified,
-            self.brain.cell().area(),
-            arrived.elapsed().as_micros().min(u32::MAX as u128) as u32,
-            self.brain.cell().neighbors(),
-            stats,
-            self.scenario.density.version_at(p.time),
-        );
-        let bytes = self.traffic.encode(&Message::Command(msg));
-        self.session
-            .put(self.keys.command(self.id), bytes)
             .await
             .map_err(|e| e.to_string())
     }
