@@ -27,7 +27,7 @@ pub use controller::{Controller, LawOutput, LawStatus};
 pub use gmres::{gmres, GmresOutcome, SparseMatrix};
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome};
 pub use params::{LawError, LawKind, LawParams};
-pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, QP_TOLERANCE};
+pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{
     safety_rows, SafeQp, SafetyError, SafetyInput, SafetyParams, SafetyRows, MAX_PAIRS,
 };

@@ -54,9 +54,26 @@ pub struct QpSolution {
     pub iterations: u32,
 }
 
-/// Convergence tolerance for gap and feasibility: tight enough that the
-/// solution agrees with the closed form to 1e-7 on well-scaled data.
-pub const QP_TOLERANCE: f64 = 1e-10;
+/// Convergence tolerance for gap and feasibility of the coverage QP with
+/// its single row: the solve is scaled (see [`CoverageQp::solve`]), so this
+/// is relative to the command, and the solution agrees with the closed form
+/// to 1e-7 of its size (clarabel's default; tighter costs one more
+/// interior-point iteration, an eighth of the solve, for accuracy no robot
+/// can use).
+pub const QP_TOLERANCE: f64 = 1e-8;
+/// The tolerance where a cone shares the gap (the speed bound, the safety
+/// QP): an inactive cone's barrier pulls the iterate by about tolerance /
+/// margin, so these solve tighter.
+pub const CONE_QP_TOLERANCE: f64 = 1e-10;
+
+/// Below this norm the coverage row `[a, -1/√w]` is treated as zero (only
+/// possible without slack) and the data goes to the solver unscaled.
+const MIN_ROW_NORM: f64 = 1e-12;
+/// The smallest variable scale, relative to the speed bound (or 1 m/s): at
+/// `b ≈ 0` the constraint passes through the origin and the solution is
+/// `u ≈ 0`, which needs no finer scale, and a far smaller one would put the
+/// speed cone at an extreme distance.
+const MIN_SCALE: f64 = 1e-6;
 
 /// A QP built once and re-solved every tick.
 pub struct CoverageQp {
@@ -74,16 +91,16 @@ impl std::fmt::Debug for CoverageQp {
     }
 }
 
-pub(crate) fn settings() -> DefaultSettings<f64> {
+pub(crate) fn settings(tolerance: f64) -> DefaultSettings<f64> {
     // The builder only fails on a missing field; every field has a default.
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .equilibrate_enable(false)
-        .tol_gap_abs(QP_TOLERANCE)
-        .tol_gap_rel(QP_TOLERANCE)
-        .tol_feas(QP_TOLERANCE)
+        .tol_gap_abs(tolerance)
+        .tol_gap_rel(tolerance)
+        .tol_feas(tolerance)
         .max_iter(100)
         .iterative_refinement_enable(false)
         .build()
@@ -141,13 +158,32 @@ impl CoverageQp {
             cones.push(SecondOrderConeT(3));
         }
         let q = vec![0.0; n];
-        let solver = DefaultSolver::new(&p, &q, &a, &b_values, &cones, settings()).ok()?;
+        let tolerance = if soc { CONE_QP_TOLERANCE } else { QP_TOLERANCE };
+        let solver = DefaultSolver::new(&p, &q, &a, &b_values, &cones, settings(tolerance)).ok()?;
         Some(Self {
             layout,
             solver,
             a_values,
             b_values,
         })
+    }
+
+    /// How the data of one solve is conditioned: the coverage row is divided
+    /// by its norm `‖[a, -1/√w]‖` (`row`), and the variables by `scale`, the
+    /// distance from the origin to the row's boundary. The solver then sees
+    /// the same canonical problem every tick (project the origin onto a
+    /// half-space at distance 1, or 0 when `b ≤ 0` leaves it inactive), so
+    /// its tolerance is relative to the command's size and its iteration
+    /// count does not drift with the units of `a` and `b`.
+    fn scaling(&self, a: Vec2, b: f64) -> (f64, f64) {
+        let slack = self.layout.slack_weight.map_or(0.0, |w| 1.0 / w);
+        let norm = (a.norm_squared() + slack).sqrt();
+        if !(norm.is_finite() && norm > MIN_ROW_NORM) {
+            // Eq. (19) with a = 0: infeasible if b > 0, trivial otherwise.
+            return (1.0, 1.0);
+        }
+        let floor = MIN_SCALE * self.layout.speed_bound.unwrap_or(1.0);
+        (1.0 / norm, (b / norm).max(floor))
     }
 
     /// The layout.
@@ -167,11 +203,18 @@ impl CoverageQp {
             return safe(QpStatus::Failed);
         }
         let soc = self.layout.speed_bound.is_some();
+        let (row, scale) = self.scaling(a, b);
         // Values in CSC order (see `new`).
         let stride = if soc { 2 } else { 1 };
-        self.a_values[0] = a.x;
-        self.a_values[stride] = a.y;
-        self.b_values[0] = -b;
+        self.a_values[0] = a.x * row;
+        self.a_values[stride] = a.y * row;
+        if let Some(w) = self.layout.slack_weight {
+            self.a_values[2 * stride] = -row / w.sqrt();
+        }
+        self.b_values[0] = -b * row / scale;
+        if let Some(v) = self.layout.speed_bound {
+            self.b_values[1] = v / scale;
+        }
         if self.solver.update_A(&self.a_values).is_err()
             || self.solver.update_b(&self.b_values).is_err()
         {
@@ -187,9 +230,9 @@ impl CoverageQp {
             }
             _ => return safe(QpStatus::Failed),
         };
-        let u = Vec2::new(sol.x[0], sol.x[1]);
+        let u = Vec2::new(sol.x[0], sol.x[1]) * scale;
         let delta = match self.layout.slack_weight {
-            Some(w) => sol.x[2] / w.sqrt(),
+            Some(w) => sol.x[2] * scale / w.sqrt(),
             None => 0.0,
         };
         if !(u.x.is_finite() && u.y.is_finite() && delta.is_finite()) {

@@ -28,7 +28,7 @@ use clarabel::solver::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::qp::settings;
+use crate::qp::{settings, CONE_QP_TOLERANCE};
 use crate::{QpSolution, QpStatus, Vec2};
 
 /// The scenario's `[safety]` table.
@@ -238,7 +238,8 @@ impl SafeQp {
             cones.push(SecondOrderConeT(3));
         }
         let q = vec![0.0; n];
-        let solver = DefaultSolver::new(&p, &q, &a, &b_values, &cones, settings()).ok()?;
+        let solver =
+            DefaultSolver::new(&p, &q, &a, &b_values, &cones, settings(CONE_QP_TOLERANCE)).ok()?;
         Some(Self {
             solver,
             slack_scale,

@@ -4,22 +4,22 @@ use coverage_laws::{min_energy_closed_form, CoverageQp, QpLayout, QpStatus, Vec2
 use proptest::prelude::*;
 
 /// Required agreement with the closed form, relative to the size of `u`
-/// and of the scaled slack `√w δ` (the variables the QP weighs alike).
+/// and of the scaled slack `√w δ` (the variables the QP weighs alike). The
+/// solve is scaled to the distance of the constraint from the origin, so
+/// the bound is relative at every size, `b ≈ 0` included.
 const AGREEMENT: f64 = 1e-7;
-/// At `b = 0` the optimum sits where the constraint is active with a zero
-/// multiplier, and an interior-point method stops once the cost is below its
-/// gap tolerance: `u` and `√w δ` are then only accurate to about
-/// `sqrt(tolerance)`. Data within `NEAR_DEGENERATE` of that
-/// (`|b|` smaller) gets this looser bound; everything else the strict one.
-const NEAR_DEGENERATE: f64 = 1e-3;
+/// An absolute floor under [`AGREEMENT`] (m/s), for solutions that are
+/// exactly 0: where the constraint is inactive or passes through the origin
+/// the interior-point method stops a little off 0, in proportion to its
+/// tolerance. 10 nm/s is far below any speed a robot can act on.
+const FLOOR: f64 = 1e-8;
 
-fn tolerance(b: f64, w: f64, scale: f64) -> f64 {
-    let strict = AGREEMENT * scale.max(1.0);
-    if b.abs() < NEAR_DEGENERATE {
-        strict + 10.0 * (coverage_laws::QP_TOLERANCE / w).sqrt()
-    } else {
-        strict
-    }
+/// How far inside the speed cone the unconstrained optimum must lie for the
+/// cone to leave it alone within [`AGREEMENT`].
+const CONE_MARGIN: f64 = 0.01;
+
+fn tolerance(size: f64) -> f64 {
+    AGREEMENT * size + FLOOR
 }
 
 proptest! {
@@ -33,9 +33,27 @@ proptest! {
         let s = qp.solve(a, b);
         let c = min_energy_closed_form(a, b, Some(w));
         prop_assert!(matches!(s.status, QpStatus::Solved | QpStatus::AlmostSolved), "{:?}", s.status);
-        prop_assert!((s.u - c.u).norm() <= tolerance(b, 1.0, c.u.norm()), "u {:?} vs {:?}", s.u, c.u);
+        prop_assert!((s.u - c.u).norm() <= tolerance(c.u.norm()), "u {:?} vs {:?}", s.u, c.u);
         // The slack is compared as the solver weighs it: σ = √w δ.
-        let tol = tolerance(b, 1.0, w.sqrt() * c.delta.abs()) / w.sqrt();
+        let tol = tolerance(w.sqrt() * c.delta.abs()) / w.sqrt();
+        prop_assert!((s.delta - c.delta).abs() <= tol, "δ {} vs {}", s.delta, c.delta);
+    }
+
+    #[test]
+    fn eq18_is_accurate_at_every_scale(ax in -3.0f64..3.0, ay in -3.0f64..3.0, b in -2.0f64..2.0,
+                                       loga in -5.0f64..5.0, logb in -5.0f64..5.0, logw in -2.0f64..3.0) {
+        // Units change the sizes of a and b by orders of magnitude (a robot
+        // far from its centroid, a density that barely moves): the error
+        // must stay relative to the command.
+        let w = 10f64.powf(logw);
+        let mut qp = CoverageQp::new(QpLayout { slack_weight: Some(w), speed_bound: None }).unwrap();
+        let a = Vec2::new(ax, ay) * 10f64.powf(loga);
+        let b = b * 10f64.powf(logb);
+        let s = qp.solve(a, b);
+        let c = min_energy_closed_form(a, b, Some(w));
+        prop_assert!(matches!(s.status, QpStatus::Solved | QpStatus::AlmostSolved), "{:?}", s.status);
+        prop_assert!((s.u - c.u).norm() <= tolerance(c.u.norm()), "u {:?} vs {:?}", s.u, c.u);
+        let tol = tolerance(w.sqrt() * c.delta.abs()) / w.sqrt();
         prop_assert!((s.delta - c.delta).abs() <= tol, "δ {} vs {}", s.delta, c.delta);
     }
 
@@ -47,7 +65,7 @@ proptest! {
         let s = qp.solve(a, b);
         let c = min_energy_closed_form(a, b, None);
         prop_assert!(matches!(s.status, QpStatus::Solved | QpStatus::AlmostSolved));
-        prop_assert!((s.u - c.u).norm() <= tolerance(b, 1.0, c.u.norm()), "u {:?} vs {:?}", s.u, c.u);
+        prop_assert!((s.u - c.u).norm() <= tolerance(c.u.norm()), "u {:?} vs {:?}", s.u, c.u);
     }
 
     #[test]
@@ -56,10 +74,12 @@ proptest! {
         let s = qp.solve(Vec2::new(ax, ay), b);
         prop_assert!(matches!(s.status, QpStatus::Solved | QpStatus::AlmostSolved));
         prop_assert!(s.u.norm() <= v * (1.0 + 1e-7));
-        // Where the unconstrained optimum is slow enough, the cone is inactive.
+        // Where the unconstrained optimum is slow enough, the cone is
+        // inactive. Its barrier still pulls the interior-point iterate by
+        // about tolerance / margin, so the margin must be clear.
         let c = min_energy_closed_form(Vec2::new(ax, ay), b, Some(1.0));
-        if c.u.norm() < 0.99 * v {
-            prop_assert!((s.u - c.u).norm() <= tolerance(b, 1.0, c.u.norm()), "{:?} vs {:?}", s.u, c.u);
+        if c.u.norm() < (1.0 - CONE_MARGIN) * v {
+            prop_assert!((s.u - c.u).norm() <= tolerance(c.u.norm()), "{:?} vs {:?}", s.u, c.u);
         }
     }
 }
@@ -89,10 +109,7 @@ fn degenerate_and_infeasible_states_give_defined_commands() {
     })
     .unwrap();
     let s = with.solve(Vec2::zeros(), 0.0);
-    assert!(
-        s.u.norm() < 1e-9 && s.delta.abs() < tolerance(0.0, 1.0, 0.0),
-        "{s:?}"
-    );
+    assert!(s.u.norm() < FLOOR && s.delta.abs() < FLOOR, "{s:?}");
     // a = 0 but b > 0 (the density moves under a robot at its centroid):
     // eq. (18) pays with slack, eq. (19) is infeasible and stops.
     let s = with.solve(Vec2::zeros(), 0.5);
