@@ -5,8 +5,10 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use coverage_wire::{CellKey, Keys, Message, NeighbourGrid};
+use coverage_zenoh::zenoh::key_expr::KeyExpr;
 use coverage_zenoh::zenoh::pubsub::Subscriber;
 use coverage_zenoh::zenoh::query::Queryable;
+use coverage_zenoh::zenoh::sample::Locality;
 use coverage_zenoh::zenoh::{Session, Wait};
 use coverage_zenoh::Traffic;
 use tokio::sync::mpsc::UnboundedSender;
@@ -29,7 +31,14 @@ pub(crate) struct Neighbourhood {
     queryable: Option<Queryable<()>>,
     /// The encoded latest position, served to queries.
     latest: Arc<Mutex<Vec<u8>>>,
+    /// The exact keys of the robots heard in the watched cells, declared
+    /// to the session, with the tick each was last heard on. See
+    /// [`Neighbourhood::heard`].
+    senders: HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>,
 }
+
+/// A sender's key not heard for this many ticks is undeclared.
+const FORGET_AFTER: u64 = 30;
 
 impl std::fmt::Debug for Neighbourhood {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -53,6 +62,7 @@ impl Neighbourhood {
             own_key: None,
             queryable: None,
             latest: Arc::new(Mutex::new(Vec::new())),
+            senders: HashMap::new(),
         }
     }
 
@@ -141,11 +151,57 @@ impl Neighbourhood {
             }
         }
         match &self.own_key {
+            // The robot's own subscription to its cell needs no copy.
             Some(k) => session
                 .put(k.clone(), bytes)
+                .allowed_destination(Locality::Remote)
                 .await
                 .map_err(|e| e.to_string()),
             None => Err("no neighbourhood key yet".into()),
+        }
+    }
+
+    /// Notes that robot `id` was heard publishing from `cell` on `tick`.
+    ///
+    /// A sample on a key the receiving session has declared arrives as a
+    /// numeric id, which Zenoh resolves to its subscribers through a table
+    /// made at declaration; a sample on any other key is matched against
+    /// every subscription of the session, string by string. A robot
+    /// subscribes to a dozen or more cells, and that matching was the
+    /// largest cost of a 100-robot swarm. So each sender's exact key is
+    /// declared once it has been heard, and undeclared after
+    /// [`FORGET_AFTER`] ticks of silence (the robot moved on).
+    pub async fn heard(&mut self, session: &Session, cell: CellKey, id: u32, tick: u64) {
+        if let Some(entry) = self.senders.get_mut(&(cell, id)) {
+            entry.1 = entry.1.max(tick);
+            return;
+        }
+        if !self.watched.contains(&cell) {
+            return;
+        }
+        if let Ok(ke) = session
+            .declare_keyexpr(self.keys.neighbourhood(cell, id))
+            .await
+        {
+            self.senders.insert((cell, id), (ke, tick));
+        }
+    }
+
+    /// Undeclares the senders' keys not heard since [`FORGET_AFTER`] ticks
+    /// before `tick`, or in cells no longer watched.
+    pub async fn forget(&mut self, session: &Session, tick: u64) {
+        let stale: Vec<(CellKey, u32)> = self
+            .senders
+            .iter()
+            .filter(|((c, _), (_, last))| {
+                tick.saturating_sub(*last) > FORGET_AFTER || !self.watched.contains(c)
+            })
+            .map(|(k, _)| *k)
+            .collect();
+        for k in stale {
+            if let Some((ke, _)) = self.senders.remove(&k) {
+                let _ = session.undeclare(ke).await;
+            }
         }
     }
 

@@ -71,6 +71,7 @@ pub(crate) struct Outputs {
     statuses: StatusCounts,
     latencies_ms: Vec<f64>,
     late_ticks: u64,
+    tick_wall: Option<Duration>,
     late_robot_ticks: u64,
     missing_ticks: u64,
     ticks: u64,
@@ -132,6 +133,7 @@ impl Outputs {
             statuses: StatusCounts::default(),
             latencies_ms: Vec::new(),
             late_ticks: 0,
+            tick_wall: None,
             late_robot_ticks: 0,
             missing_ticks: 0,
             ticks: 0,
@@ -230,6 +232,12 @@ impl Outputs {
         self.net.entry(id).or_default().missing += 1;
     }
 
+    /// The wall time of the tick loop, from the first tick's poses to the
+    /// last tick (the start-up of the processes excluded).
+    pub fn set_tick_wall(&mut self, wall: Duration) {
+        self.tick_wall = Some(wall);
+    }
+
     pub fn record_tick(&mut self, latency: Duration, missing: usize) {
         self.ticks += 1;
         self.latencies_ms.push(latency.as_secs_f64() * 1e3);
@@ -268,6 +276,16 @@ impl Outputs {
             Mode::Realtime => "realtime",
         };
         extra.insert("mode".to_owned(), serde_json::json!(mode));
+        if let Some(wall) = self.tick_wall.filter(|w| !w.is_zero()) {
+            extra.insert(
+                "tick_wall_seconds".to_owned(),
+                serde_json::json!(wall.as_secs_f64()),
+            );
+            extra.insert(
+                "ticks_per_second".to_owned(),
+                serde_json::json!(self.ticks as f64 / wall.as_secs_f64()),
+            );
+        }
         extra.insert("ticks".to_owned(), serde_json::json!(self.ticks));
         extra.insert("late_ticks".to_owned(), serde_json::json!(self.late_ticks));
         extra.insert(

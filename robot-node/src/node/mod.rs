@@ -17,6 +17,7 @@ use coverage_scenario::Scenario;
 use coverage_wire::{
     AckMsg, ClockMsg, DensityMsg, HelloMsg, Keys, Message, Phase, PoseMsg, PositionMsg, WMsg,
 };
+use coverage_zenoh::zenoh::sample::Locality;
 use coverage_zenoh::zenoh::Session;
 use coverage_zenoh::{subscribe, Traffic};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
@@ -197,6 +198,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     refuse_duplicate(&session, &keys, id).await?;
     session
         .put(keys.hello(id), hello.clone())
+        .allowed_destination(Locality::Remote)
         .await
         .map_err(|e| e.to_string())?;
     let _token = session
@@ -221,7 +223,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                 _ = tokio::time::sleep_until(d) => {
                     robot.deadline = None;
                     if robot.pose.is_none() {
-                        session.put(keys.hello(id), hello.clone()).await.map_err(|e| e.to_string())?;
+                        session.put(keys.hello(id), hello.clone()).allowed_destination(Locality::Remote).await.map_err(|e| e.to_string())?;
                     } else {
                         robot.on_deadline().await?;
                     }
@@ -266,6 +268,9 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                 robot.on_clock(c).await?;
             }
             Event::Position(m) => {
+                let p = robot.brain.project(Vec2::new(m.point[0], m.point[1]));
+                let cell = robot.nb.grid.cell_of([p.x, p.y]);
+                robot.nb.heard(&session, cell, m.id, m.tick).await;
                 robot.on_position(m);
                 match robot.stage {
                     Stage::Completing(k) => robot.try_complete(k, false).await?,
@@ -339,6 +344,7 @@ impl Robot {
                 &self.tx,
             )
             .await?;
+        self.nb.forget(&self.session, p.tick).await;
         // Positions of this tick that arrived before our pose count too.
         self.positions_this_tick =
             self.positions.values().filter(|m| m.tick == p.tick).count() as u32;
@@ -396,6 +402,7 @@ impl Robot {
             .encode(&Message::Ack(AckMsg::new(self.id, tick, phase)));
         self.session
             .put(self.keys.ack(self.id), bytes)
+            .allowed_destination(Locality::Remote)
             .await
             .map_err(|e| e.to_string())
     }

@@ -189,6 +189,7 @@ impl Robot {
         let bytes = self.traffic.encode(&Message::Command(msg));
         self.session
             .put(self.keys.command(self.id), bytes)
+            .allowed_destination(Locality::Remote)
             .await
             .map_err(|e| e.to_string())
     }

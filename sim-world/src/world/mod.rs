@@ -24,6 +24,7 @@ use coverage_wire::{
 };
 use coverage_zenoh::zenoh::pubsub::Publisher;
 use coverage_zenoh::zenoh::query::Query;
+use coverage_zenoh::zenoh::sample::Locality;
 use coverage_zenoh::zenoh::{Session, Wait};
 use coverage_zenoh::Traffic;
 use tokio::sync::mpsc::UnboundedReceiver;
@@ -305,7 +306,12 @@ impl World {
         for (id, m) in &self.members {
             let p = m.pose;
             let msg = Message::Pose(PoseMsg::new(tick, t, [p.x, p.y, p.theta], version));
-            self.put(self.keys.pose(*id), &msg).await?;
+            // Only the robot listens; nothing in this process needs a copy.
+            self.session
+                .put(self.keys.pose(*id), self.traffic.encode(&msg))
+                .allowed_destination(Locality::Remote)
+                .await
+                .map_err(|e| e.to_string())?;
         }
         Ok(())
     }
@@ -366,6 +372,13 @@ impl World {
             self.schedule_edit(tick).await?;
             let ids: Vec<u32> = self.members.keys().copied().collect();
             let poses: Vec<Pose> = ids.iter().map(|id| self.members[id].pose).collect();
+            // The poses go out first: the world's own observation of the
+            // tick (the whole partition, J, the outputs) then overlaps the
+            // robots' work instead of lengthening every tick.
+            let sent = Instant::now();
+            if k < steps {
+                self.publish_poses(tick).await?;
+            }
             let points: Vec<Vec2> = poses
                 .iter()
                 .map(|p| p.controlled_point(&dynamics))
@@ -399,8 +412,6 @@ impl World {
             if k == steps {
                 break;
             }
-            let sent = Instant::now();
-            self.publish_poses(tick).await?;
             if !self.lockstep {
                 self.published.insert(tick, sent);
                 continue;
@@ -459,6 +470,7 @@ impl World {
             self.check_partition(tick, &mut out);
             metrics.record_commands(effort, applied);
         }
+        out.set_tick_wall(started.elapsed());
         let members: Vec<RobotRecord> = self
             .members
             .iter()
