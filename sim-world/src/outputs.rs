@@ -309,9 +309,14 @@ impl Outputs {
             serde_json::json!(percentile(&lat, 0.5)),
         );
         extra.insert(
+            "latency_ms_p90".to_owned(),
+            serde_json::json!(percentile(&lat, 0.9)),
+        );
+        extra.insert(
             "latency_ms_p99".to_owned(),
             serde_json::json!(percentile(&lat, 0.99)),
         );
+        extra.insert("latency_ms_max".to_owned(), serde_json::json!(lat.last()));
         extra.insert(
             "robots_final".to_owned(),
             serde_json::json!(members.iter().map(|m| m.id).collect::<Vec<_>>()),
