@@ -30,11 +30,22 @@ proptest! {
                 // Centroid: relative to the cell's size.
                 let size = cell.max_vertex_distance();
                 prop_assert!((fast.centroid - g_ref).norm() / size <= DOCUMENTED_RELATIVE_ERROR, "{name} centroid");
-                prop_assert!(rel(fast.h, refd.h, refd.h) <= DOCUMENTED_RELATIVE_ERROR, "{name} H {} vs {}", fast.h, refd.h);
+                // H relative to its bound M · size² (every point of the
+                // convex cell is within `size` of the site), as the centroid
+                // is relative to the size: a sliver cell by the wall has a
+                // tiny H whose rounding is not.
+                let hscale = refd.h.max(refd.mass * size * size);
+                prop_assert!(rel(fast.h, refd.h, hscale) <= DOCUMENTED_RELATIVE_ERROR, "{name} H {} vs {}", fast.h, refd.h);
                 let rate_scale = refd.mass_rate.abs().max(1e-6 * refd.mass);
                 prop_assert!(rel(fast.mass_rate, refd.mass_rate, rate_scale) <= DOCUMENTED_RELATIVE_ERROR, "{name} Mdot {} vs {}", fast.mass_rate, refd.mass_rate);
                 let dgdt_ref = (refd.first_rate - refd.first / refd.mass * refd.mass_rate) / refd.mass;
-                let dscale = dgdt_ref.norm().max(1e-9);
+                // Ġ is a difference of two terms that can cancel (where the
+                // density barely moves, Ġ is nanometres per second while the
+                // terms are not): its error is relative to the terms, as a
+                // rounding error would be.
+                let terms = refd.first_rate.norm() / refd.mass
+                    + refd.first.norm() / refd.mass * refd.mass_rate.abs() / refd.mass;
+                let dscale = dgdt_ref.norm().max(terms).max(1e-9);
                 prop_assert!((fast.dg_dt - dgdt_ref).norm() / dscale <= DOCUMENTED_RELATIVE_ERROR, "{name} dG/dt {:?} vs {:?}", fast.dg_dt, dgdt_ref);
             }
         }
