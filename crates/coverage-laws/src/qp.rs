@@ -170,11 +170,14 @@ impl CoverageQp {
 
     /// How the data of one solve is conditioned: the coverage row is divided
     /// by its norm `‖[a, -1/√w]‖` (`row`), and the variables by `scale`, the
-    /// distance from the origin to the row's boundary. The solver then sees
-    /// the same canonical problem every tick (project the origin onto a
-    /// half-space at distance 1, or 0 when `b ≤ 0` leaves it inactive), so
+    /// distance from the origin to the row's boundary when the row excludes
+    /// the origin (`b > 0`). The solver then sees the same canonical problem
+    /// every tick, projecting the origin onto a half-space at distance 1, so
     /// its tolerance is relative to the command's size and its iteration
-    /// count does not drift with the units of `a` and `b`.
+    /// count does not drift with the units of `a` and `b`. When `b ≤ 0` the
+    /// answer is `u = 0` and the scale is its floor: the half-space then
+    /// lies far around the origin, and what the solver leaves off 0 shrinks
+    /// with the scale.
     fn scaling(&self, a: Vec2, b: f64) -> (f64, f64) {
         let slack = self.layout.slack_weight.map_or(0.0, |w| 1.0 / w);
         let norm = (a.norm_squared() + slack).sqrt();

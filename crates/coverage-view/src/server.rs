@@ -170,7 +170,8 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>) {
             }
             sent_density = Some(version);
         }
-        if hub.latest_tick().is_some() && hub.latest_tick() != sent_tick {
+        let latest = hub.latest_tick();
+        if latest.is_some() && latest != sent_tick {
             let wait =
                 (last_send + FRAME_INTERVAL).saturating_duration_since(tokio::time::Instant::now());
             tokio::time::sleep(wait).await;

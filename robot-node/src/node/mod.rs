@@ -153,32 +153,31 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         heard_last: Vec::new(),
         realtime_wait: Duration::from_secs_f64(setup.realtime_wait * setup.scenario.time.dt),
     };
-    // Own pose, density updates and the clock.
-    let tx1 = tx.clone();
-    let _pose_sub = subscribe(&session, keys.pose(id), &traffic, move |m| match m {
-        Message::Pose(p) => {
-            let _ = tx1.send(Event::Pose(p));
-            true
-        }
-        _ => false,
+    // Own pose, density updates and the clock, each key with its one kind
+    // of message.
+    let forward = |key: String, pick: fn(Message) -> Option<Event>| {
+        let tx = tx.clone();
+        subscribe(&session, key, &traffic, move |m| match pick(m) {
+            Some(ev) => {
+                let _ = tx.send(ev);
+                true
+            }
+            None => false,
+        })
+    };
+    let _pose_sub = forward(keys.pose(id), |m| match m {
+        Message::Pose(p) => Some(Event::Pose(p)),
+        _ => None,
     })
     .await?;
-    let tx3 = tx.clone();
-    let _density_sub = subscribe(&session, keys.density(), &traffic, move |m| match m {
-        Message::Density(d) => {
-            let _ = tx3.send(Event::Density(d));
-            true
-        }
-        _ => false,
+    let _density_sub = forward(keys.density(), |m| match m {
+        Message::Density(d) => Some(Event::Density(d)),
+        _ => None,
     })
     .await?;
-    let tx2 = tx.clone();
-    let _clock_sub = subscribe(&session, keys.clock(), &traffic, move |m| match m {
-        Message::Clock(c) => {
-            let _ = tx2.send(Event::Clock(c));
-            true
-        }
-        _ => false,
+    let _clock_sub = forward(keys.clock(), |m| match m {
+        Message::Clock(c) => Some(Event::Clock(c)),
+        _ => None,
     })
     .await?;
     // Subscribe around where the robot starts, before announcing itself.

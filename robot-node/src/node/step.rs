@@ -11,16 +11,20 @@ use coverage_wire::{CommandMsg, Message, NetStats, Phase, WMsg, WireCommand};
 use super::*;
 
 impl Robot {
+    /// Whether a neighbour's message of `sent` counts at tick `tick`: in
+    /// lockstep only this tick's, in real time up to [`STALE_TICKS`] old.
+    fn fresh(&self, sent: u64, tick: u64) -> bool {
+        if self.lockstep {
+            sent == tick
+        } else {
+            sent + STALE_TICKS >= tick
+        }
+    }
+
     pub(super) fn known(&self, tick: u64) -> Vec<(u32, Vec2)> {
         self.positions
             .values()
-            .filter(|m| {
-                if self.lockstep {
-                    m.tick == tick
-                } else {
-                    m.tick + STALE_TICKS >= tick
-                }
-            })
+            .filter(|m| self.fresh(m.tick, tick))
             .map(|m| (m.id, Vec2::new(m.point[0], m.point[1])))
             .collect()
     }
@@ -141,13 +145,7 @@ impl Robot {
         let neighbor_w: Vec<(u32, Vec2)> = neighbours
             .iter()
             .filter_map(|j| self.ws.get(j))
-            .filter(|m| {
-                if self.lockstep {
-                    m.tick == tick
-                } else {
-                    m.tick + STALE_TICKS >= tick
-                }
-            })
+            .filter(|m| self.fresh(m.tick, tick))
             .map(|m| (m.id, Vec2::new(m.w[0], m.w[1])))
             .collect();
         let d = self.brain.decide(pose, &neighbor_w);
