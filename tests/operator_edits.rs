@@ -24,11 +24,7 @@ fn bump(x: f64, y: f64, width: f64) -> Bump {
 
 /// Opens a client session to the world and runs `f` with it.
 fn with_session<T>(world: &World, f: impl AsyncFnOnce(zenoh::Session, Keys) -> T) -> T {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = runtime();
     rt.block_on(async {
         let s = client_session(&world.endpoint).await;
         f(s, Keys::new(&world.prefix)).await
@@ -44,10 +40,7 @@ fn edits_become_versioned_updates_that_every_robot_takes_at_the_same_tick() {
     let dir = tmp("edits");
     let scenario = paper(&dir, 5.0, "min_energy");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &["--pace", "2"]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &["--pace", "2"], 6);
     world.wait_for_tick(20);
     let paper_bumps = Density::paper().bumps;
     let mut added = paper_bumps.clone();
@@ -208,10 +201,7 @@ fn in_real_time_every_robot_takes_an_edit_before_it_starts() {
     let dir = tmp("edits-realtime");
     let scenario = paper(&dir, 4.0, "min_energy");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &["--clock", "realtime"]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &["--clock", "realtime"], 6);
     world.wait_for_tick(15);
     let mut added = Density::paper().bumps;
     added.push(bump(1.15, 0.65, 0.1));

@@ -193,11 +193,7 @@ fn attacked_run(
             procs.0.push(robot);
         }
     };
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = runtime();
     let seen = rt.block_on(async {
         let observer = open(&certs, "observer", &endpoint, None).await.unwrap();
         let impostor = open(&certs, &format!("robot-{ROBOTS}"), &endpoint, None)
@@ -237,7 +233,7 @@ fn attacked_run(
         start_swarm(&mut procs);
         // Robot 3's keys and the world's, from both attackers, until the
         // world is done.
-        let mut targets = vec![keys.command(3), keys.ack(3), keys.clock(), keys.pose(3)];
+        let mut targets = vec![keys.command(3), keys.hello(3), keys.clock(), keys.pose(3)];
         for x in 0..4 {
             for y in 0..4 {
                 targets.push(keys.neighbourhood(coverage_wire::CellKey { x, y }, 3));

@@ -81,10 +81,7 @@ fn a_robot_started_by_hand_joins_a_running_swarm() {
     let dir = tmp("join");
     let scenario = paper(&dir, 6.0, "lloyd");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &[]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &[], 6);
     // Once the run is under way, a seventh robot joins near a corner.
     world.wait_for_tick(20);
     start_robot(
@@ -146,25 +143,13 @@ fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
     let dir = tmp("garbage");
     let scenario = paper(&dir, 3.0, "min_energy");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &[]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .unwrap();
+    let world = start_swarm(&mut procs, &dir, &scenario, &[], 6);
+    let rt = runtime();
     let keys = Keys::new(&world.prefix);
     let grid = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 6);
     let mut targets = vec![keys.clock()];
     for id in 0..6 {
-        targets.extend([
-            keys.pose(id),
-            keys.command(id),
-            keys.ack(id),
-            keys.hello(id),
-        ]);
+        targets.extend([keys.pose(id), keys.command(id), keys.hello(id)]);
     }
     for y in 0..grid.ny {
         for x in 0..grid.nx {
@@ -334,10 +319,7 @@ fn a_second_process_claiming_a_running_robots_id_is_refused() {
     let dir = tmp("duplicate");
     let scenario = paper(&dir, 4.0, "lloyd");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &[]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &[], 6);
     let k = world
         .progress
         .recv_timeout(Duration::from_secs(60))
@@ -376,10 +358,7 @@ fn robots_stop_when_the_world_is_lost_and_resume_when_it_returns() {
     let dir = tmp("world-loss");
     let scenario = paper(&dir, 20.0, "lloyd");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &[]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &[], 6);
     world.wait_for_tick(30);
     // The world dies.
     procs.0[0].kill().unwrap();
@@ -543,6 +522,16 @@ fn after_failures_at_random_times_the_survivors_cells_still_partition_the_arena(
         gap <= 1e-9,
         "the survivors' own cells leave a relative gap of {gap}"
     );
+    // The world recounts a tick in which a robot is lost: no survivor
+    // waits out its timeout for the dead robot's position.
+    for id in 0..12 {
+        let log =
+            std::fs::read_to_string(out.join(format!("logs/robot-{id}.log"))).unwrap_or_default();
+        assert!(
+            !log.contains("still missing robots"),
+            "robot {id} waited for a lost robot:\n{log}"
+        );
+    }
 }
 
 #[test]
@@ -550,10 +539,7 @@ fn a_robot_restarted_with_the_same_id_rejoins() {
     let dir = tmp("restart");
     let scenario = paper(&dir, 8.0, "lloyd");
     let mut procs = Procs::default();
-    let world = start_world(&mut procs, &dir, &scenario, &["--tick-timeout", "1"]);
-    for id in 0..6 {
-        start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
-    }
+    let world = start_swarm(&mut procs, &dir, &scenario, &["--tick-timeout", "1"], 6);
     world.wait_for_tick(20);
     // Robot 3 crashes (procs: the world, then robots 0..6).
     procs.0[4].kill().unwrap();
@@ -616,4 +602,51 @@ fn robots_started_with_id_auto_are_granted_distinct_ids_and_reproduce_the_run() 
         a == b,
         "the run with granted ids differs from the in-process run"
     );
+}
+
+#[test]
+fn a_robot_lost_between_its_pose_and_its_position_is_recounted_without_a_wait() {
+    // A seventh "robot" says hello, takes its first pose and vanishes
+    // before publishing a position. The poses' counts announced it, so its
+    // neighbours wait for it until the world, seeing its liveliness token
+    // go, recounts the tick without it.
+    use coverage_wire::{HelloMsg, Keys, Message};
+    let dir = tmp("recount");
+    let scenario = paper(&dir, 2.0, "lloyd");
+    let mut procs = Procs::default();
+    let world = start_swarm(&mut procs, &dir, &scenario, &["--expect", "7"], 6);
+    let rt = runtime();
+    let keys = Keys::new(&world.prefix);
+    rt.block_on(async {
+        let s = client_session(&world.endpoint).await;
+        let pose = s.declare_subscriber(keys.pose(6)).await.unwrap();
+        let _token = s.liveliness().declare_token(keys.alive(6)).await.unwrap();
+        let hello = coverage_wire::encode(&Message::Hello(HelloMsg::new(6, Some([0.0, 0.0, 0.0]))));
+        let end = std::time::Instant::now() + Duration::from_secs(60);
+        loop {
+            assert!(
+                std::time::Instant::now() < end,
+                "the world never sent robot 6 a pose"
+            );
+            s.put(keys.hello(6), hello.clone()).await.unwrap();
+            if let Ok(Ok(_)) =
+                tokio::time::timeout(Duration::from_millis(200), pose.recv_async()).await
+            {
+                break;
+            }
+        }
+        s.close().await.unwrap();
+    });
+    wait_world(&mut procs, Duration::from_secs(120));
+    let m = json(&world.out.join("metrics.json"));
+    let law = &m["laws"]["lloyd"];
+    assert_eq!(law["failures"].as_array().unwrap().len(), 1, "{law}");
+    assert_eq!(robots_final(&m, "lloyd"), 6);
+    for id in 0..6 {
+        let log = std::fs::read_to_string(dir.join(format!("robot-{id}.log"))).unwrap();
+        assert!(
+            !log.contains("still missing robots"),
+            "robot {id} waited for the lost robot:\n{log}"
+        );
+    }
 }

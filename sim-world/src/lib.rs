@@ -7,7 +7,8 @@
 //! the same outputs as `swarm compare`, plus `network.json`.
 //!
 //! Two modes: **lockstep** (tick k+1 starts once every live robot's command
-//! for tick k has arrived, with barriers that make a run deterministic) and
+//! for tick k has arrived; the per-cell counts sent with the poses make a
+//! run deterministic) and
 //! **real time** (a fixed-rate wall-clock loop; late commands are reused for
 //! a bounded time, then zero).
 

@@ -136,6 +136,31 @@ pub fn start_world(procs: &mut Procs, dir: &Path, scenario: &Path, extra: &[&str
     }
 }
 
+/// Starts the world (with `extra` flags) and robots `0..n` on `scenario`.
+pub fn start_swarm(
+    procs: &mut Procs,
+    dir: &Path,
+    scenario: &Path,
+    extra: &[&str],
+    n: u32,
+) -> World {
+    let world = start_world(procs, dir, scenario, extra);
+    for id in 0..n {
+        start_robot(procs, dir, scenario, &world, id, &[]);
+    }
+    world
+}
+
+/// A tokio runtime for a test's own Zenoh session (Zenoh needs a
+/// multi-thread one; one worker is enough).
+pub fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
 pub fn start_robot(
     procs: &mut Procs,
     dir: &Path,

@@ -13,7 +13,6 @@
 //! <prefix>/operator/edit            operator → world     EditMsg
 //! <prefix>/robot/<id>/pose          world → robot id     PoseMsg
 //! <prefix>/robot/<id>/cmd           robot id → world     CommandMsg
-//! <prefix>/robot/<id>/ack           robot id → world     AckMsg
 //! <prefix>/robot/<id>/hello         robot id → world     HelloMsg
 //! <prefix>/alive/<id>               robot id liveliness token
 //! <prefix>/nb/<cx>/<cy>/<id>        robot id → robots watching grid cell (cx, cy):
@@ -84,16 +83,6 @@ impl Keys {
     /// Every robot's commands (the world's subscription).
     pub fn all_commands(&self) -> String {
         format!("{}/robot/*/cmd", self.prefix)
-    }
-
-    /// Robot `id`'s acknowledgements.
-    pub fn ack(&self, id: u32) -> String {
-        format!("{}/robot/{id}/ack", self.prefix)
-    }
-
-    /// Every robot's acknowledgements.
-    pub fn all_acks(&self) -> String {
-        format!("{}/robot/*/ack", self.prefix)
     }
 
     /// Robot `id`'s hello.

@@ -19,7 +19,7 @@ pub mod view;
 pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS};
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
-    decode, encode, AckMsg, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats,
-    Phase, PoseMsg, PositionMsg, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
+    decode, encode, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
+    PoseMsg, PositionMsg, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
 };
 pub use view::{ViewMsg, ViewRobot};

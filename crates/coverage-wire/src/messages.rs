@@ -6,8 +6,9 @@ use crate::density::{DensityMsg, EditMsg, MAX_BUMPS};
 use crate::view::ViewMsg;
 
 /// Bumped on every incompatible change of a message (2: commands carry the
-/// density version they were computed with).
-pub const PROTOCOL_VERSION: u16 = 2;
+/// density version they were computed with; 3: lockstep has no
+/// acknowledgements, the counts come with the poses' clock).
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -16,13 +17,12 @@ pub const MAX_PAYLOAD: usize = 64 * 1024;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub enum Phase {
-    /// Poses of tick `k` are out; robots publish their positions.
+    /// Poses of tick `k` are out; robots publish their positions. In
+    /// lockstep the clock carries the tick's occupancy counts.
     Poses,
-    /// Lockstep: every live robot's position of tick `k` has been published
-    /// (and so delivered before this message): compute the cells.
-    PositionsComplete,
-    /// Lockstep, Lee–Neumann: every `w_j` of tick `k` has been published.
-    WComplete,
+    /// Lockstep: a robot was lost during tick `k`; the clock carries the
+    /// tick's counts without it, so nobody waits for its position.
+    Recount,
     /// The run is over: robots stop.
     Finished,
 }
@@ -39,14 +39,15 @@ pub struct ClockMsg {
     pub density_version: u32,
     /// Where the tick is.
     pub phase: Phase,
-    /// Whether the world runs in lockstep (robots wait for the barriers) or
-    /// in real time (robots compute at a deadline).
+    /// Whether the world runs in lockstep (robots wait until they have
+    /// heard everyone the counts announce) or in real time (robots compute
+    /// at a deadline).
     pub lockstep: bool,
-    /// Lockstep barriers: how many robots published in each neighbourhood
-    /// grid cell this tick (row-major, `nx · ny` counts; empty otherwise).
-    /// Counts, not positions: they let a robot know when it has heard every
-    /// robot of the cells it watches, since Zenoh does not order one
-    /// publisher's samples against another's.
+    /// Lockstep: how many robots publish their position of this tick in
+    /// each neighbourhood grid cell (row-major, `nx · ny` counts; empty in
+    /// real time). Counts, not positions: they let a robot know when it has
+    /// heard every robot of the cells it watches, whatever order Zenoh
+    /// delivers the samples of different publishers in.
     pub occupancy: Vec<u16>,
 }
 
@@ -86,18 +87,6 @@ pub struct WMsg {
     pub tick: u64,
     /// `w_i = κ (G_i - x_i) + ∂G_i/∂t`.
     pub w: [f64; 2],
-}
-
-/// Robot → world: "I have published for this phase of this tick".
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct AckMsg {
-    /// Sender.
-    pub id: u32,
-    /// Tick.
-    pub tick: u64,
-    /// The phase acknowledged (`Poses`: position out; `PositionsComplete`: `w` out).
-    pub phase: Phase,
 }
 
 /// A command as it travels.
@@ -206,8 +195,6 @@ pub enum Message {
     Position(PositionMsg),
     /// A robot's `w`, to its neighbours.
     W(WMsg),
-    /// A barrier acknowledgement.
-    Ack(AckMsg),
     /// A command.
     Command(CommandMsg),
     /// A robot announcing itself.
@@ -223,7 +210,7 @@ pub enum Message {
 }
 
 impl Message {
-    /// The robot that sent a robot's message (position, `w`, ack, command,
+    /// The robot that sent a robot's message (position, `w`, command,
     /// hello); `None` for the world's messages. Receivers compare it with
     /// the id in the key ([`crate::Keys::sender_of`]): with access control a
     /// robot may put only on its own keys, and this check stops it from
@@ -232,7 +219,6 @@ impl Message {
         match self {
             Message::Position(m) => Some(m.id),
             Message::W(m) => Some(m.id),
-            Message::Ack(m) => Some(m.id),
             Message::Command(m) => Some(m.id),
             Message::Hello(m) => Some(m.id),
             Message::Clock(_)
@@ -325,7 +311,7 @@ fn finite(m: &Message) -> bool {
         Message::Pose(p) => p.time.is_finite() && all(&p.pose),
         Message::Position(p) => all(&p.point),
         Message::W(w) => all(&w.w),
-        Message::Ack(_) | Message::Claim(_) => true,
+        Message::Claim(_) => true,
         Message::Command(c) => {
             let cmd = match c.command {
                 WireCommand::Velocity(u) => all(&u),
@@ -371,7 +357,7 @@ impl ClockMsg {
         }
     }
 
-    /// The same clock carrying the occupancy counts of a barrier.
+    /// The same clock carrying a lockstep tick's occupancy counts.
     pub fn with_occupancy(mut self, occupancy: Vec<u16>) -> Self {
         self.occupancy = occupancy;
         self
@@ -401,13 +387,6 @@ impl WMsg {
     /// A `w` message.
     pub fn new(id: u32, tick: u64, w: [f64; 2]) -> Self {
         Self { id, tick, w }
-    }
-}
-
-impl AckMsg {
-    /// An acknowledgement.
-    pub fn new(id: u32, tick: u64, phase: Phase) -> Self {
-        Self { id, tick, phase }
     }
 }
 

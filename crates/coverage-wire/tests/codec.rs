@@ -3,11 +3,12 @@ use proptest::prelude::*;
 
 fn samples() -> Vec<Message> {
     vec![
-        Message::Clock(ClockMsg::new(7, 0.231, 2, Phase::PositionsComplete, true)),
+        Message::Clock(
+            ClockMsg::new(7, 0.231, 2, Phase::Recount, true).with_occupancy(vec![1, 0, 2]),
+        ),
         Message::Pose(PoseMsg::new(7, 0.231, [0.1, -0.2, 1.5], 0)),
         Message::Position(PositionMsg::new(3, 7, [0.4, 0.5])),
         Message::W(WMsg::new(3, 7, [1e-3, -2e-3])),
-        Message::Ack(AckMsg::new(3, 7, Phase::Poses)),
         Message::Command(CommandMsg::new(
             3,
             7,
@@ -127,8 +128,9 @@ proptest! {
     }
 
     #[test]
-    fn mutated_messages_never_panic(k in 0usize..11, flips in prop::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
-        let mut bytes = encode(&samples()[k]);
+    fn mutated_messages_never_panic(k in any::<prop::sample::Index>(), flips in prop::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
+        let all = samples();
+        let mut bytes = encode(k.get(&all));
         for (at, v) in flips {
             let n = bytes.len();
             bytes[at % n] ^= v;

@@ -1,9 +1,9 @@
 //! The robot's event loop. What it does with density updates is in
 //! [`density`], the lockstep bookkeeping of who has been heard in
-//! [`barrier`], and the step itself (cell, integrals, law, command) in
+//! [`counts`], and the step itself (cell, integrals, law, command) in
 //! [`step`].
 
-mod barrier;
+mod counts;
 mod density;
 mod step;
 
@@ -15,7 +15,7 @@ use coverage_geometry::Vec2;
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    AckMsg, ClockMsg, DensityMsg, HelloMsg, Keys, Message, Phase, PoseMsg, PositionMsg, WMsg,
+    ClockMsg, DensityMsg, HelloMsg, Keys, Message, Phase, PoseMsg, PositionMsg, WMsg,
 };
 use coverage_zenoh::zenoh::sample::Locality;
 use coverage_zenoh::zenoh::Session;
@@ -71,14 +71,17 @@ struct Robot {
     /// When the loop must look again (real-time deadline, or a lockstep
     /// re-check while positions are still missing).
     deadline: Option<tokio::time::Instant>,
-    /// The last barrier's occupancy counts and when it came.
+    /// Lockstep: the latest occupancy counts and their tick.
     occupancy: Vec<u16>,
-    barrier_at: Instant,
+    counts_tick: Option<u64>,
+    /// Lockstep: when the robot started waiting for the robots the counts
+    /// announce (or, Lee–Neumann, for its neighbours' `w`).
+    waiting_since: Instant,
     positions_this_tick: u32,
     from_delaunay: u32,
     slack_ticks: u32,
     certified: bool,
-    /// Lockstep: whether every robot the barrier announced was heard.
+    /// Lockstep: whether every robot the counts announced was heard.
     complete: bool,
     /// Real time: the robots heard last tick; once all of them have sent
     /// this tick's position the robot computes without waiting for the
@@ -90,10 +93,11 @@ struct Robot {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
     Idle,
-    /// Position out; waiting for the barrier (lockstep) or the deadline.
+    /// Position out; waiting for the tick's counts (lockstep) or the
+    /// deadline.
     Gathering(u64),
-    /// Lockstep: barrier seen; waiting until every robot the occupancy
-    /// counts announce in the watched cells has been heard.
+    /// Lockstep: counts known; waiting until every robot they announce in
+    /// the watched cells has been heard.
     Completing(u64),
     /// `w` out; waiting for every Delaunay neighbour's `w` (or the deadline).
     WaitingW(u64),
@@ -144,7 +148,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         stage: Stage::Idle,
         deadline: None,
         occupancy: Vec::new(),
-        barrier_at: Instant::now(),
+        counts_tick: None,
+        waiting_since: Instant::now(),
         positions_this_tick: 0,
         from_delaunay: 0,
         slack_ticks: 0,
@@ -351,7 +356,7 @@ impl Robot {
         self.nb.publish(&self.session, &msg, &self.traffic).await?;
         self.stage = Stage::Gathering(p.tick);
         if self.lockstep {
-            self.ack(p.tick, Phase::Poses).await?;
+            self.start_completing(p.tick).await?;
         } else {
             self.deadline = Some(tokio::time::Instant::now() + self.realtime_wait);
         }
@@ -360,16 +365,32 @@ impl Robot {
 
     async fn on_clock(&mut self, c: ClockMsg) -> Result<(), String> {
         self.lockstep = c.lockstep;
-        match (c.phase, self.stage) {
-            (Phase::PositionsComplete, Stage::Gathering(k)) if k == c.tick => {
-                self.occupancy = c.occupancy;
-                self.barrier_at = Instant::now();
+        // Counts older than the robot's pose are stale.
+        let current = self.tick().is_none_or(|t| c.tick >= t);
+        if c.lockstep && current && matches!(c.phase, Phase::Poses | Phase::Recount) {
+            // A tick's counts come with its poses' clock; a recount of the
+            // same tick (a robot was lost) replaces them.
+            self.occupancy = c.occupancy;
+            self.counts_tick = Some(c.tick);
+            return self.start_completing(c.tick).await;
+        }
+        Ok(())
+    }
+
+    /// Lockstep: once the robot's position of tick `k` is out and the
+    /// tick's counts are known (in either order), it waits for everyone
+    /// they announce in its watched cells.
+    async fn start_completing(&mut self, k: u64) -> Result<(), String> {
+        if self.counts_tick != Some(k) {
+            return Ok(());
+        }
+        match self.stage {
+            Stage::Gathering(t) if t == k => {
+                self.waiting_since = Instant::now();
                 self.stage = Stage::Completing(k);
                 self.try_complete(k, false).await
             }
-            (Phase::WComplete, Stage::WaitingW(k)) if k == c.tick && self.all_w(k) => {
-                self.finish(k).await
-            }
+            Stage::Completing(t) if t == k => self.try_complete(k, false).await,
             _ => Ok(()),
         }
     }
@@ -385,7 +406,10 @@ impl Robot {
             }
             Stage::Completing(k) => self.try_complete(k, true).await,
             Stage::WaitingW(k) => {
-                if self.lockstep && self.barrier_at.elapsed() < COMPLETE_TIMEOUT && !self.all_w(k) {
+                if self.lockstep
+                    && self.waiting_since.elapsed() < COMPLETE_TIMEOUT
+                    && !self.all_w(k)
+                {
                     self.deadline = Some(tokio::time::Instant::now() + RECHECK);
                     return Ok(());
                 }
@@ -393,16 +417,5 @@ impl Robot {
             }
             _ => Ok(()),
         }
-    }
-
-    async fn ack(&self, tick: u64, phase: Phase) -> Result<(), String> {
-        let bytes = self
-            .traffic
-            .encode(&Message::Ack(AckMsg::new(self.id, tick, phase)));
-        self.session
-            .put(self.keys.ack(self.id), bytes)
-            .allowed_destination(Locality::Remote)
-            .await
-            .map_err(|e| e.to_string())
     }
 }

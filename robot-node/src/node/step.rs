@@ -6,7 +6,7 @@ use std::time::Instant;
 use coverage_dynamics::{Command, Pose};
 use coverage_geometry::Vec2;
 use coverage_laws::LawStatus;
-use coverage_wire::{CommandMsg, Message, NetStats, Phase, WMsg, WireCommand};
+use coverage_wire::{CommandMsg, Message, NetStats, WMsg, WireCommand};
 
 use super::*;
 
@@ -51,13 +51,13 @@ impl Robot {
             let need = (GROW * o.required_radius).max(radius * 1.25).max(floor);
             if self.lockstep {
                 // Query the farther cells until they hold as many robots as
-                // the barrier's counts say (or the time runs out).
+                // the tick's counts say (or the time runs out).
                 let cells = self.nb.cells_beyond(site_a, need);
                 let mut short = cells.clone();
                 while !short.is_empty() {
                     self.fetch(&short).await;
                     short = self.shortfall(tick, &cells);
-                    if self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
+                    if self.waiting_since.elapsed() >= COMPLETE_TIMEOUT {
                         break;
                     }
                     if !short.is_empty() {
@@ -116,8 +116,7 @@ impl Robot {
             self.nb.publish(&self.session, &msg, &self.traffic).await?;
             self.stage = Stage::WaitingW(tick);
             if self.lockstep {
-                self.ack(tick, Phase::PositionsComplete).await?;
-                self.barrier_at = Instant::now();
+                self.waiting_since = Instant::now();
                 self.deadline = Some(tokio::time::Instant::now() + RECHECK);
                 if self.all_w(tick) {
                     return self.finish(tick).await;

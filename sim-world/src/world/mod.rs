@@ -19,8 +19,8 @@ use coverage_record::Recorder;
 use coverage_scenario::Scenario;
 use coverage_sim::{min_pairwise_distance, Metrics, Observer};
 use coverage_wire::{
-    AckMsg, ClaimMsg, ClockMsg, CommandMsg, DensityMsg, EditMsg, HelloMsg, Keys, Message, Phase,
-    PoseMsg, WireCommand,
+    ClaimMsg, ClockMsg, CommandMsg, DensityMsg, EditMsg, HelloMsg, Keys, Message, Phase, PoseMsg,
+    WireCommand,
 };
 use coverage_zenoh::zenoh::pubsub::Publisher;
 use coverage_zenoh::zenoh::query::Query;
@@ -34,7 +34,6 @@ use crate::WorldArgs;
 
 #[derive(Debug)]
 pub(crate) enum Event {
-    Ack(AckMsg),
     Command(CommandMsg),
     Hello(HelloMsg),
     Alive(u32, bool),
@@ -70,7 +69,6 @@ pub(crate) struct World {
     alive: BTreeSet<u32>,
     /// Ids handed out to `--id auto` robots (each once).
     claimed: BTreeSet<u32>,
-    acks: BTreeSet<(u32, u64, u8)>,
     commands: BTreeMap<u32, CommandMsg>,
     lockstep: bool,
     /// Real time: when each tick's poses went out, and when its last command
@@ -92,21 +90,9 @@ pub(crate) struct World {
     view: Option<crate::view::ViewLink>,
 }
 
-fn phase_code(p: Phase) -> u8 {
-    match p {
-        Phase::Poses => 0,
-        Phase::PositionsComplete => 1,
-        Phase::WComplete => 2,
-        _ => 3,
-    }
-}
-
 impl World {
     fn handle(&mut self, ev: Event) {
         match ev {
-            Event::Ack(a) => {
-                self.acks.insert((a.id, a.tick, phase_code(a.phase)));
-            }
             Event::Command(c) => {
                 if self.members.contains_key(&c.id) {
                     let newer = self.commands.get(&c.id).is_none_or(|old| c.tick > old.tick);
@@ -280,7 +266,7 @@ impl World {
 
     /// Robots per neighbourhood cell, from where the members stand (the
     /// cell each one publishes on).
-    fn occupancy(&self, missing: &BTreeSet<u32>) -> Vec<u16> {
+    fn occupancy(&self) -> Vec<u16> {
         let grid = coverage_wire::NeighbourGrid::for_arena(
             self.scenario.arena.x,
             self.scenario.arena.y,
@@ -289,9 +275,8 @@ impl World {
         let domain = self.scenario.rect();
         let points: Vec<[f64; 2]> = self
             .members
-            .iter()
-            .filter(|(id, _)| !missing.contains(id))
-            .map(|(_, m)| {
+            .values()
+            .map(|m| {
                 let p = domain.project(m.pose.controlled_point(&self.scenario.dynamics));
                 [p.x, p.y]
             })
@@ -301,7 +286,14 @@ impl World {
 
     async fn publish_poses(&self, tick: u64) -> Result<(), String> {
         let t = tick as f64 * self.scenario.time.dt;
-        self.clock(tick, Phase::Poses).await?;
+        // Lockstep: the clock carries how many robots will publish in each
+        // neighbourhood cell, so a robot knows when it has heard them all.
+        let counts = if self.lockstep {
+            self.occupancy()
+        } else {
+            Vec::new()
+        };
+        self.clock_with(tick, Phase::Poses, counts).await?;
         let version = self.scenario.density.latest_version();
         for (id, m) in &self.members {
             let p = m.pose;
@@ -316,22 +308,34 @@ impl World {
         Ok(())
     }
 
-    /// Lockstep: waits for every member's acknowledgement of `phase`;
-    /// returns the members that did not answer in time.
-    async fn barrier(&mut self, tick: u64, phase: Phase, among: &BTreeSet<u32>) -> BTreeSet<u32> {
-        let code = phase_code(phase);
-        let timeout = Duration::from_secs_f64(self.args.tick_timeout);
-        let ids = among.clone();
-        self.pump_until(timeout, |w| {
-            ids.iter()
-                .all(|id| w.acks.contains(&(*id, tick, code)) || !w.members.contains_key(id))
-        })
-        .await;
-        among
-            .iter()
-            .copied()
-            .filter(|id| !self.acks.contains(&(*id, tick, code)) && self.members.contains_key(id))
-            .collect()
+    /// Lockstep: waits until every member has sent its command for `tick`
+    /// (or `--tick-timeout` passed); returns how many did not. A member
+    /// lost meanwhile is not waited for, and its neighbours, who may be
+    /// waiting for its position, get the tick's counts again without it.
+    async fn await_commands(&mut self, tick: u64) -> Result<usize, String> {
+        let end = tokio::time::Instant::now() + Duration::from_secs_f64(self.args.tick_timeout);
+        let answered = |w: &World| {
+            w.members
+                .keys()
+                .all(|id| w.commands.get(id).is_some_and(|c| c.tick == tick))
+        };
+        loop {
+            let counted = self.members.len();
+            let left = end.saturating_duration_since(tokio::time::Instant::now());
+            let done = self
+                .pump_until(left, |w| answered(w) || w.members.len() < counted)
+                .await;
+            if answered(self) || !done {
+                break;
+            }
+            let counts = self.occupancy();
+            self.clock_with(tick, Phase::Recount, counts).await?;
+        }
+        Ok(self
+            .members
+            .keys()
+            .filter(|id| self.commands.get(id).is_none_or(|c| c.tick != tick))
+            .count())
     }
 
     async fn run_ticks(&mut self) -> Result<(), String> {
@@ -343,7 +347,6 @@ impl World {
         let mut observer = Observer::new(domain, scenario.quadrature_settings());
         let mut metrics = Metrics::new(dt);
         let mut out = Outputs::new(&scenario, &self.args);
-        let lee = scenario.law.kind.needs_neighbor_w();
         let hold = self.args.hold_ticks;
         let started = Instant::now();
         for k in 0..=steps {
@@ -416,27 +419,7 @@ impl World {
                 self.published.insert(tick, sent);
                 continue;
             }
-            let live: BTreeSet<u32> = ids.iter().copied().collect();
-            let mut missing = self.barrier(tick, Phase::Poses, &live).await;
-            self.clock_with(tick, Phase::PositionsComplete, self.occupancy(&missing))
-                .await?;
-            if lee {
-                let answering: BTreeSet<u32> = live.difference(&missing).copied().collect();
-                missing.extend(
-                    self.barrier(tick, Phase::PositionsComplete, &answering)
-                        .await,
-                );
-                self.clock(tick, Phase::WComplete).await?;
-            }
-            let timeout = Duration::from_secs_f64(self.args.tick_timeout);
-            let expect: Vec<u32> = live.difference(&missing).copied().collect();
-            self.pump_until(timeout, |w| {
-                expect.iter().all(|id| {
-                    w.commands.get(id).is_some_and(|c| c.tick == tick)
-                        || !w.members.contains_key(id)
-                })
-            })
-            .await;
+            let missing = self.await_commands(tick).await?;
             let latency = sent.elapsed();
             let (mut effort, mut applied) = (0.0, 0.0);
             for id in &ids {
@@ -466,7 +449,7 @@ impl World {
                 m.last = cmd;
             }
             self.effort_total += effort * dt;
-            out.record_tick(latency, missing.len());
+            out.record_tick(latency, missing);
             self.check_partition(tick, &mut out);
             metrics.record_commands(effort, applied);
         }

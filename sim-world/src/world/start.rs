@@ -21,14 +21,13 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
     let traffic = Traffic::default();
     let (tx, rx) = unbounded_channel();
     let mut subs = Vec::new();
-    for key in [keys.all_commands(), keys.all_acks(), keys.all_hellos()] {
+    for key in [keys.all_commands(), keys.all_hellos()] {
         let (t, tx, k) = (traffic.clone(), tx.clone(), keys.clone());
         let sub = session
             .declare_subscriber(key)
             .callback(move |s| {
                 let ev = match t.decode_robot_sample(&s, &k) {
                     Some(Message::Command(c)) => Event::Command(c),
-                    Some(Message::Ack(a)) => Event::Ack(a),
                     Some(Message::Hello(h)) => Event::Hello(h),
                     Some(_) => {
                         t.reject();
@@ -131,7 +130,6 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         hellos: BTreeMap::new(),
         alive: BTreeSet::new(),
         claimed: BTreeSet::new(),
-        acks: BTreeSet::new(),
         commands: BTreeMap::new(),
         published: BTreeMap::new(),
         arrivals: BTreeMap::new(),

@@ -1,4 +1,4 @@
-//! Lockstep: whether every robot the barrier's counts announce in the
+//! Lockstep: whether every robot the tick's counts announce in the
 //! watched cells has been heard, and fetching those still missing.
 
 use std::collections::HashMap;
@@ -11,7 +11,7 @@ use super::{Robot, COMPLETE_TIMEOUT, QUERY_TIMEOUT, RECHECK};
 
 impl Robot {
     /// Cells of the watched block, with how many robots each should hold
-    /// (by the barrier's counts) and how many of them were heard.
+    /// (by the tick's counts) and how many of them were heard.
     pub(super) fn shortfall(
         &self,
         tick: u64,
@@ -52,7 +52,7 @@ impl Robot {
             self.fetch(&short).await;
             short = self.shortfall(tick, &block);
         }
-        if short.is_empty() || self.barrier_at.elapsed() >= COMPLETE_TIMEOUT {
+        if short.is_empty() || self.waiting_since.elapsed() >= COMPLETE_TIMEOUT {
             self.complete = short.is_empty();
             if !short.is_empty() {
                 eprintln!("robot-node {}: tick {tick}: still missing robots in {} cells after {COMPLETE_TIMEOUT:?}; going on", self.id, short.len());
