@@ -34,8 +34,12 @@ pub(crate) struct Neighbourhood {
     /// The exact keys of the robots heard in the watched cells, declared
     /// to the session, with the tick each was last heard on. See
     /// [`Neighbourhood::heard`].
-    senders: HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>,
+    senders: Senders,
 }
+
+/// The declared keys of the robots heard, by (cell, id), with the tick each
+/// was last heard on; shared with the subscriptions' callbacks.
+type Senders = Arc<Mutex<HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>>>;
 
 /// A sender's key not heard for this many ticks is undeclared.
 const FORGET_AFTER: u64 = 30;
@@ -62,7 +66,7 @@ impl Neighbourhood {
             own_key: None,
             queryable: None,
             latest: Arc::new(Mutex::new(Vec::new())),
-            senders: HashMap::new(),
+            senders: Arc::default(),
         }
     }
 
@@ -109,10 +113,15 @@ impl Neighbourhood {
             let tx = tx.clone();
             let own = self.id;
             let keys = self.keys.clone();
+            let senders = self.senders.clone();
+            // The callback holds the session to declare senders' keys: the
+            // reference cycle lasts as long as the process does.
+            let s = session.clone();
             let sub = session
                 .declare_subscriber(self.keys.neighbourhood_cell(c))
                 .callback(move |sample| match t.decode_robot_sample(&sample, &keys) {
                     Some(Message::Position(m)) if m.id != own => {
+                        heard(&s, &senders, &keys, c, m.id, m.tick);
                         let _ = tx.send(Event::Position(m));
                     }
                     Some(Message::W(m)) if m.id != own => {
@@ -161,47 +170,27 @@ impl Neighbourhood {
         }
     }
 
-    /// Notes that robot `id` was heard publishing from `cell` on `tick`.
-    ///
-    /// A sample on a key the receiving session has declared arrives as a
-    /// numeric id, which Zenoh resolves to its subscribers through a table
-    /// made at declaration; a sample on any other key is matched against
-    /// every subscription of the session, string by string. A robot
-    /// subscribes to a dozen or more cells, and that matching was the
-    /// largest cost of a 100-robot swarm. So each sender's exact key is
-    /// declared once it has been heard, and undeclared after
-    /// [`FORGET_AFTER`] ticks of silence (the robot moved on).
-    pub async fn heard(&mut self, session: &Session, cell: CellKey, id: u32, tick: u64) {
-        if let Some(entry) = self.senders.get_mut(&(cell, id)) {
-            entry.1 = entry.1.max(tick);
-            return;
-        }
-        if !self.watched.contains(&cell) {
-            return;
-        }
-        if let Ok(ke) = session
-            .declare_keyexpr(self.keys.neighbourhood(cell, id))
-            .await
-        {
-            self.senders.insert((cell, id), (ke, tick));
-        }
-    }
-
     /// Undeclares the senders' keys not heard since [`FORGET_AFTER`] ticks
     /// before `tick`, or in cells no longer watched.
     pub async fn forget(&mut self, session: &Session, tick: u64) {
-        let stale: Vec<(CellKey, u32)> = self
-            .senders
-            .iter()
-            .filter(|((c, _), (_, last))| {
-                tick.saturating_sub(*last) > FORGET_AFTER || !self.watched.contains(c)
-            })
-            .map(|(k, _)| *k)
-            .collect();
-        for k in stale {
-            if let Some((ke, _)) = self.senders.remove(&k) {
-                let _ = session.undeclare(ke).await;
+        let stale: Vec<KeyExpr<'static>> = match self.senders.lock() {
+            Ok(mut senders) => {
+                let keys: Vec<(CellKey, u32)> = senders
+                    .iter()
+                    .filter(|((c, _), (_, last))| {
+                        tick.saturating_sub(*last) > FORGET_AFTER || !self.watched.contains(c)
+                    })
+                    .map(|(k, _)| *k)
+                    .collect();
+                keys.iter()
+                    .filter_map(|k| senders.remove(k))
+                    .map(|(ke, _)| ke)
+                    .collect()
             }
+            Err(_) => Vec::new(),
+        };
+        for ke in stale {
+            let _ = session.undeclare(ke).await;
         }
     }
 
@@ -217,5 +206,31 @@ impl Neighbourhood {
             .into_iter()
             .filter(|c| !self.watched.contains(c))
             .collect()
+    }
+}
+
+/// Notes, from a subscription's callback, that robot `id` was heard
+/// publishing from `cell` on `tick`.
+///
+/// A sample on a key the receiving session has declared arrives as a
+/// numeric id, which Zenoh resolves to its subscribers through a table made
+/// at declaration; a sample on any other key is matched against every
+/// subscription of the session, string by string. A robot subscribes to a
+/// dozen or more cells, and that matching was the largest cost of a
+/// 100-robot swarm. So each sender's exact key is declared the first time
+/// it is heard, here on Zenoh's receive thread rather than after a trip
+/// through the robot's event loop (a loop that falls behind would leave
+/// every sample on the slow path), and undeclared by
+/// [`Neighbourhood::forget`] after [`FORGET_AFTER`] ticks of silence.
+fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u32, tick: u64) {
+    let Ok(mut senders) = senders.lock() else {
+        return;
+    };
+    if let Some(entry) = senders.get_mut(&(cell, id)) {
+        entry.1 = entry.1.max(tick);
+        return;
+    }
+    if let Ok(ke) = session.declare_keyexpr(keys.neighbourhood(cell, id)).wait() {
+        senders.insert((cell, id), (ke, tick));
     }
 }

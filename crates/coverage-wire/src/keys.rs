@@ -226,9 +226,10 @@ impl NeighbourGrid {
         occ
     }
 
-    /// The mean robot spacing the grid was made for (twice the cell size).
+    /// The mean robot spacing `sqrt(area / robots)` the grid was made for
+    /// (the cell side, unless the arena was degenerate).
     pub fn spacing(&self) -> f64 {
-        2.0 * self.size
+        self.size
     }
 
     /// The cells that meet the disc of radius `r` around `p`: whoever is

@@ -178,3 +178,13 @@ fn the_cells_within_a_radius_hold_every_robot_within_it() {
         assert!(cells.len() <= g.len());
     }
 }
+
+#[test]
+fn the_grid_is_made_for_the_mean_robot_spacing() {
+    // 3.2 m × 2 m for 100 robots: one robot per 0.064 m², 0.253 m apart.
+    let g = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 100);
+    let spacing = (6.4f64 / 100.0).sqrt();
+    assert!((g.spacing() - spacing).abs() < 1e-12, "{}", g.spacing());
+    assert!((g.size - spacing).abs() < 1e-12);
+    assert_eq!((g.nx, g.ny), (13, 8));
+}

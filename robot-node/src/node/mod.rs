@@ -272,9 +272,6 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
                 robot.on_clock(c).await?;
             }
             Event::Position(m) => {
-                let p = robot.brain.project(Vec2::new(m.point[0], m.point[1]));
-                let cell = robot.nb.grid.cell_of([p.x, p.y]);
-                robot.nb.heard(&session, cell, m.id, m.tick).await;
                 robot.on_position(m);
                 match robot.stage {
                     Stage::Completing(k) => robot.try_complete(k, false).await?,

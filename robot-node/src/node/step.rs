@@ -48,7 +48,16 @@ impl Robot {
             if (o.certified && radius >= floor) || radius > 2.0 * arena {
                 break;
             }
-            let need = (GROW * o.required_radius).max(radius * 1.25).max(floor);
+            // In real time a cell is short mostly of positions still in
+            // flight, and a wider watch would only bring more of them: the
+            // robot watches as far as what it knows asks. Lockstep fetches
+            // until certified, so it grows by at least a quarter per round.
+            let asked = (GROW * o.required_radius).max(floor);
+            let need = if self.lockstep {
+                asked.max(radius * 1.25)
+            } else {
+                asked
+            };
             if self.lockstep {
                 // Query the farther cells until they hold as many robots as
                 // the tick's counts say (or the time runs out).
