@@ -387,9 +387,12 @@ fn scaling_past_the_scenarios_robots_joins_the_extra_ones() {
         .map(|j| j["id"].as_u64().unwrap())
         .collect();
     joined.sort_unstable();
+    // The world starts once six robots have said hello; which two of the
+    // eight ids granted said it last is up to the containers' start-up.
     assert_eq!(
-        joined,
-        vec![6, 7],
-        "the two robots beyond the scenario join"
+        joined.len(),
+        2,
+        "two robots join the running swarm: {joined:?}"
     );
+    assert!(joined.iter().all(|id| *id < 8), "{joined:?}");
 }

@@ -45,9 +45,13 @@ const WORLD_TIMEOUT: Duration = Duration::from_secs(1);
 const HELLO_PERIOD: Duration = Duration::from_millis(200);
 /// Ticks of comfortable slack before the watched radius shrinks.
 const SHRINK_AFTER: u32 = 10;
-/// The watched radius to start with, in mean robot spacings (an interior
-/// Voronoi cell needs about 1.4).
-const START_RADIUS: f64 = 1.6;
+/// The watched radius to start with, in mean robot spacings. An interior
+/// Voronoi cell needs about 1.4, but a robot starts knowing nobody (and one
+/// started with `--id auto` not even where it stands), and in real time a
+/// first cell short of neighbours would widen the watch to what that cell
+/// asks, often most of the arena. Starting wide and narrowing after
+/// [`SHRINK_AFTER`] comfortable ticks avoids that.
+const START_RADIUS: f64 = 3.2;
 /// Margins on the radius the certificate asks for: grow to 1.1× it, shrink
 /// when the radius exceeds 1.3× it, to 1.15× it.
 const GROW: f64 = 1.1;
