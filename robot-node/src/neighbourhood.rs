@@ -33,7 +33,7 @@ pub(crate) struct Neighbourhood {
     latest: Arc<Mutex<Vec<u8>>>,
     /// The exact keys of the robots heard in the watched cells, declared
     /// to the session, with the tick each was last heard on. See
-    /// [`Neighbourhood::heard`].
+    /// [`heard`].
     senders: Senders,
 }
 
