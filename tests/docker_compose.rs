@@ -374,8 +374,12 @@ fn scaling_past_the_scenarios_robots_joins_the_extra_ones() {
         return;
     };
     let dir = tmp("compose-scale");
-    scenario(&dir, 3.0, 6);
-    let p = project(compose, "docker-compose.yml", "scale", &dir);
+    scenario(&dir, 5.0, 6);
+    let mut p = project(compose, "docker-compose.yml", "scale", &dir);
+    // Paced at real time, so the last containers have 5 s to start on a
+    // loaded machine: an unpaced 3 s run once ended before two of them had
+    // claimed an id.
+    p.set_env("PACE", "1");
     let (ok, log) = p.up(&["--scale", "robot=8"], &dir.join("compose.log"));
     assert!(ok, "compose up failed:\n{log}");
     let m = json(&dir.join("runs/run/metrics.json"));
