@@ -288,12 +288,14 @@ fn sweep_writes_the_table_and_the_plot() {
 }
 
 #[test]
-fn bad_kill_lists_and_lee_centralized_runs_are_refused_before_anything_starts() {
+fn bad_kill_lists_waits_and_lee_centralized_runs_are_refused_before_anything_starts() {
     for (args, expected) in [
         (vec!["run", "--kill", "99@1"], "only 6 robots"),
         (vec!["run", "--kill", "2@soon"], "not a number"),
         (vec!["run", "--law", "lee_centralized"], "lee_centralized"),
         (vec!["run", "--law", "nonsense"], "unknown law"),
+        (vec!["run", "--realtime-wait", "1.5"], "--realtime-wait 1.5"),
+        (vec!["run", "--realtime-wait", "NaN"], "between 0 and 1"),
     ] {
         let out = swarm().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");

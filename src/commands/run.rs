@@ -68,6 +68,12 @@ pub struct Args {
     /// Do not record the run.
     #[arg(long)]
     pub no_record: bool,
+    /// Real time: how long each robot waits for its neighbours' positions
+    /// after its pose before computing anyway, as a fraction of dt, in
+    /// (0, 1) (passed to every `robot-node --realtime-wait`; default: the
+    /// robots' own, 0.35).
+    #[arg(long, value_name = "FRACTION")]
+    pub realtime_wait: Option<f64>,
 }
 
 /// The view's address: `--view`, else the documented default if it is
@@ -197,6 +203,13 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
 /// # Errors
 /// [`CliError`] for bad input (status 2), a process that dies, or Ctrl-C.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    if let Some(w) = args.realtime_wait {
+        if !(w.is_finite() && w > 0.0 && w < 1.0) {
+            return Err(CliError::input(format!(
+                "--realtime-wait {w}: must be a fraction of dt between 0 and 1 (exclusive)"
+            )));
+        }
+    }
     let scenario = load(args)?;
     let mut kills = match &args.kill {
         Some(list) => parse_kills(list, scenario.robot_count())?,
@@ -278,7 +291,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         robots: Vec::new(),
     };
     for id in 0..scenario.robot_count() as u32 {
-        let child = Command::new(&robot_bin)
+        let mut robot = Command::new(&robot_bin);
+        if let Some(w) = args.realtime_wait {
+            robot.arg("--realtime-wait").arg(w.to_string());
+        }
+        let child = robot
             .arg("--id")
             .arg(id.to_string())
             .arg("--scenario")
