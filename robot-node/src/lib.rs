@@ -13,6 +13,7 @@ mod node;
 mod setup;
 
 pub use args::{RobotArgs, RobotId};
+pub use setup::check_realtime_wait;
 
 use clap::Parser;
 

@@ -53,13 +53,7 @@ impl Setup {
             }
             None => None,
         };
-        if !(args.realtime_wait.is_finite() && args.realtime_wait > 0.0 && args.realtime_wait < 1.0)
-        {
-            return Err(format!(
-                "--realtime-wait {}: expected a fraction of dt in (0, 1)",
-                args.realtime_wait
-            ));
-        }
+        check_realtime_wait(args.realtime_wait)?;
         let config = args.zenoh.to_config("client")?;
         let grid =
             NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
@@ -154,4 +148,16 @@ pub(crate) async fn refuse_duplicate(
         }
     }
     Ok(())
+}
+
+/// `--realtime-wait` must be a fraction of dt strictly between 0 and 1.
+/// `swarm run` checks it with this too, before it starts any process.
+pub fn check_realtime_wait(w: f64) -> Result<(), String> {
+    if w.is_finite() && w > 0.0 && w < 1.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "--realtime-wait {w}: must be a fraction of dt between 0 and 1 (exclusive)"
+        ))
+    }
 }

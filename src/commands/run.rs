@@ -204,11 +204,7 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
 /// [`CliError`] for bad input (status 2), a process that dies, or Ctrl-C.
 pub fn run(args: &Args) -> Result<(), CliError> {
     if let Some(w) = args.realtime_wait {
-        if !(w.is_finite() && w > 0.0 && w < 1.0) {
-            return Err(CliError::input(format!(
-                "--realtime-wait {w}: must be a fraction of dt between 0 and 1 (exclusive)"
-            )));
-        }
+        robot_node::check_realtime_wait(w).map_err(CliError::input)?;
     }
     let scenario = load(args)?;
     let mut kills = match &args.kill {
