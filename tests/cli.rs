@@ -343,3 +343,29 @@ fn every_binary_refuses_a_bad_scenario_with_status_2_naming_the_file() {
     // Nothing was started or written.
     assert!(!dir.join("o").exists() && !dir.join("w").exists());
 }
+
+#[test]
+fn a_zenoh_thread_layout_zenoh_cannot_read_is_refused_with_status_2() {
+    for bin in [
+        env!("CARGO_BIN_EXE_robot-node"),
+        env!("CARGO_BIN_EXE_sim-world"),
+    ] {
+        let mut c = Command::new(bin);
+        c.env("ZENOH_RUNTIME", "(rx: (workers: two))")
+            .arg("--scenario")
+            .arg(root().join("configs/paper.toml"));
+        if bin.ends_with("robot-node") {
+            c.args(["--id", "0"]);
+        } else {
+            c.arg("--out").arg(tmp("bad-layout").join("w"));
+        }
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bin}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("ZENOH_RUNTIME=\"(rx: (workers: two))\" is not a layout"),
+            "{bin}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{bin}: {err}");
+    }
+}

@@ -20,10 +20,63 @@ const TERMINATE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 /// The exit status for [`TERMINATED`] (128 + 15, as a shell reports it).
 pub const TERMINATED_STATUS: i32 = 143;
 
-/// Runs `fut` to completion on the runtime a Zenoh process needs: a
-/// multi-thread tokio runtime (the synchronous Zenoh API panics on a
-/// current-thread one) with one worker, with Zenoh's log on standard error
-/// (level from `RUST_LOG`, errors only by default). SIGTERM ends it early with
+/// The environment variable through which Zenoh lays out its own threads.
+pub const ZENOH_RUNTIME_ENV: &str = "ZENOH_RUNTIME";
+/// The layout [`default_zenoh_threads`] gives Zenoh when
+/// [`ZENOH_RUNTIME_ENV`] is unset: all five of its runtimes (receive,
+/// transmit, accept, network, application) on one thread, instead of six
+/// threads by default. [`block_on`] runs the process's own loop there too.
+///
+/// A process here sends and receives a few small messages per tick, and a
+/// swarm runs many processes on few cores, so what costs is waking threads,
+/// not the work they do. On one thread, a message received reaches the loop,
+/// and a message sent reaches the socket, without waking another thread.
+/// BENCHMARKS.md measures it: a lockstep swarm of 6 robots runs about 1.6
+/// times as many ticks per second as with Zenoh's default layout and the
+/// loop on a thread of its own.
+pub const ZENOH_THREADS: &str =
+    "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
+
+/// Gives Zenoh the thread layout [`ZENOH_THREADS`], unless the environment
+/// already names one in [`ZENOH_RUNTIME_ENV`]. Zenoh reads the variable when
+/// it first starts a runtime.
+///
+/// Call it first thing in `main`, before any other thread starts: it sets an
+/// environment variable, which is not safe while another thread may read
+/// the environment.
+pub fn default_zenoh_threads() {
+    if std::env::var_os(ZENOH_RUNTIME_ENV).is_none() {
+        std::env::set_var(ZENOH_RUNTIME_ENV, ZENOH_THREADS);
+    }
+}
+
+/// How the error of a [`ZENOH_RUNTIME_ENV`] that Zenoh cannot read begins:
+/// bad input, like a bad flag.
+const BAD_LAYOUT: &str = "cannot start Zenoh's threads";
+
+/// Zenoh's application runtime, started now, or why it cannot start (a
+/// [`ZENOH_RUNTIME_ENV`] that Zenoh cannot read). Zenoh reports that by
+/// panicking; the panic is caught here, and its message kept out of the
+/// process's standard error.
+fn zenoh_runtime() -> Result<&'static tokio::runtime::Handle, String> {
+    let quiet = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let started = std::panic::catch_unwind(|| {
+        let handle: &'static tokio::runtime::Handle = &zenoh_runtime::ZRuntime::Application;
+        handle
+    });
+    std::panic::set_hook(quiet);
+    started.map_err(|_| {
+        let layout = std::env::var(ZENOH_RUNTIME_ENV).unwrap_or_default();
+        format!("{BAD_LAYOUT}: {ZENOH_RUNTIME_ENV}={layout:?} is not a layout Zenoh reads")
+    })
+}
+
+/// Runs `fut` to completion on Zenoh's application runtime, a multi-thread
+/// tokio runtime (the synchronous Zenoh API panics on a current-thread one)
+/// which, with [`ZENOH_THREADS`], is the one thread that also does all of
+/// Zenoh's work. Zenoh's log goes to standard error (level from `RUST_LOG`,
+/// errors only by default). SIGTERM ends it early with
 /// [`TERMINATED`]: a process that is PID 1 in a container has no default
 /// action for SIGTERM, so without this `docker stop` would wait for its
 /// timeout and kill it.
@@ -33,38 +86,34 @@ pub const TERMINATED_STATUS: i32 = 143;
 /// cannot start.
 pub fn block_on<F>(fut: F) -> Result<(), String>
 where
-    F: std::future::Future<Output = Result<(), String>>,
+    F: std::future::Future<Output = Result<(), String>> + Send + 'static,
 {
     // Zenoh's own diagnostics, as in Zenoh's examples: RUST_LOG=debug etc.
     zenoh::init_log_from_env_or("error");
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| format!("cannot start the runtime: {e}"))?
-        .block_on(async {
-            let mut term =
-                tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-                    .map_err(|e| format!("cannot watch for SIGTERM: {e}"))?;
-            tokio::select! {
-                r = fut => r,
-                _ = term.recv() => {
-                    // Closing the session normally takes milliseconds; never
-                    // let a stuck close keep a stopped container alive.
-                    std::thread::spawn(|| {
-                        std::thread::sleep(TERMINATE_GRACE);
-                        std::process::exit(TERMINATED_STATUS);
-                    });
-                    Err(TERMINATED.to_owned())
-                }
+    zenoh_runtime()?.block_on(async {
+        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+            .map_err(|e| format!("cannot watch for SIGTERM: {e}"))?;
+        let task = tokio::spawn(fut);
+        tokio::select! {
+            r = task => r.map_err(|e| format!("the main task failed: {e}"))?,
+            _ = term.recv() => {
+                // Closing the session normally takes milliseconds; never
+                // let a stuck close keep a stopped container alive.
+                std::thread::spawn(|| {
+                    std::thread::sleep(TERMINATE_GRACE);
+                    std::process::exit(TERMINATED_STATUS);
+                });
+                Err(TERMINATED.to_owned())
             }
-        })
+        }
+    })
 }
 
 /// The exit status of a process whose run ended with `result`, after
 /// saying why on standard error as `who: ...`: 0 when it finished,
 /// [`TERMINATED_STATUS`] after SIGTERM, 2 when `bad_input` says the error
-/// was the user's input, 1 otherwise.
+/// was the user's input (as is a [`ZENOH_RUNTIME_ENV`] Zenoh cannot read),
+/// 1 otherwise.
 pub fn exit_status(who: &str, result: Result<(), String>, bad_input: impl Fn(&str) -> bool) -> i32 {
     match result {
         Ok(()) => 0,
@@ -74,7 +123,7 @@ pub fn exit_status(who: &str, result: Result<(), String>, bad_input: impl Fn(&st
         }
         Err(msg) => {
             eprintln!("{who}: error: {msg}");
-            if bad_input(&msg) {
+            if bad_input(&msg) || msg.starts_with(BAD_LAYOUT) {
                 2
             } else {
                 1
