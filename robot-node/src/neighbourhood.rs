@@ -44,6 +44,13 @@ type Senders = Arc<Mutex<HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>>>;
 /// A sender's key not heard for this many ticks is undeclared.
 const FORGET_AFTER: u64 = 30;
 
+/// Subscriptions dropped per [`Neighbourhood::update`] (and senders' keys
+/// undeclared per [`Neighbourhood::forget`]) at most. Dropping one
+/// costs the router more than the positions it still brings: when all 100
+/// robots of a swarm narrowed their watch on the same tick, each dropping
+/// dozens of cells, no tick was on time for the next 10 or so.
+const UNSUBSCRIBE_PER_UPDATE: usize = 4;
+
 impl std::fmt::Debug for Neighbourhood {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Neighbourhood")
@@ -103,7 +110,15 @@ impl Neighbourhood {
         }
         self.radius = radius;
         let wanted: Vec<CellKey> = self.grid.cells_within(point, radius);
-        self.subs.retain(|c, _| wanted.contains(c));
+        // Cells no longer watched are let go of a few at a time (see
+        // [`UNSUBSCRIBE_PER_UPDATE`]); until then their positions still
+        // arrive, and are as good as any.
+        let mut dropped = 0;
+        self.subs.retain(|c, _| {
+            let keep = wanted.contains(c) || dropped >= UNSUBSCRIBE_PER_UPDATE;
+            dropped += usize::from(!keep);
+            keep
+        });
         self.watched = wanted.clone();
         for c in wanted {
             if self.subs.contains_key(&c) {
@@ -171,16 +186,18 @@ impl Neighbourhood {
     }
 
     /// Undeclares the senders' keys not heard since [`FORGET_AFTER`] ticks
-    /// before `tick`, or in cells no longer watched.
+    /// before `tick`, or in cells no longer subscribed to, at most
+    /// [`UNSUBSCRIBE_PER_UPDATE`] of them per call, for the same reason.
     pub async fn forget(&mut self, session: &Session, tick: u64) {
         let stale: Vec<KeyExpr<'static>> = match self.senders.lock() {
             Ok(mut senders) => {
                 let keys: Vec<(CellKey, u32)> = senders
                     .iter()
                     .filter(|((c, _), (_, last))| {
-                        tick.saturating_sub(*last) > FORGET_AFTER || !self.watched.contains(c)
+                        tick.saturating_sub(*last) > FORGET_AFTER || !self.subs.contains_key(c)
                     })
                     .map(|(k, _)| *k)
+                    .take(UNSUBSCRIBE_PER_UPDATE)
                     .collect();
                 keys.iter()
                     .filter_map(|k| senders.remove(k))

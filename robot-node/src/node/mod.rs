@@ -45,13 +45,15 @@ const WORLD_TIMEOUT: Duration = Duration::from_secs(1);
 const HELLO_PERIOD: Duration = Duration::from_millis(200);
 /// Ticks of comfortable slack before the watched radius shrinks.
 const SHRINK_AFTER: u32 = 10;
+/// Real time: ticks in a row with an uncertified cell before the watched
+/// radius grows.
+const GROW_AFTER: u32 = 3;
 /// The watched radius to start with, in mean robot spacings. An interior
-/// Voronoi cell needs about 1.4, but a robot starts knowing nobody (and one
-/// started with `--id auto` not even where it stands), and in real time a
-/// first cell short of neighbours would widen the watch to what that cell
-/// asks, often most of the arena. Starting wide and narrowing after
-/// [`SHRINK_AFTER`] comfortable ticks avoids that.
-const START_RADIUS: f64 = 3.2;
+/// Voronoi cell needs about 1.4 (times [`GROW`]); a robot narrows it at its
+/// first certified cell. A wider start costs at once: at 3.2 spacings the
+/// first ticks of a 100-robot swarm brought each robot about 50 positions,
+/// with their keys still to declare, and the first few ticks ran late.
+const START_RADIUS: f64 = 2.0;
 /// Margins on the radius the certificate asks for: grow to 1.1× it, shrink
 /// when the radius exceeds 1.3× it, to 1.15× it.
 const GROW: f64 = 1.1;
@@ -84,6 +86,11 @@ struct Robot {
     positions_this_tick: u32,
     from_delaunay: u32,
     slack_ticks: u32,
+    /// Real time: consecutive ticks whose cell came out uncertified.
+    short_ticks: u32,
+    /// Whether a cell has been certified since the robot started watching
+    /// [`START_RADIUS`].
+    settled: bool,
     certified: bool,
     /// Lockstep: whether every robot the counts announced was heard.
     complete: bool,
@@ -157,6 +164,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), String> {
         positions_this_tick: 0,
         from_delaunay: 0,
         slack_ticks: 0,
+        short_ticks: 0,
+        settled: false,
         certified: false,
         complete: true,
         heard_last: Vec::new(),

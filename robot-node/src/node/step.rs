@@ -46,12 +46,23 @@ impl Robot {
         let floor = GROW * self.brain.safety_reach();
         while let Some(o) = obs {
             if (o.certified && radius >= floor) || radius > 2.0 * arena {
+                self.short_ticks = 0;
                 break;
             }
             // In real time a cell is short mostly of positions still in
-            // flight, and a wider watch would only bring more of them: the
-            // robot watches as far as what it knows asks. Lockstep fetches
-            // until certified, so it grows by at least a quarter per round.
+            // flight, and a wider watch would only bring more of them. So
+            // real time widens the watch only once cells have come out short
+            // for [`GROW_AFTER`] ticks in a row, and then as far as what the
+            // robot knows asks. (On the first tick a robot has heard almost
+            // nobody, and its cell asks for most of the arena.) Lockstep
+            // fetches until certified, growing by at least a quarter per
+            // round.
+            if !self.lockstep {
+                self.short_ticks += 1;
+                if self.short_ticks < GROW_AFTER {
+                    break;
+                }
+            }
             let asked = (GROW * o.required_radius).max(floor);
             let need = if self.lockstep {
                 asked.max(radius * 1.25)
@@ -90,10 +101,15 @@ impl Robot {
             } else {
                 self.slack_ticks = 0;
             }
-            if self.slack_ticks > SHRINK_AFTER {
+            // The start radius is a guess, not a need: the first certified
+            // cell narrows the watch at once. After that, only a comfortable
+            // spell does, so that the watch does not flap.
+            let first = o.certified && !self.settled;
+            if self.slack_ticks > SHRINK_AFTER || (first && self.slack_ticks > 0) {
                 radius = (SHRINK_TO * o.required_radius).max(floor);
                 self.slack_ticks = 0;
             }
+            self.settled |= o.certified;
         }
         if radius != self.nb.radius {
             // Declared now, before this tick's command: causally before the
