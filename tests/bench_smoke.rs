@@ -30,6 +30,7 @@ fn every_benchmark_script_runs() {
         "| 10 | lee_centralized |",
         "ticks/s (tick loop)",
         "on-time share",
+        "| 6, median of 2 |",
         "median recorded",
         "run.mcap:",
     ] {
