@@ -54,10 +54,11 @@ impl Robot {
             // real time widens the watch only once cells have come out short
             // for [`GROW_AFTER`] ticks in a row, and then as far as what the
             // robot knows asks. (On the first tick a robot has heard almost
-            // nobody, and its cell asks for most of the arena.) Lockstep
+            // nobody, and its cell asks for most of the arena.) A watch
+            // short of the safety barriers' reach grows at once. Lockstep
             // fetches until certified, growing by at least a quarter per
             // round.
-            if !self.lockstep {
+            if !self.lockstep && radius >= floor {
                 self.short_ticks += 1;
                 if self.short_ticks < GROW_AFTER {
                     break;
