@@ -10,8 +10,7 @@ use std::time::Duration;
 
 use common::*;
 use coverage_density::{Bump, Density, Weight};
-use coverage_wire::{encode, EditMsg, Keys, Message};
-use coverage_zenoh::zenoh;
+use coverage_wire::{encode, EditMsg, Message};
 
 fn bump(x: f64, y: f64, width: f64) -> Bump {
     Bump {
@@ -20,15 +19,6 @@ fn bump(x: f64, y: f64, width: f64) -> Bump {
         weight: Weight::constant(250.0),
         orbit: None,
     }
-}
-
-/// Opens a client session to the world and runs `f` with it.
-fn with_session<T>(world: &World, f: impl AsyncFnOnce(zenoh::Session, Keys) -> T) -> T {
-    let rt = runtime();
-    rt.block_on(async {
-        let s = client_session(&world.endpoint).await;
-        f(s, Keys::new(&world.prefix)).await
-    })
 }
 
 fn edit(version: u32, bumps: &[Bump]) -> Vec<u8> {

@@ -144,7 +144,6 @@ fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
     let scenario = paper(&dir, 3.0, "min_energy");
     let mut procs = Procs::default();
     let world = start_swarm(&mut procs, &dir, &scenario, &[], 6);
-    let rt = runtime();
     let keys = Keys::new(&world.prefix);
     let grid = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], 6);
     let mut targets = vec![keys.clock()];
@@ -166,8 +165,7 @@ fn garbage_on_every_key_is_rejected_and_counted_and_the_run_goes_on() {
         [valid.as_slice(), &[7u8]].concat(),
         Vec::new(),
     ];
-    let sent = rt.block_on(async {
-        let s = client_session(&world.endpoint).await;
+    let sent = with_session(&world, async |s, _| {
         let mut sent = 0;
         // Keep injecting while the world runs (it finishes by itself).
         for _ in 0..400 {
@@ -610,15 +608,12 @@ fn a_robot_lost_between_its_pose_and_its_position_is_recounted_without_a_wait() 
     // before publishing a position. The poses' counts announced it, so its
     // neighbours wait for it until the world, seeing its liveliness token
     // go, recounts the tick without it.
-    use coverage_wire::{HelloMsg, Keys, Message};
+    use coverage_wire::{HelloMsg, Message};
     let dir = tmp("recount");
     let scenario = paper(&dir, 2.0, "lloyd");
     let mut procs = Procs::default();
     let world = start_swarm(&mut procs, &dir, &scenario, &["--expect", "7"], 6);
-    let rt = runtime();
-    let keys = Keys::new(&world.prefix);
-    rt.block_on(async {
-        let s = client_session(&world.endpoint).await;
+    with_session(&world, async |s, keys| {
         let pose = s.declare_subscriber(keys.pose(6)).await.unwrap();
         let _token = s.liveliness().declare_token(keys.alive(6)).await.unwrap();
         let hello = coverage_wire::encode(&Message::Hello(HelloMsg::new(6, Some([0.0, 0.0, 0.0]))));

@@ -48,7 +48,7 @@ const FORGET_AFTER: u64 = 30;
 /// undeclared per [`Neighbourhood::forget`]) at most. Dropping one
 /// costs the router more than the positions it still brings: when all 100
 /// robots of a swarm narrowed their watch on the same tick, each dropping
-/// dozens of cells, no tick was on time for the next 10 or so.
+/// dozens of cells, no tick was on time for several ticks.
 const UNSUBSCRIBE_PER_UPDATE: usize = 4;
 
 impl std::fmt::Debug for Neighbourhood {

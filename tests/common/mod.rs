@@ -161,6 +161,18 @@ pub fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
+/// Opens a client session to `world` on a [`runtime`] of its own and runs
+/// `f` with it and the run's keys.
+pub fn with_session<T>(
+    world: &World,
+    f: impl AsyncFnOnce(coverage_zenoh::zenoh::Session, coverage_wire::Keys) -> T,
+) -> T {
+    runtime().block_on(async {
+        let s = client_session(&world.endpoint).await;
+        f(s, coverage_wire::Keys::new(&world.prefix)).await
+    })
+}
+
 pub fn start_robot(
     procs: &mut Procs,
     dir: &Path,

@@ -20,8 +20,9 @@ const TERMINATE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 /// The exit status for [`TERMINATED`] (128 + 15, as a shell reports it).
 pub const TERMINATED_STATUS: i32 = 143;
 
-/// The environment variable through which Zenoh lays out its own threads.
-pub const ZENOH_RUNTIME_ENV: &str = "ZENOH_RUNTIME";
+/// The environment variable through which Zenoh lays out its own threads
+/// (`ZENOH_RUNTIME`).
+pub use zenoh_runtime::ZENOH_RUNTIME_ENV;
 /// The layout [`default_zenoh_threads`] gives Zenoh when
 /// [`ZENOH_RUNTIME_ENV`] is unset: all five of its runtimes (receive,
 /// transmit, accept, network, application) on one thread, instead of six
@@ -31,9 +32,9 @@ pub const ZENOH_RUNTIME_ENV: &str = "ZENOH_RUNTIME";
 /// swarm runs many processes on few cores, so what costs is waking threads,
 /// not the work they do. On one thread, a message received reaches the loop,
 /// and a message sent reaches the socket, without waking another thread.
-/// BENCHMARKS.md measures it: a lockstep swarm of 6 robots runs about 1.6
-/// times as many ticks per second as with Zenoh's default layout and the
-/// loop on a thread of its own.
+/// BENCHMARKS.md measures it: a lockstep swarm of 6 robots runs about one
+/// and a half times as many ticks per second as with Zenoh's default
+/// layout and the loop on a thread of its own.
 pub const ZENOH_THREADS: &str =
     "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
 

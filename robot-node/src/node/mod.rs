@@ -51,8 +51,8 @@ const GROW_AFTER: u32 = 3;
 /// The watched radius to start with, in mean robot spacings. An interior
 /// Voronoi cell needs about 1.4 (times [`GROW`]); a robot narrows it at its
 /// first certified cell. A wider start costs at once: at 3.2 spacings the
-/// first ticks of a 100-robot swarm brought each robot about 50 positions,
-/// with their keys still to declare, and the first few ticks ran late.
+/// first ticks of a 100-robot swarm brought each robot several times the
+/// positions it needs, with their keys still to declare, and ran late.
 const START_RADIUS: f64 = 2.0;
 /// Margins on the radius the certificate asks for: grow to 1.1× it, shrink
 /// when the radius exceeds 1.3× it, to 1.15× it.
