@@ -48,6 +48,12 @@ impl CellIntegrals {
             .unwrap_or_else(|_| Mat2::zeros())
     }
 
+    /// Integrals to be filled in for `cell` (those of an empty cell at its
+    /// site until then).
+    pub fn default_for(cell: &Cell) -> Self {
+        Self::empty_at(cell.id, cell.site)
+    }
+
     /// `x_i - G_i`.
     pub fn error(&self) -> Vec2 {
         self.position - self.centroid
@@ -167,6 +173,29 @@ impl Integrator {
 
     /// As [`Integrator::integrate`], writing into `out` (reusing its buffer).
     pub fn integrate_into(&mut self, cell: &Cell, frame: &DensityFrame, out: &mut CellIntegrals) {
+        self.integrate_with(cell, frame, out, true);
+    }
+
+    /// Only what an observer of the swarm needs: mass, centroid, `J_i` and
+    /// `H_i` (the rates and the centroid's derivatives are left zero). The
+    /// quantities it computes are the same operations in the same order as
+    /// in [`Integrator::integrate_into`], so they are bit-identical to it.
+    pub fn integrate_costs_into(
+        &mut self,
+        cell: &Cell,
+        frame: &DensityFrame,
+        out: &mut CellIntegrals,
+    ) {
+        self.integrate_with(cell, frame, out, false);
+    }
+
+    fn integrate_with(
+        &mut self,
+        cell: &Cell,
+        frame: &DensityFrame,
+        out: &mut CellIntegrals,
+        derivatives: bool,
+    ) {
         let site = cell.site;
         out.id = cell.id;
         out.position = site;
@@ -219,7 +248,7 @@ impl Integrator {
             let len = edge.length();
             let dy = edge.b.y - edge.a.y;
             let neighbor = match edge.label {
-                EdgeLabel::Neighbor(j) if len > cell.min_edge_length => Some(j),
+                EdgeLabel::Neighbor(j) if derivatives && len > cell.min_edge_length => Some(j),
                 _ => None,
             };
             if dy == 0.0 && neighbor.is_none() {
@@ -268,6 +297,9 @@ impl Integrator {
                         first.x += b.weight * (a1 + ax * a0) * f;
                         first.y += b.weight * a0 * r.y * f;
                         h += b.weight * (a2 + 2.0 * ax * a1 + (ax * ax + r.y * r.y) * a0) * f;
+                        if !derivatives {
+                            continue;
+                        }
                         let k = 2.0 / b.w * b.weight;
                         let rate0 = b.weight_rate * a0 + k * (b.vel.x * a1 + b.vel.y * yy * a0);
                         mass_rate += rate0 * f;

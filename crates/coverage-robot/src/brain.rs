@@ -7,6 +7,10 @@ use coverage_integrals::{CellIntegrals, Integrator};
 use coverage_laws::{Controller, LawOutput, LawParams, LawStatus, SafetyInput, SafetyParams};
 use coverage_scenario::Scenario;
 
+use std::sync::Arc;
+
+use crate::IntegralsMemo;
+
 /// What phase 1 found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
@@ -47,6 +51,8 @@ pub struct RobotBrain {
     integrals: CellIntegrals,
     others: Vec<Vec2>,
     safety: Option<SafetyParams>,
+    /// Integrals already computed in this process (see [`IntegralsMemo`]).
+    memo: Option<Arc<IntegralsMemo>>,
 }
 
 impl RobotBrain {
@@ -83,7 +89,15 @@ impl RobotBrain {
             safety: scenario
                 .safety
                 .map(|s| Self::for_controlled_points(s, &scenario.dynamics)),
+            memo: None,
         }
+    }
+
+    /// Takes the integrals of a cell from `memo` when the very same cell
+    /// was integrated already this tick (in one process, by the world's
+    /// observer): the same bits, computed once.
+    pub fn share_integrals(&mut self, memo: Option<Arc<IntegralsMemo>>) {
+        self.memo = memo;
     }
 
     /// The barriers act on the controlled points; for a unicycle those are
@@ -173,6 +187,11 @@ impl RobotBrain {
 
     /// The integrals of the current cell under `density` at time `t`.
     pub fn integrate(&mut self, density: &Density, t: f64) {
+        if let Some(m) = &self.memo {
+            if m.get(&self.cell, t, density.latest_version(), &mut self.integrals) {
+                return;
+            }
+        }
         density.at_into(t, &mut self.frame);
         self.integrator
             .integrate_into(&self.cell, &self.frame, &mut self.integrals);

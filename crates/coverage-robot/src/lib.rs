@@ -13,5 +13,7 @@
 //!    unicycle; the world enforces the limits).
 
 mod brain;
+mod memo;
 
 pub use brain::{Decision, Observation, RobotBrain};
+pub use memo::IntegralsMemo;

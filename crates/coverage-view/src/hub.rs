@@ -14,7 +14,7 @@ pub const HEAT_SAMPLES: usize = 96;
 /// thinned to every other one when the history is full).
 pub const HISTORY_POINTS: usize = 4000;
 /// Bounds on the transition an operator may ask for (s).
-pub const TRANSITION_RANGE: (f64, f64) = (0.1, 30.0);
+pub const TRANSITION_RANGE: (f64, f64) = (0.1, coverage_wire::MAX_TRANSITION);
 
 /// What the page is told about the run when it connects.
 #[derive(Debug, Clone, PartialEq, Serialize)]

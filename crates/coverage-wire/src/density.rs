@@ -10,6 +10,10 @@ use serde::{Deserialize, Serialize};
 /// Most bumps an update or an edit may carry.
 pub const MAX_BUMPS: usize = 64;
 
+/// The longest transition an update may have (s): the world clamps an
+/// edit's wish to it.
+pub const MAX_TRANSITION: f64 = 30.0;
+
 /// A Gaussian bump on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]

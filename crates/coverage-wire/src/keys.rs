@@ -236,9 +236,17 @@ impl NeighbourGrid {
     /// within `r` of `p` publishes on one of them (every process publishes
     /// and looks up positions projected onto the arena).
     pub fn cells_within(&self, p: [f64; 2], r: f64) -> Vec<CellKey> {
+        let mut out = Vec::new();
+        self.cells_within_into(p, r, &mut out);
+        out
+    }
+
+    /// [`NeighbourGrid::cells_within`] into `out` (cleared first), to reuse
+    /// its buffer.
+    pub fn cells_within_into(&self, p: [f64; 2], r: f64, out: &mut Vec<CellKey>) {
+        out.clear();
         let lo = self.cell_of([p[0] - r, p[1] - r]);
         let hi = self.cell_of([p[0] + r, p[1] + r]);
-        let mut out = Vec::new();
         for y in lo.y..=hi.y {
             for x in lo.x..=hi.x {
                 // Nearest point of the cell to p.
@@ -251,6 +259,5 @@ impl NeighbourGrid {
                 }
             }
         }
-        out
     }
 }

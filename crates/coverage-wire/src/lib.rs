@@ -14,12 +14,14 @@
 pub mod density;
 pub mod keys;
 pub mod messages;
+pub mod topic;
 pub mod view;
 
-pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS};
+pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS, MAX_TRANSITION};
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
     decode, encode, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
     PoseMsg, PositionMsg, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
 };
+pub use topic::{Pattern, Topic};
 pub use view::{ViewMsg, ViewRobot};

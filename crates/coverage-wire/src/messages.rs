@@ -290,7 +290,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if env.version != PROTOCOL_VERSION {
         return Err(WireError::Version(env.version));
     }
-    if !finite(&env.message) {
+    if !env.message.is_finite() {
         return Err(WireError::NonFinite);
     }
     let bumps = match &env.message {
@@ -302,6 +302,14 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
         return Err(WireError::TooManyBumps(bumps));
     }
     Ok(env.message)
+}
+
+impl Message {
+    /// Whether every number it carries is finite (the decoder rejects any
+    /// message that is not).
+    pub fn is_finite(&self) -> bool {
+        finite(self)
+    }
 }
 
 fn finite(m: &Message) -> bool {
