@@ -12,11 +12,24 @@ use crate::CliError;
 /// # Errors
 /// [`CliError`] (bad input) naming the file and the problem.
 pub fn scenario(path: &Path, overrides: &[String]) -> Result<Scenario, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        CliError::input(format!("{}: cannot read the scenario: {e}", path.display()))
-    })?;
-    Scenario::from_toml_with(&text, &path.display().to_string(), overrides)
-        .map_err(|e| CliError::input(e.to_string()))
+    coverage_zenoh::read_scenario(path, overrides, false).map_err(CliError::input)
+}
+
+/// The scenario of a swarm run (`--scenario`, else the embedded default
+/// named `origin`): one whose law can run as separate robot processes.
+///
+/// # Errors
+/// [`CliError`] (bad input) naming the file and the problem.
+pub fn distributable(
+    path: Option<&Path>,
+    (text, origin): (&str, &str),
+    overrides: &[String],
+) -> Result<Scenario, CliError> {
+    match path {
+        Some(p) => coverage_zenoh::read_scenario(p, overrides, true),
+        None => coverage_zenoh::parse_scenario(text, origin, overrides, true),
+    }
+    .map_err(CliError::input)
 }
 
 /// Parses a comma-separated list of law names.

@@ -1,4 +1,4 @@
-//! The `swarm` command: `snapshot`, `compare`, `sweep`, `run`, `router` and `replay`. Each subcommand lives in its own module under
+//! The `swarm` command: `snapshot`, `compare`, `faultsim`, `sweep`, `run`, `router` and `replay`. Each subcommand lives in its own module under
 //! [`commands`]; this file only parses arguments and maps errors to exit
 //! codes (2 for bad input, 1 for a failure while running).
 
@@ -42,6 +42,8 @@ enum Command {
     Snapshot(commands::snapshot::Args),
     /// Run every law on a scenario in-process and write metrics, time series and plots.
     Compare(commands::compare::Args),
+    /// Run the robot and world cores in real time on a simulated network under seeded faults, checking invariants at every tick.
+    Faultsim(commands::faultsim::Args),
     /// Sweep the minimum-energy law's parameters and plot cost against effort.
     Sweep(commands::sweep::Args),
     /// Run a real swarm: sim-world and one robot-node process per robot over loopback Zenoh.
@@ -107,6 +109,7 @@ where
     let result = match cli.command {
         Command::Snapshot(a) => commands::snapshot::run(&a),
         Command::Compare(a) => commands::compare::run(&a),
+        Command::Faultsim(a) => commands::faultsim::run(&a),
         Command::Sweep(a) => commands::sweep::run(&a),
         Command::Run(a) => commands::run::run(&a),
         Command::Router(a) => commands::router::run(&a),

@@ -41,14 +41,24 @@ fn run_and_compare(law: &str) {
         a == b,
         "{law}: the lockstep run differs from the in-process run"
     );
-    // Same figures too.
+    // Same figures too: the same time series, byte for byte, and every
+    // field of metrics.json that both write (the run adds its timing).
+    let series = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(
+        series(&out) == series(&dir.join("compare")),
+        "{law}: timeseries.csv differs"
+    );
     let m = json(&out.join("metrics.json"));
     let c = json(&dir.join("compare/metrics.json"));
-    assert_eq!(m["laws"][law]["integral_J"], c["laws"][law]["integral_J"]);
-    assert_eq!(
-        m["laws"][law]["integral_effort"],
-        c["laws"][law]["integral_effort"]
-    );
+    let (mine, theirs) = (&m["laws"][law], &c["laws"][law]);
+    let common = theirs.as_object().unwrap();
+    assert!(common.len() > 15, "{common:?}");
+    for (key, value) in common {
+        assert_eq!(&mine[key], value, "{law}: metrics.json's {key} differs");
+    }
+    for key in ["robots", "dt", "steps", "dynamics", "scenario"] {
+        assert_eq!(m[key], c[key], "metrics.json's {key} differs");
+    }
     let net = json(&out.join("network.json"));
     assert_eq!(net["robots"].as_array().unwrap().len(), 6);
     for r in net["robots"].as_array().unwrap() {

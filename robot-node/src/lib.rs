@@ -1,19 +1,18 @@
-//! One robot as one process.
+//! One robot as one process: the Zenoh driver of [`coverage_core::RobotNode`].
 //!
-//! The robot hears only its own pose from the world, publishes its position
-//! on the neighbourhood key of the grid cell it is in, subscribes to the
-//! cells around it (Zenoh routes it nothing else), computes its cell once it
-//! can certify it (fetching farther cells by query when it cannot), runs its
-//! law with [`coverage_robot::RobotBrain`] — the code the in-process
-//! simulation runs — and publishes its command. See PROTOCOL.md.
+//! The robot's logic (which cells it watches, when it has heard enough to
+//! compute, its cell, its law, its command, what it does when the world
+//! falls silent) is the core's, the same code the in-process simulation
+//! runs. This crate parses the command line, reads the scenario, opens the
+//! Zenoh session, and carries the core's inputs and outputs. See
+//! PROTOCOL.md.
 
 mod args;
-mod neighbourhood;
-mod node;
+mod driver;
 mod setup;
 
 pub use args::{RobotArgs, RobotId};
-pub use setup::check_realtime_wait;
+pub use coverage_core::check_realtime_wait;
 
 use clap::Parser;
 
@@ -38,10 +37,8 @@ where
             return 2;
         }
     };
-    // A refused id is bad input, like a bad flag.
     coverage_zenoh::exit_status(
         &format!("robot-node {}", args.id),
-        coverage_zenoh::block_on(node::run(setup)),
-        |msg| msg.contains(setup::DUPLICATE_ID),
+        coverage_zenoh::block_on(driver::run(setup)),
     )
 }

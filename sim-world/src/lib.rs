@@ -1,21 +1,19 @@
-//! The world as one process: physics, the clock, and the outside view.
+//! The world as one process: the Zenoh driver of [`coverage_core::WorldCore`].
 //!
-//! It publishes to each robot only that robot's pose, and the clock to all;
-//! it collects the commands, enforces the actuator limits whatever a robot
-//! asks ([`coverage_dynamics::apply`]), integrates one step, and observes
-//! the swarm from outside (J, H, effort, timing, network counters) to write
-//! the same outputs as `swarm compare`, plus `network.json`.
-//!
-//! Two modes: **lockstep** (tick k+1 starts once every live robot's command
-//! for tick k has arrived; the per-cell counts sent with the poses make a
-//! run deterministic) and
-//! **real time** (a fixed-rate wall-clock loop; late commands are reused for
-//! a bounded time, then zero).
+//! The world's logic (the clock in lockstep or real time, who takes part,
+//! id claims, failures and joins, physics within the actuator limits,
+//! density updates from operators' edits, the observation of each tick) is
+//! the core's, the same code the in-process simulation runs. This crate
+//! parses the command line, opens the Zenoh session (in router mode, so the
+//! robots connect to it), carries the core's inputs and outputs, and feeds
+//! its observers: the run's log (the same files as `swarm compare`, plus
+//! `network.json`), the recording and the live view.
 
 mod args;
-mod outputs;
+mod driver;
+mod observers;
+mod setup;
 mod view;
-mod world;
 
 pub use args::{Mode, WorldArgs};
 
@@ -35,16 +33,12 @@ where
             return code;
         }
     };
-    let setup = match world::Setup::new(&args) {
+    let setup = match setup::Setup::new(&args) {
         Ok(s) => s,
         Err(msg) => {
             eprintln!("sim-world: error: {msg}");
             return 2;
         }
     };
-    coverage_zenoh::exit_status(
-        "sim-world",
-        coverage_zenoh::block_on(world::run(setup)),
-        |_| false,
-    )
+    coverage_zenoh::exit_status("sim-world", coverage_zenoh::block_on(driver::run(setup)))
 }

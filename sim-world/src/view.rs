@@ -6,7 +6,7 @@ use coverage_density::Density;
 use coverage_view::{View, ViewInfo};
 use coverage_wire::{Keys, Message};
 use coverage_zenoh::zenoh::Session;
-use coverage_zenoh::{subscribe, Traffic};
+use coverage_zenoh::{subscribe, ProcessError, Traffic};
 use tokio::sync::mpsc::unbounded_channel;
 
 /// The view's Zenoh side; dropping it stops the feeding.
@@ -22,11 +22,11 @@ pub(crate) async fn start(
     keys: &Keys,
     info: ViewInfo,
     density: Density,
-) -> Result<ViewLink, String> {
+) -> Result<ViewLink, ProcessError> {
     let (edits_tx, mut edits_rx) = unbounded_channel();
     let view = View::bind(addr, info, density.clone(), Some(edits_tx))
         .await
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| ProcessError::BadInput(format!("--view {addr}: {e}")))?;
     let traffic = Traffic::default();
     let (s, k, t) = (session.clone(), keys.clone(), traffic.clone());
     tokio::spawn(async move {
@@ -45,7 +45,8 @@ pub(crate) async fn start(
         }
         _ => false,
     })
-    .await?;
+    .await
+    .map_err(ProcessError::Failed)?;
     let v2 = view.clone();
     let known = std::sync::Mutex::new(density);
     let updates = subscribe(session, keys.density(), &traffic, move |m| {
@@ -58,7 +59,8 @@ pub(crate) async fn start(
         }
         true
     })
-    .await?;
+    .await
+    .map_err(ProcessError::Failed)?;
     Ok(ViewLink {
         view,
         _subscribers: vec![frames, updates],

@@ -7,9 +7,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use coverage_laws::{LawKind, LawParams};
-use coverage_report::{
-    line_plots, snapshot_plot, summary_table, write_metrics, write_timeseries, LawReport,
-};
+use coverage_report::{write_run, PosesFile, RunFiles};
 use coverage_scenario::Scenario;
 use coverage_sim::{simulate, SimOptions, SimRun};
 
@@ -42,9 +40,6 @@ pub struct Args {
     pub no_plots: bool,
 }
 
-/// The fractions of the run at which snapshots are drawn.
-pub const SNAPSHOT_FRACTIONS: [f64; 4] = [0.0, 0.25, 0.5, 1.0];
-
 /// Runs `laws` on `scenario` (in parallel across laws), with a progress bar.
 pub fn run_laws(
     scenario: &Scenario,
@@ -60,7 +55,6 @@ pub fn run_laws(
             .progress_chars("=> "),
     );
     bar.set_message(scenario.name.clone());
-    let duration = steps as f64 * scenario.time.dt;
     let runs: Vec<SimRun> = laws
         .par_iter()
         .map(|&kind| {
@@ -69,7 +63,7 @@ pub fn run_laws(
                 ..SimOptions::default()
             };
             if Some(kind) == snapshots_for {
-                options.snapshot_times = SNAPSHOT_FRACTIONS.iter().map(|f| f * duration).collect();
+                options = options.with_snapshots(scenario);
             }
             let law = LawParams {
                 kind,
@@ -83,8 +77,9 @@ pub fn run_laws(
     runs
 }
 
-/// Writes `metrics.json`, `timeseries.csv`, the figures and `scenario.toml`
-/// into `dir`; returns the summary table.
+/// Writes `metrics.json`, `timeseries.csv`, the figures, `scenario.toml`
+/// and (with `poses`) `poses_<law>.csv` into `dir`; returns the summary
+/// table.
 ///
 /// # Errors
 /// [`CliError`] naming a file that could not be written.
@@ -93,48 +88,18 @@ pub fn write_outputs(
     scenario: &Scenario,
     runs: &[SimRun],
     plots: bool,
-    extra: &BTreeMap<String, serde_json::Value>,
+    poses: bool,
+    top: &BTreeMap<String, serde_json::Value>,
 ) -> Result<String, CliError> {
-    let reports: Vec<(&str, LawReport)> = runs
-        .iter()
-        .map(|r| {
-            (
-                r.law.kind.name(),
-                LawReport {
-                    metrics: r.metrics.clone(),
-                    statuses: r.statuses,
-                    extra: BTreeMap::new(),
-                },
-            )
-        })
-        .collect();
-    let mut extra = extra.clone();
-    extra.insert("robots".into(), scenario.robot_count().into());
-    extra.insert("dt".into(), scenario.time.dt.into());
-    extra.insert("steps".into(), scenario.steps().into());
-    extra.insert(
-        "dynamics".into(),
-        serde_json::to_value(scenario.dynamics.model).unwrap_or_default(),
-    );
-    write_metrics(dir, &scenario.name, &reports, &extra)?;
-    let series: Vec<(&str, &[coverage_sim::TickRow])> = runs
-        .iter()
-        .map(|r| (r.law.kind.name(), r.rows.as_slice()))
-        .collect();
-    write_timeseries(dir, &series)?;
-    let toml_path = dir.join("scenario.toml");
-    std::fs::write(&toml_path, scenario.to_toml())
-        .map_err(|e| CliError::failure(format!("{}: {e}", toml_path.display())))?;
-    if plots {
-        line_plots(dir, &series)?;
-        for r in runs {
-            for s in &r.snapshots {
-                let base = dir.join(format!("snapshot_{}_t{:03.0}s", r.law.kind.name(), s.t));
-                snapshot_plot(&base, scenario, r.law.kind.name(), s)?;
-            }
-        }
-    }
-    Ok(summary_table(&scenario.name, &reports))
+    let logs: Vec<(&str, &coverage_sim::RunLog)> =
+        runs.iter().map(|r| (r.law.kind.name(), &r.log)).collect();
+    let files = RunFiles {
+        plots,
+        poses: poses.then_some(PosesFile::PerLaw),
+        network: None,
+        top: top.clone(),
+    };
+    Ok(write_run(dir, scenario, &logs, &files)?)
 }
 
 /// Runs the subcommand.
@@ -153,12 +118,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let runs = run_laws(&scenario, &laws, Some(snap_law), args.poses);
     let elapsed = started.elapsed();
-    let table = write_outputs(&dir, &scenario, &runs, !args.no_plots, &BTreeMap::new())?;
-    if args.poses {
-        for r in &runs {
-            write_poses(&dir.join(format!("poses_{}.csv", r.law.kind.name())), r)?;
-        }
-    }
+    let table = write_outputs(
+        &dir,
+        &scenario,
+        &runs,
+        !args.no_plots,
+        args.poses,
+        &BTreeMap::new(),
+    )?;
     crate::say_fmt!("{table}");
     crate::say_line!(
         "{} laws × {} ticks × {} robots in {:.2} s; outputs in {}",
@@ -169,19 +136,4 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         dir.display()
     );
     Ok(())
-}
-
-/// Writes `k,id,x,y,theta` for every tick and robot (the format `sim-world
-/// --poses` writes, so the two can be compared byte for byte).
-///
-/// # Errors
-/// [`CliError`] naming the file.
-pub fn write_poses(path: &Path, run: &SimRun) -> Result<(), CliError> {
-    let mut csv = String::from("k,id,x,y,theta\n");
-    for (k, poses) in run.trajectory.iter().enumerate() {
-        for (id, q) in poses.iter().enumerate() {
-            csv.push_str(&format!("{k},{id},{:e},{:e},{:e}\n", q.x, q.y, q.theta));
-        }
-    }
-    std::fs::write(path, csv).map_err(|e| CliError::failure(format!("{}: {e}", path.display())))
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod compare;
+pub mod faultsim;
 pub mod replay;
 pub mod router;
 pub mod run;

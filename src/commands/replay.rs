@@ -81,7 +81,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             Some(list) => parse_times(list)?,
             None => {
                 let end = rec.frames.last().map_or(0.0, |f| f.time);
-                crate::commands::compare::SNAPSHOT_FRACTIONS
+                coverage_sim::SNAPSHOT_FRACTIONS
                     .iter()
                     .map(|f| f * end)
                     .collect()

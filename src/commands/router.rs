@@ -34,19 +34,21 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let served = coverage_zenoh::block_on(async move {
         let session = zenoh::open(config)
             .await
-            .map_err(|e| format!("cannot open the router: {e}"))?;
+            .map_err(|e| coverage_zenoh::failed(format!("cannot open the router: {e}")))?;
         say_line!(
             "swarm router {} listening on {listen}, connecting to {connect}",
             session.zid()
         );
         tokio::signal::ctrl_c()
             .await
-            .map_err(|e| format!("cannot wait for Ctrl-C: {e}"))?;
-        session.close().await.map_err(|e| e.to_string())
+            .map_err(|e| coverage_zenoh::failed(format!("cannot wait for Ctrl-C: {e}")))?;
+        session.close().await.map_err(coverage_zenoh::failed)
     });
     match served {
-        Ok(()) => Ok(()),
-        Err(m) if m == coverage_zenoh::TERMINATED => Ok(()),
-        Err(m) => Err(CliError::failure(m)),
+        Ok(()) | Err(coverage_zenoh::ProcessError::Terminated) => Ok(()),
+        Err(e) => Err(CliError {
+            status: e.exit_code(),
+            message: e.to_string(),
+        }),
     }
 }

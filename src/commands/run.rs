@@ -183,19 +183,8 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
         }
         set.push(format!("law.kind=\"{}\"", kind[0].name()));
     }
-    let (scenario, origin) = match &args.scenario {
-        Some(p) => (input::scenario(p, &set)?, p.display().to_string()),
-        None => {
-            let origin = "configs/paper.toml (built in)";
-            let s = Scenario::from_toml_with(EMBEDDED_DEFAULT, origin, &set)
-                .map_err(|e| CliError::input(e.to_string()))?;
-            (s, origin.to_owned())
-        }
-    };
-    scenario
-        .check_distributable(&origin)
-        .map_err(|e| CliError::input(e.to_string()))?;
-    Ok(scenario)
+    let embedded = (EMBEDDED_DEFAULT, "configs/paper.toml (built in)");
+    input::distributable(args.scenario.as_deref(), embedded, &set)
 }
 
 /// Runs the subcommand.

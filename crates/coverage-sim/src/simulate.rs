@@ -1,38 +1,22 @@
-use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
 use serde::Serialize;
 
-use coverage_dynamics::{apply, Pose};
-use coverage_geometry::{SpatialGrid, Vec2};
-use coverage_integrals::CellIntegrals;
-use coverage_laws::{lee_centralized, LawKind, LawOutput, LawParams, LawStatus};
-use coverage_robot::{Decision, RobotBrain};
+use coverage_core::{
+    Clocking, LockstepClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore, WorldOutput,
+};
+use coverage_dynamics::Pose;
+use coverage_laws::{LawKind, LawParams};
+use coverage_robot::IntegralsMemo;
 use coverage_scenario::Scenario;
 
-use crate::snapshot::arr;
-use crate::{
-    gather_certified, min_pairwise_distance, LawMetrics, Metrics, Snapshot, SnapshotRobot, TickRow,
-};
+use crate::bus::{Bus, Central, Instant, Node, WorldSink};
+use crate::log::{LogOptions, RunLog};
+use crate::{LawMetrics, Snapshot, TickRow};
 
 /// What to record besides the metrics.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimOptions {
-    /// Times (s) at which to take a snapshot (the nearest tick is used).
-    pub snapshot_times: Vec<f64>,
-    /// Number of past positions kept for each robot's trail.
-    pub trail_length: usize,
-    /// Keep every robot's pose at every tick (for determinism checks).
-    pub record_trajectory: bool,
-}
-
-impl Default for SimOptions {
-    fn default() -> Self {
-        Self {
-            snapshot_times: Vec::new(),
-            trail_length: 60,
-            record_trajectory: false,
-        }
-    }
-}
+pub type SimOptions = LogOptions;
 
 /// How often each law status occurred (robot-ticks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -49,23 +33,27 @@ pub struct StatusCounts {
     pub degenerate: usize,
     /// Safety constraints that could not all hold (least-violating command).
     pub unsafe_fallback: usize,
+    /// The robot lacked the density version its pose named (no motion).
+    pub missing_density: usize,
 }
 
 impl StatusCounts {
-    fn add(&mut self, s: LawStatus) {
-        match s {
-            LawStatus::Ok => self.ok += 1,
-            LawStatus::Infeasible => self.infeasible += 1,
-            LawStatus::Failed | LawStatus::NotLocal => self.failed += 1,
-            LawStatus::MissingNeighborData => self.missing_neighbor_data += 1,
-            LawStatus::Degenerate => self.degenerate += 1,
-            LawStatus::Unsafe => self.unsafe_fallback += 1,
+    /// Counts one command's status code (see `CommandMsg::status`).
+    pub fn add_code(&mut self, code: u8) {
+        match code {
+            0 => self.ok += 1,
+            1 => self.infeasible += 1,
+            3 => self.missing_neighbor_data += 1,
+            4 => self.degenerate += 1,
+            5 => self.unsafe_fallback += 1,
+            coverage_core::robot::STATUS_MISSING_DENSITY => self.missing_density += 1,
+            _ => self.failed += 1,
         }
     }
 }
 
 /// The result of one in-process run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SimRun {
     /// The law that ran.
     pub law: LawParams,
@@ -81,208 +69,115 @@ pub struct SimRun {
     pub final_poses: Vec<Pose>,
     /// Law statuses over the run.
     pub statuses: StatusCounts,
+    /// The whole record, as `sim-world` keeps it.
+    pub log: RunLog,
 }
 
-/// Below this many robots a tick runs on one thread: handing six cells to
-/// a thread pool costs more than computing them.
-pub const PARALLEL_THRESHOLD: usize = 48;
-
-fn for_each_slot<F>(slots: &mut [Slot], f: F)
-where
-    F: Fn(usize, &mut Slot) + Sync + Send,
-{
-    if slots.len() >= PARALLEL_THRESHOLD {
-        slots.par_iter_mut().enumerate().for_each(|(i, s)| f(i, s));
-    } else {
-        slots.iter_mut().enumerate().for_each(|(i, s)| f(i, s));
+impl PartialEq for SimRun {
+    /// Runs are equal when everything they report is (the log is where
+    /// those figures came from).
+    fn eq(&self, o: &Self) -> bool {
+        self.law == o.law
+            && self.metrics == o.metrics
+            && self.rows == o.rows
+            && self.snapshots == o.snapshots
+            && self.trajectory == o.trajectory
+            && self.final_poses == o.final_poses
+            && self.statuses == o.statuses
     }
 }
 
-struct Slot {
-    brain: RobotBrain,
-    scratch: Vec<(u32, Vec2)>,
-    observed: bool,
+/// Hands the world's outputs to a shared log.
+struct LogSink(Arc<Mutex<RunLog>>);
+
+impl WorldSink for LogSink {
+    fn world_output(&mut self, now: Time, out: &WorldOutput, world: &WorldCore) {
+        if let Ok(mut log) = self.0.lock() {
+            log.record(now, out, world);
+        }
+    }
 }
 
-/// Runs `law` on `scenario` in one process. `progress(k, K)` is called after
-/// each tick. Deterministic: the same inputs give bit-identical outputs.
+/// How long the in-process world waits for a robot's command: far more
+/// than a robot ever waits for its neighbours (the bus delivers at once).
+const IN_PROCESS_TICK_TIMEOUT: Duration = Duration::from_secs(5);
+/// How long it waits for the robots to say hello.
+const IN_PROCESS_START_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Runs `law` on `scenario` in one process: the world's core and one robot
+/// core per robot (a central controller for Lee's centralized law) on an
+/// in-memory bus that routes like the Zenoh router, in lockstep: the very
+/// code of `sim-world` and `robot-node`. `progress(k, K)` is called after
+/// each tick. Deterministic: the same inputs give bit-identical outputs,
+/// whatever the number of threads.
 pub fn simulate(
     scenario: &Scenario,
     law: LawParams,
     options: &SimOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> SimRun {
-    let domain = scenario.rect();
-    let dynamics = scenario.dynamics;
-    let dt = scenario.time.dt;
+    let mut scenario = scenario.clone();
+    scenario.law = law;
     let steps = scenario.steps();
-    let n = scenario.robot_count();
-    let mut poses = scenario.initial_poses();
-    let mut slots: Vec<Slot> = (0..n)
-        .map(|i| Slot {
-            brain: RobotBrain::new(i as u32, scenario, law),
-            scratch: Vec::new(),
-            observed: false,
-        })
-        .collect();
-    let spacing = (domain.area() / n.max(1) as f64).sqrt();
-    let start_radius = 2.5 * spacing;
-    let max_radius = 2.0 * domain.diagonal();
-    let snapshot_ticks: Vec<usize> = options
-        .snapshot_times
-        .iter()
-        .map(|t| ((t / dt).round().max(0.0) as usize).min(steps))
-        .collect();
-    let mut metrics = Metrics::new(dt);
-    let mut grid = SpatialGrid::default();
-    let mut trails: Vec<std::collections::VecDeque<Vec2>> = vec![Default::default(); n];
-    let mut snapshots = Vec::new();
-    let mut trajectory = Vec::new();
-    let mut statuses = StatusCounts::default();
-    let mut decisions: Vec<Decision> = Vec::with_capacity(n);
-
-    for k in 0..=steps {
-        let t = k as f64 * dt;
-        let points: Vec<Vec2> = poses
-            .iter()
-            .map(|p| p.controlled_point(&dynamics))
-            .collect();
-        let projected: Vec<Vec2> = points.iter().map(|p| domain.project(*p)).collect();
-        grid.rebuild(&domain, &projected, spacing);
-        for_each_slot(&mut slots, |i, s| {
-            s.observed = gather_certified(
-                &mut s.brain,
-                &grid,
-                points[i],
-                start_radius,
-                max_radius,
-                &scenario.density,
-                t,
-                &mut s.scratch,
-            )
-            .is_ok();
-        });
-        let j: f64 = slots.iter().map(|s| s.brain.integrals().j).sum();
-        let h: f64 = slots.iter().map(|s| s.brain.integrals().h).sum();
-        let centres: Vec<Vec2> = poses.iter().map(|p| p.position()).collect();
-        let outside = centres.iter().any(|c| !domain.contains(*c, 0.0));
-        metrics.record_state(k, j, h, min_pairwise_distance(&centres), outside);
-        for (i, p) in projected.iter().enumerate() {
-            let trail = &mut trails[i];
-            trail.push_back(*p);
-            while trail.len() > options.trail_length.max(1) {
-                trail.pop_front();
+    let log = Arc::new(Mutex::new(RunLog::new(&scenario, options)));
+    let mut bus = Bus::new(Instant);
+    // The world integrates every cell once a tick; each robot takes its own
+    // from the memo instead of integrating it again (the same bits).
+    let memo = Some(Arc::new(IntegralsMemo::new()));
+    let world = WorldCore::new(WorldConfig {
+        scenario: scenario.clone(),
+        expect: None,
+        start_timeout: IN_PROCESS_START_TIMEOUT,
+        clocking: Clocking::Lockstep(LockstepClock {
+            tick_timeout: IN_PROCESS_TICK_TIMEOUT,
+            pace: None,
+        }),
+        memo: memo.clone(),
+    })
+    .parallel_observer(true);
+    bus.add(Node::world(world, Box::new(LogSink(log.clone()))));
+    if law.kind == LawKind::LeeCentralized {
+        bus.add(Node::central(Central::new(&scenario)));
+    } else {
+        for id in 0..scenario.robot_count() as u32 {
+            bus.add(Node::robot(RobotNode::new(RobotConfig {
+                id: Some(id),
+                scenario: scenario.clone(),
+                pose: None,
+                realtime_wait: 0.35,
+                memo: memo.clone(),
+            })));
+        }
+    }
+    let mut reported = None;
+    while bus.step() {
+        let last = log.lock().ok().and_then(|l| l.last_tick());
+        if last != reported {
+            reported = last;
+            if let Some(k) = last {
+                progress(k as usize, steps);
             }
         }
-        if options.record_trajectory {
-            trajectory.push(poses.clone());
-        }
-        for _ in snapshot_ticks.iter().filter(|&&s| s == k) {
-            snapshots.push(snapshot(k, t, &poses, &projected, &slots, &trails));
-        }
-        if k == steps {
-            progress(k, steps);
+        if bus.node(0).is_none_or(Node::is_finished) {
             break;
         }
-
-        decide_all(law, &poses, &mut slots, &mut decisions);
-        let (mut effort, mut applied) = (0.0, 0.0);
-        for (pose, d) in poses.iter_mut().zip(&decisions) {
-            statuses.add(d.status);
-            metrics.record_safety(d.u, d.nominal);
-            let (next, a) = apply(&dynamics, *pose, d.command, dt);
-            *pose = next;
-            effort += d.u.norm_squared();
-            applied += a.point_velocity.norm_squared();
-        }
-        metrics.record_commands(effort, applied);
-        progress(k, steps);
     }
+    drop(bus);
+    let log = Arc::try_unwrap(log)
+        .ok()
+        .and_then(|m| m.into_inner().ok())
+        .unwrap_or_else(|| RunLog::new(&scenario, options));
     SimRun {
         law,
-        metrics: metrics.summary(),
-        rows: metrics.rows().to_vec(),
-        snapshots,
-        trajectory,
-        final_poses: poses,
-        statuses,
+        metrics: log.metrics().summary(),
+        rows: log.metrics().rows().to_vec(),
+        snapshots: log.snapshots().to_vec(),
+        trajectory: log
+            .trajectory()
+            .map(|t| t.iter().map(|(_, p)| p.clone()).collect())
+            .unwrap_or_default(),
+        final_poses: log.last_poses().to_vec(),
+        statuses: log.statuses(),
+        log,
     }
-}
-
-fn decide_all(law: LawParams, poses: &[Pose], slots: &mut [Slot], out: &mut Vec<Decision>) {
-    out.clear();
-    match law.kind {
-        LawKind::LeeCentralized => {
-            let all: Vec<CellIntegrals> =
-                slots.iter().map(|s| s.brain.integrals().clone()).collect();
-            let sol = lee_centralized(&all, law.kappa);
-            let status = if sol.solve.converged {
-                LawStatus::Ok
-            } else {
-                LawStatus::Failed
-            };
-            for (i, s) in slots.iter().enumerate() {
-                let o = LawOutput::new(sol.u[i], 0.0, status);
-                out.push(s.brain.command_for(poses[i], o));
-            }
-        }
-        kind => {
-            let ws: Vec<Vec2> = if kind.needs_neighbor_w() {
-                slots.iter().map(|s| s.brain.w()).collect()
-            } else {
-                Vec::new()
-            };
-            let decide = |i: usize, s: &mut Slot| {
-                let neighbor_w: Vec<(u32, Vec2)> = if ws.is_empty() {
-                    Vec::new()
-                } else {
-                    s.brain
-                        .integrals()
-                        .dg_dx_neighbors
-                        .iter()
-                        .map(|(j, _)| (*j, ws[*j as usize]))
-                        .collect()
-                };
-                if s.observed {
-                    s.brain.decide(poses[i], &neighbor_w)
-                } else {
-                    let stop = LawOutput::new(Vec2::zeros(), 0.0, LawStatus::Failed);
-                    s.brain.command_for(poses[i], stop)
-                }
-            };
-            if slots.len() >= PARALLEL_THRESHOLD {
-                let decided: Vec<Decision> = slots
-                    .par_iter_mut()
-                    .enumerate()
-                    .map(|(i, s)| decide(i, s))
-                    .collect();
-                out.extend(decided);
-            } else {
-                out.extend(slots.iter_mut().enumerate().map(|(i, s)| decide(i, s)));
-            }
-        }
-    }
-}
-
-fn snapshot(
-    k: usize,
-    t: f64,
-    poses: &[Pose],
-    points: &[Vec2],
-    slots: &[Slot],
-    trails: &[std::collections::VecDeque<Vec2>],
-) -> Snapshot {
-    let robots = slots
-        .iter()
-        .enumerate()
-        .map(|(i, s)| SnapshotRobot {
-            id: i as u32,
-            pose: [poses[i].x, poses[i].y, poses[i].theta],
-            point: arr(points[i]),
-            cell: s.brain.cell().vertices.iter().map(|v| arr(*v)).collect(),
-            centroid: arr(s.brain.integrals().centroid),
-            trail: trails[i].iter().map(|v| arr(*v)).collect(),
-        })
-        .collect();
-    Snapshot { k, t, robots }
 }

@@ -1,7 +1,5 @@
 use serde::Serialize;
 
-use coverage_geometry::Vec2;
-
 /// One robot in a snapshot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SnapshotRobot {
@@ -28,8 +26,4 @@ pub struct Snapshot {
     pub t: f64,
     /// Every robot.
     pub robots: Vec<SnapshotRobot>,
-}
-
-pub(crate) fn arr(v: Vec2) -> [f64; 2] {
-    [v.x, v.y]
 }

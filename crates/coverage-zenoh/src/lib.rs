@@ -5,19 +5,20 @@
 //! bytes and rejected payloads.
 
 mod args;
+mod link;
+mod scenario_file;
 mod traffic;
 
 pub use args::ZenohArgs;
+pub use link::{Event, Link, EVENT_QUEUE};
+pub use scenario_file::{parse_scenario, read_scenario, MAX_SCENARIO_BYTES};
 pub use traffic::{subscribe, Traffic};
 pub use zenoh;
 
-/// The error [`block_on`] returns when the process was asked to stop with
-/// SIGTERM (what `docker stop` and compose send).
-pub const TERMINATED: &str = "stopped by SIGTERM";
 /// How long a process may take to close its session after SIGTERM before
 /// it exits anyway.
 const TERMINATE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
-/// The exit status for [`TERMINATED`] (128 + 15, as a shell reports it).
+/// The exit status after SIGTERM (128 + 15, as a shell reports it).
 pub const TERMINATED_STATUS: i32 = 143;
 
 /// The environment variable through which Zenoh lays out its own threads
@@ -51,15 +52,11 @@ pub fn default_zenoh_threads() {
     }
 }
 
-/// How the error of a [`ZENOH_RUNTIME_ENV`] that Zenoh cannot read begins:
-/// bad input, like a bad flag.
-const BAD_LAYOUT: &str = "cannot start Zenoh's threads";
-
 /// Zenoh's application runtime, started now, or why it cannot start (a
 /// [`ZENOH_RUNTIME_ENV`] that Zenoh cannot read). Zenoh reports that by
 /// panicking; the panic is caught here, and its message kept out of the
 /// process's standard error.
-fn zenoh_runtime() -> Result<&'static tokio::runtime::Handle, String> {
+fn zenoh_runtime() -> Result<&'static tokio::runtime::Handle, ProcessError> {
     let quiet = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let started = std::panic::catch_unwind(|| {
@@ -69,7 +66,9 @@ fn zenoh_runtime() -> Result<&'static tokio::runtime::Handle, String> {
     std::panic::set_hook(quiet);
     started.map_err(|_| {
         let layout = std::env::var(ZENOH_RUNTIME_ENV).unwrap_or_default();
-        format!("{BAD_LAYOUT}: {ZENOH_RUNTIME_ENV}={layout:?} is not a layout Zenoh reads")
+        ProcessError::BadInput(format!(
+            "cannot start Zenoh's threads: {ZENOH_RUNTIME_ENV}={layout:?} is not a layout Zenoh reads"
+        ))
     })
 }
 
@@ -78,25 +77,25 @@ fn zenoh_runtime() -> Result<&'static tokio::runtime::Handle, String> {
 /// which, with [`ZENOH_THREADS`], is the one thread that also does all of
 /// Zenoh's work. Zenoh's log goes to standard error (level from `RUST_LOG`,
 /// errors only by default). SIGTERM ends it early with
-/// [`TERMINATED`]: a process that is PID 1 in a container has no default
-/// action for SIGTERM, so without this `docker stop` would wait for its
-/// timeout and kill it.
+/// [`ProcessError::Terminated`]: a process that is PID 1 in a container has
+/// no default action for SIGTERM, so without this `docker stop` would wait
+/// for its timeout and kill it.
 ///
 /// # Errors
-/// The future's own error, [`TERMINATED`], or a message if the runtime
+/// The future's own error, [`ProcessError::Terminated`], or why the runtime
 /// cannot start.
-pub fn block_on<F>(fut: F) -> Result<(), String>
+pub fn block_on<F>(fut: F) -> Result<(), ProcessError>
 where
-    F: std::future::Future<Output = Result<(), String>> + Send + 'static,
+    F: std::future::Future<Output = Result<(), ProcessError>> + Send + 'static,
 {
     // Zenoh's own diagnostics, as in Zenoh's examples: RUST_LOG=debug etc.
     zenoh::init_log_from_env_or("error");
     zenoh_runtime()?.block_on(async {
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-            .map_err(|e| format!("cannot watch for SIGTERM: {e}"))?;
+            .map_err(|e| ProcessError::Failed(format!("cannot watch for SIGTERM: {e}")))?;
         let task = tokio::spawn(fut);
         tokio::select! {
-            r = task => r.map_err(|e| format!("the main task failed: {e}"))?,
+            r = task => r.map_err(|e| ProcessError::Failed(format!("the main task failed: {e}")))?,
             _ = term.recv() => {
                 // Closing the session normally takes milliseconds; never
                 // let a stuck close keep a stopped container alive.
@@ -104,31 +103,57 @@ where
                     std::thread::sleep(TERMINATE_GRACE);
                     std::process::exit(TERMINATED_STATUS);
                 });
-                Err(TERMINATED.to_owned())
+                Err(ProcessError::Terminated)
             }
         }
     })
 }
 
+/// Why a process of the swarm stopped before its run was over.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ProcessError {
+    /// SIGTERM (what `docker stop` and compose send).
+    #[error("stopped by SIGTERM")]
+    Terminated,
+    /// The user's input: a flag, a file, an id already taken, an address
+    /// that cannot be bound.
+    #[error("{0}")]
+    BadInput(String),
+    /// Anything else.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl ProcessError {
+    /// The process's exit status for this error: [`TERMINATED_STATUS`]
+    /// after SIGTERM, 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            ProcessError::Terminated => TERMINATED_STATUS,
+            ProcessError::BadInput(_) => 2,
+            ProcessError::Failed(_) => 1,
+        }
+    }
+}
+
+/// A Zenoh error while running, as a failure.
+pub fn failed(e: impl std::fmt::Display) -> ProcessError {
+    ProcessError::Failed(e.to_string())
+}
+
 /// The exit status of a process whose run ended with `result`, after
-/// saying why on standard error as `who: ...`: 0 when it finished,
-/// [`TERMINATED_STATUS`] after SIGTERM, 2 when `bad_input` says the error
-/// was the user's input (as is a [`ZENOH_RUNTIME_ENV`] Zenoh cannot read),
-/// 1 otherwise.
-pub fn exit_status(who: &str, result: Result<(), String>, bad_input: impl Fn(&str) -> bool) -> i32 {
+/// saying why on standard error as `who: ...`.
+pub fn exit_status(who: &str, result: Result<(), ProcessError>) -> i32 {
     match result {
         Ok(()) => 0,
-        Err(msg) if msg == TERMINATED => {
-            eprintln!("{who}: {msg}");
-            TERMINATED_STATUS
+        Err(e @ ProcessError::Terminated) => {
+            eprintln!("{who}: {e}");
+            e.exit_code()
         }
-        Err(msg) => {
-            eprintln!("{who}: error: {msg}");
-            if bad_input(&msg) || msg.starts_with(BAD_LAYOUT) {
-                2
-            } else {
-                1
-            }
+        Err(e) => {
+            eprintln!("{who}: error: {e}");
+            e.exit_code()
         }
     }
 }

@@ -1,7 +1,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use coverage_wire::{decode, encode, Keys, Message};
+use coverage_wire::{decode, encode, Message};
 
 /// Encodes and decodes messages, counting bytes in and out and rejected
 /// payloads. Cheap to clone (shared counters).
@@ -15,6 +15,7 @@ struct Counters {
     bytes_in: AtomicU64,
     bytes_out: AtomicU64,
     rejected: AtomicU64,
+    dropped: AtomicU64,
 }
 
 impl Traffic {
@@ -46,28 +47,19 @@ impl Traffic {
         self.decode(&sample.payload().to_bytes())
     }
 
-    /// Decodes a sample a robot sent: the message must name as its sender
-    /// the robot whose key it came on (a robot allowed to put only on its
-    /// own keys still cannot speak for another). Anything else is counted
-    /// as rejected and `None`.
-    pub fn decode_robot_sample(
-        &self,
-        sample: &zenoh::sample::Sample,
-        keys: &Keys,
-    ) -> Option<Message> {
-        let m = self.decode_sample(sample)?;
-        match (m.sender(), keys.sender_of(sample.key_expr().as_str())) {
-            (Some(a), Some(b)) if a == b => Some(m),
-            _ => {
-                self.reject();
-                None
-            }
-        }
-    }
-
     /// Counts a payload as rejected (for a valid message on the wrong key).
     pub fn reject(&self) {
         self.inner.rejected.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Counts a message dropped because the loop's queue was full.
+    pub fn drop_one(&self) {
+        self.inner.dropped.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Messages dropped because the loop's queue was full.
+    pub fn dropped(&self) -> u64 {
+        self.inner.dropped.load(Ordering::Relaxed)
     }
 
     /// Bytes received.

@@ -1,8 +1,11 @@
 //! Everything checked before the network is touched.
 
+use std::time::Duration;
+
+use coverage_core::{Clocking, LockstepClock, RealtimeClock, WorldConfig};
 use coverage_scenario::Scenario;
 
-use crate::WorldArgs;
+use crate::{Mode, WorldArgs};
 
 /// Everything checked before the network is touched.
 #[derive(Debug)]
@@ -14,14 +17,7 @@ pub(crate) struct Setup {
 
 impl Setup {
     pub(crate) fn new(args: &WorldArgs) -> Result<Self, String> {
-        let text = std::fs::read_to_string(&args.scenario)
-            .map_err(|e| format!("{}: cannot read the scenario: {e}", args.scenario.display()))?;
-        let scenario =
-            Scenario::from_toml_with(&text, &args.scenario.display().to_string(), &args.set)
-                .map_err(|e| e.to_string())?;
-        scenario
-            .check_distributable(&args.scenario.display().to_string())
-            .map_err(|e| e.to_string())?;
+        let scenario = coverage_zenoh::read_scenario(&args.scenario, &args.set, true)?;
         for (name, v) in [
             ("--start-timeout", args.start_timeout),
             ("--tick-timeout", args.tick_timeout),
@@ -48,5 +44,23 @@ impl Setup {
             args: args.clone(),
             config,
         })
+    }
+
+    /// What the world's core starts with.
+    pub(crate) fn world_config(&self) -> WorldConfig {
+        let secs = |s: f64| Duration::try_from_secs_f64(s).unwrap_or(Duration::MAX);
+        WorldConfig {
+            scenario: self.scenario.clone(),
+            expect: self.args.expect,
+            start_timeout: secs(self.args.start_timeout),
+            clocking: match self.args.clock {
+                Mode::Lockstep => Clocking::Lockstep(LockstepClock {
+                    tick_timeout: secs(self.args.tick_timeout),
+                    pace: self.args.pace.filter(|p| *p > 0.0),
+                }),
+                Mode::Realtime => Clocking::Realtime(RealtimeClock::new(self.args.hold_ticks)),
+            },
+            memo: None,
+        }
     }
 }

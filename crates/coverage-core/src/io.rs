@@ -1,0 +1,127 @@
+//! What goes into a core and what a core asks its driver to do on the
+//! network. Both cores speak this vocabulary; each adds its own outputs
+//! (see [`crate::RobotOutput`] and [`crate::WorldOutput`]).
+
+use std::time::Duration;
+
+use coverage_wire::{Message, Pattern, Topic};
+
+/// Names one query a core made (or one query a core is asked to answer),
+/// so that replies find their way back. Chosen by whoever starts the
+/// query: the core for its own queries, the driver for queries it hands in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct QueryId(pub u64);
+
+/// One input to a core, with the time it happened passed beside it.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub enum Input<'a> {
+    /// The driver is ready: the core declares what it needs.
+    Start,
+    /// A decoded message and the topic it came on. The core checks that
+    /// they fit ([`Message::fits`]) before it changes anything.
+    Message {
+        /// Where it came from.
+        topic: Topic,
+        /// What it says.
+        message: &'a Message,
+    },
+    /// A liveliness token appeared (`alive`) or went.
+    Token {
+        /// The token's topic ([`Topic::Alive`]).
+        topic: Topic,
+        /// Whether it is there.
+        alive: bool,
+    },
+    /// Somebody queries a topic this core serves ([`Net::Serve`]); answer
+    /// with [`Net::Reply`] and end with [`Net::ReplyEnd`].
+    Query {
+        /// The driver's name for the query.
+        query: QueryId,
+        /// What was asked for.
+        topic: Topic,
+    },
+    /// A reply to one of this core's queries.
+    Reply {
+        /// The core's query.
+        query: QueryId,
+        /// The reply.
+        message: &'a Message,
+    },
+    /// A liveliness query of this core found a token.
+    TokenFound {
+        /// The core's query.
+        query: QueryId,
+    },
+    /// No more replies will come for this query (all in, or timed out).
+    QueryDone {
+        /// The core's query.
+        query: QueryId,
+    },
+    /// The time the core asked to be woken at has come.
+    Wake,
+}
+
+/// A network action a core asks its driver to carry out. Delivery is best
+/// effort, as Zenoh's `put` with `CongestionControl::Drop`: a core never
+/// assumes a message arrived.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Net {
+    /// Publish `message` on `topic`. Never delivered back to the sender.
+    Put(Topic, Message),
+    /// Start hearing every message on topics matching the pattern.
+    Subscribe(Pattern),
+    /// Stop hearing them.
+    Unsubscribe(Pattern),
+    /// Start hearing liveliness tokens matching the pattern (those already
+    /// there arrive as [`Input::Token`] too).
+    WatchTokens(Pattern),
+    /// Hold a liveliness token on the topic while the process lives.
+    DeclareToken(Topic),
+    /// Answer queries on the topic (they arrive as [`Input::Query`]).
+    Serve(Topic),
+    /// Stop answering them.
+    Unserve(Topic),
+    /// Ask everyone serving a matching topic; the replies come as
+    /// [`Input::Reply`], then one [`Input::QueryDone`] once all are in or
+    /// `timeout` passed.
+    Query {
+        /// The core's name for the query.
+        query: QueryId,
+        /// Who to ask.
+        target: Pattern,
+        /// How long to wait for replies.
+        timeout: Duration,
+    },
+    /// Ask whether a liveliness token is held on the topic: an
+    /// [`Input::TokenFound`] if so, then [`Input::QueryDone`].
+    QueryToken {
+        /// The core's name for the query.
+        query: QueryId,
+        /// The token's topic.
+        topic: Topic,
+        /// How long to wait.
+        timeout: Duration,
+    },
+    /// One reply to a query handed in with [`Input::Query`].
+    Reply {
+        /// The driver's name for the query.
+        query: QueryId,
+        /// The topic the reply is on.
+        topic: Topic,
+        /// The reply.
+        message: Message,
+    },
+    /// The query is answered: no more replies.
+    ReplyEnd(QueryId),
+}
+
+/// Why a core dropped a message that decoded fine: it was checked against
+/// the receiver's own state and found implausible. Counted per reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum Rejection {
+    /// The message's kind or sender does not fit the key it came on.
+    WrongKey,
+}

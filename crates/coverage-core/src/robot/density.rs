@@ -1,0 +1,48 @@
+//! Density updates: taken in version order, fetched from the world when a
+//! pose names a version the robot lacks.
+
+use coverage_wire::DensityMsg;
+
+use super::run::{Robot, Stage};
+use super::{Ctx, RobotNotice};
+
+impl Robot {
+    /// Takes a density update if it is the next version; returns whether
+    /// it did. Anything else (a repeat, a gap, an invalid update) is left:
+    /// a gap is closed by a query when a pose asks for a version the robot
+    /// lacks.
+    pub(super) fn on_density(&mut self, cx: &mut Ctx<'_>, d: &DensityMsg) -> bool {
+        if d.version != self.density.latest_version().saturating_add(1) {
+            return false;
+        }
+        match self.density.push_update(d.to_update()) {
+            Ok(()) => true,
+            Err(e) => {
+                cx.notice(RobotNotice::DensityRefused {
+                    version: d.version,
+                    reason: e.to_string(),
+                });
+                false
+            }
+        }
+    }
+
+    /// The world's answer to the density query: take what is missing, in
+    /// order, then the pose that was waiting for it.
+    pub(super) fn synced(&mut self, cx: &mut Ctx<'_>, mut got: Vec<DensityMsg>) {
+        got.sort_by_key(|d| d.version);
+        for d in &got {
+            self.on_density(cx, d);
+        }
+        if let Stage::Syncing(p) = self.stage.clone() {
+            let have = self.density.latest_version();
+            if have < p.density_version {
+                cx.notice(RobotNotice::DensityBehind {
+                    want: p.density_version,
+                    have,
+                });
+            }
+            self.accept_pose(cx, p);
+        }
+    }
+}

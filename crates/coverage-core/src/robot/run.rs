@@ -1,0 +1,524 @@
+//! A robot that knows its id: its state between messages, and what it does
+//! with each kind of input.
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+use coverage_density::Density;
+use coverage_dynamics::{DynamicsParams, Pose};
+use coverage_geometry::Vec2;
+use coverage_robot::RobotBrain;
+use coverage_wire::{
+    ClockMsg, DensityMsg, HelloMsg, Message, NeighbourGrid, Pattern, Phase, PoseMsg, PositionMsg,
+    Topic, WMsg,
+};
+
+use super::timing::{CellCounts, Timing};
+use super::tuning::{HELLO_PERIOD, STALE_TICKS, START_RADIUS, WORLD_TIMEOUT};
+use super::watch::Watch;
+use super::{Ctx, RobotConfig, RobotNotice};
+use crate::io::{Input, Net, QueryId, Rejection};
+use crate::time::Time;
+
+/// What one of the robot's own queries is for.
+#[derive(Debug, Clone)]
+pub(super) enum Pending {
+    /// Every density update so far (the replies gathered until done).
+    Density(Vec<DensityMsg>),
+    /// The latest positions in one grid cell, for a tick.
+    Cells(u64),
+}
+
+/// Where the robot is within a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Stage {
+    Idle,
+    /// The pose names a density version the robot lacks: waiting for the
+    /// world's answer before taking the pose.
+    Syncing(PoseMsg),
+    /// Position out; waiting for the tick's counts (lockstep) or the
+    /// deadline (real time).
+    Gathering(u64),
+    /// Lockstep: counts known; waiting until every robot they announce in
+    /// the watched cells has been heard.
+    Completing(u64),
+    /// Lockstep: the cell asks for farther robots; fetching the cells
+    /// within `need` until they hold as many robots as the counts say.
+    Widening {
+        tick: u64,
+        need: f64,
+        cells: Vec<coverage_wire::CellKey>,
+    },
+    /// `w` out; waiting for every Delaunay neighbour's `w` (or the
+    /// deadline).
+    WaitingW(u64),
+}
+
+/// A robot with an id.
+#[derive(Debug)]
+pub(crate) struct Robot {
+    pub id: u32,
+    pub brain: RobotBrain,
+    /// The density as far as the robot holds its updates.
+    pub density: Density,
+    /// The scenario's own density, without updates: what a world that
+    /// starts afresh has.
+    pub scenario_density: Density,
+    pub dynamics: DynamicsParams,
+    pub arena_diagonal: f64,
+    /// Where a robot with no pose of its own starts watching.
+    pub arena_centre: Vec2,
+    /// The time step (s).
+    #[cfg(feature = "planted-bugs")]
+    pub dt: f64,
+    pub realtime_wait: Duration,
+    pub watch: Watch,
+    pub positions: BTreeMap<u32, PositionMsg>,
+    pub ws: BTreeMap<u32, WMsg>,
+    /// The pose of the tick under way, and when it arrived.
+    pub pose: Option<(PoseMsg, Time)>,
+    /// Where the robot last stood (or starts): its hello says so.
+    pub last_pose: Option<[f64; 3]>,
+    pub stage: Stage,
+    pub timing: Timing,
+    pub stage_wake: Option<Time>,
+    pub hello_wake: Option<Time>,
+    /// When the world was last heard (pose or clock).
+    pub last_world: Time,
+    /// The position last published: what queries of the robot's key get.
+    pub latest: Option<PositionMsg>,
+    pub queries: BTreeMap<QueryId, Pending>,
+    /// Position messages of this tick heard.
+    pub positions_this_tick: u32,
+    /// This tick's positions heard per neighbourhood grid cell (row-major
+    /// index), kept as they arrive so that lockstep's completion check is
+    /// a look-up, not a recount.
+    pub heard_in: CellCounts,
+    /// Lockstep: how many robots the tick's counts announce in the watched
+    /// cells that have not been heard yet (`None`: to be counted again,
+    /// after the counts or the watch changed).
+    pub block_missing: Option<u32>,
+    /// Of those, from Delaunay neighbours.
+    pub from_delaunay: u32,
+    /// The Delaunay neighbours of the last cell.
+    pub neighbours: Vec<u32>,
+    pub certified: bool,
+    /// Whether the tick's cell could be computed at all.
+    pub observed: bool,
+    /// The pose names a density version the robot does not hold.
+    pub density_short: bool,
+    /// Scratch for the known positions.
+    pub known: Vec<(u32, Vec2)>,
+    #[cfg(feature = "planted-bugs")]
+    pub bug: Option<super::PlantedBug>,
+}
+
+impl Robot {
+    pub fn new(id: u32, config: &RobotConfig) -> Self {
+        let scenario = &config.scenario;
+        let grid =
+            NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
+        let mut brain = RobotBrain::new(id, scenario, scenario.law);
+        brain.share_integrals(config.memo.clone());
+        Self {
+            id,
+            brain,
+            density: scenario.density.clone(),
+            scenario_density: scenario.density.clone(),
+            dynamics: scenario.dynamics,
+            arena_diagonal: scenario.rect().diagonal(),
+            arena_centre: scenario.rect().center(),
+            #[cfg(feature = "planted-bugs")]
+            dt: scenario.time.dt,
+            realtime_wait: config.realtime_wait_duration(),
+            watch: Watch::new(grid, START_RADIUS * grid.spacing()),
+            positions: BTreeMap::new(),
+            ws: BTreeMap::new(),
+            pose: None,
+            last_pose: config.initial_pose(id),
+            stage: Stage::Idle,
+            timing: Timing::default(),
+            stage_wake: None,
+            hello_wake: None,
+            last_world: Time::ZERO,
+            latest: None,
+            queries: BTreeMap::new(),
+            positions_this_tick: 0,
+            heard_in: CellCounts::default(),
+            block_missing: None,
+            from_delaunay: 0,
+            neighbours: Vec::new(),
+            certified: false,
+            observed: false,
+            density_short: false,
+            known: Vec::new(),
+            #[cfg(feature = "planted-bugs")]
+            bug: None,
+        }
+    }
+
+    /// Whether a neighbour's message of tick `sent` counts at `tick`.
+    pub fn fresh(&self, sent: u64, tick: u64) -> bool {
+        if self.keeps_stale() && !self.timing.is_lockstep() {
+            return true;
+        }
+        self.timing.fresh(sent, tick)
+    }
+
+    /// The planted bug that never forgets a neighbour (always `false`
+    /// without the `planted-bugs` feature).
+    fn keeps_stale(&self) -> bool {
+        #[cfg(feature = "planted-bugs")]
+        if self.bug == Some(super::PlantedBug::NeverForget) {
+            return true;
+        }
+        false
+    }
+
+    /// The time the robot computes the density at, for a pose of time `t`.
+    pub fn density_time(&self, t: f64) -> f64 {
+        #[cfg(feature = "planted-bugs")]
+        if self.bug == Some(super::PlantedBug::EarlyDensity) {
+            return t + self.dt;
+        }
+        t
+    }
+
+    /// Subscribes and watches around where the robot starts, before it
+    /// announces itself.
+    pub fn declare(&mut self, cx: &mut Ctx<'_>) {
+        cx.net(Net::Subscribe(Pattern::Exact(Topic::Pose(self.id))));
+        let start = self.last_pose.map(|p| {
+            let q = Pose::from_array(p).controlled_point(&self.dynamics);
+            self.brain.project(q)
+        });
+        let point = start.unwrap_or(self.arena_centre);
+        self.update_watch(cx, [point.x, point.y], self.watch.radius);
+    }
+
+    /// Says hello (and keeps saying it until a pose comes).
+    pub fn hello(&mut self, cx: &mut Ctx<'_>) {
+        cx.net(Net::Put(
+            Topic::Hello(self.id),
+            Message::Hello(HelloMsg::new(self.id, self.last_pose)),
+        ));
+        self.hello_wake = Some(cx.now + HELLO_PERIOD);
+    }
+
+    pub fn update_watch(&mut self, cx: &mut Ctx<'_>, point: [f64; 2], radius: f64) {
+        self.block_missing = None;
+        let mut net = Vec::new();
+        self.watch.update(self.id, point, radius, &mut net);
+        for n in net {
+            cx.net(n);
+        }
+    }
+
+    pub fn point(&self) -> Option<Vec2> {
+        self.pose
+            .map(|(p, _)| Pose::from_array(p.pose).controlled_point(&self.dynamics))
+    }
+
+    pub fn tick(&self) -> Option<u64> {
+        self.pose.map(|(p, _)| p.tick)
+    }
+
+    /// The earliest time the robot must look again.
+    pub fn next_wake(&self) -> Option<Time> {
+        let hello = self.hello_wake.filter(|_| self.pose.is_none());
+        [self.stage_wake, hello, self.watchdog()]
+            .into_iter()
+            .flatten()
+            .min()
+    }
+
+    /// When the robot gives the world up for lost. In real time, from its
+    /// pose on: a real robot must not act on a stale pose. In lockstep only
+    /// once its command is out: while it waits for its neighbours the world
+    /// waits too, and nothing moves.
+    fn watchdog(&self) -> Option<Time> {
+        let waiting = self.timing.is_lockstep() && self.stage != Stage::Idle;
+        self.pose
+            .filter(|_| !waiting)
+            .map(|_| self.last_world + WORLD_TIMEOUT)
+    }
+
+    /// One input; `Some` when the robot is done.
+    pub fn handle(&mut self, cx: &mut Ctx<'_>, input: Input<'_>) -> Option<()> {
+        match input {
+            Input::Message { topic, message } => {
+                if !message.fits(&topic) {
+                    cx.reject(Rejection::WrongKey);
+                    return None;
+                }
+                match message {
+                    Message::Pose(p) if topic == Topic::Pose(self.id) => self.on_pose(cx, p),
+                    Message::Clock(c) => return self.on_clock(cx, c),
+                    Message::Density(d) => {
+                        self.on_density(cx, d);
+                    }
+                    Message::Position(m) if m.id != self.id => {
+                        self.on_position(m);
+                        self.after_position(cx);
+                    }
+                    Message::W(m) if m.id != self.id => self.on_w(cx, m),
+                    _ => cx.reject(Rejection::WrongKey),
+                }
+            }
+            Input::Reply { query, message } => match (self.queries.get_mut(&query), message) {
+                (Some(Pending::Density(got)), Message::Density(d)) => got.push(d.clone()),
+                (Some(Pending::Cells(_)), Message::Position(m)) if m.id != self.id => {
+                    self.on_position(m);
+                    if matches!(self.stage, Stage::Completing(_)) {
+                        self.after_position(cx);
+                    }
+                }
+                _ => cx.reject(Rejection::WrongKey),
+            },
+            Input::QueryDone { query } => match self.queries.remove(&query) {
+                Some(Pending::Density(got)) => self.synced(cx, got),
+                Some(Pending::Cells(tick)) if self.tick() == Some(tick) && !self.fetching(tick) => {
+                    self.fetched(cx);
+                }
+                _ => {}
+            },
+            Input::Query { query, topic } => {
+                if let (Some(own), Some(latest)) = (self.watch.own_topic(self.id), self.latest) {
+                    if own == topic {
+                        cx.net(Net::Reply {
+                            query,
+                            topic: own,
+                            message: Message::Position(latest),
+                        });
+                    }
+                }
+                cx.net(Net::ReplyEnd(query));
+            }
+            Input::Wake => self.on_wake(cx),
+            Input::Start | Input::Token { .. } | Input::TokenFound { .. } => {}
+        }
+        None
+    }
+
+    fn on_wake(&mut self, cx: &mut Ctx<'_>) {
+        let now = cx.now;
+        if self.pose.is_none() && self.hello_wake.is_some_and(|t| t <= now) {
+            self.hello(cx);
+        }
+        if self.watchdog().is_some_and(|t| t <= now) {
+            self.world_lost(cx);
+        }
+        if self.stage_wake.is_some_and(|t| t <= now) {
+            self.stage_wake = None;
+            self.stage_due(cx);
+        }
+    }
+
+    /// A real robot must not drive blind: if the world falls silent, the
+    /// robot drops its pose (sending nothing: it commands no motion), forgets
+    /// its neighbours and the density updates (a world that comes back
+    /// starts its own clock, from the scenario's density; one that was only
+    /// stalled names its versions again, and the robot fetches them) and
+    /// says hello again, with its last pose, until a world answers.
+    fn world_lost(&mut self, cx: &mut Ctx<'_>) {
+        if let Some((p, _)) = self.pose.take() {
+            cx.notice(RobotNotice::WorldLost {
+                after: WORLD_TIMEOUT,
+                tick: p.tick,
+            });
+            self.last_pose = Some(p.pose);
+            self.stage = Stage::Idle;
+            self.stage_wake = None;
+            self.positions.clear();
+            self.ws.clear();
+            self.density.clone_from(&self.scenario_density);
+            self.hello_wake = Some(cx.now + HELLO_PERIOD);
+        }
+    }
+
+    fn on_pose(&mut self, cx: &mut Ctx<'_>, p: &PoseMsg) {
+        self.last_world = cx.now;
+        let waiting = match &self.stage {
+            Stage::Syncing(q) => Some(q.tick),
+            _ => None,
+        };
+        if self.tick().max(waiting).is_some_and(|t| p.tick <= t) {
+            return; // stale or duplicate
+        }
+        // The world announces an update before the first pose that names
+        // its version; one still in flight is fetched before computing.
+        if p.density_version > self.density.latest_version() {
+            self.stage = Stage::Syncing(*p);
+            self.stage_wake = None;
+            if !self
+                .queries
+                .values()
+                .any(|q| matches!(q, Pending::Density(_)))
+            {
+                let query = cx.query_id();
+                self.queries.insert(query, Pending::Density(Vec::new()));
+                cx.net(Net::Query {
+                    query,
+                    target: Pattern::Exact(Topic::Density),
+                    timeout: super::tuning::QUERY_TIMEOUT,
+                });
+            }
+            return;
+        }
+        self.accept_pose(cx, *p);
+    }
+
+    pub(super) fn accept_pose(&mut self, cx: &mut Ctx<'_>, p: PoseMsg) {
+        self.pose = Some((p, cx.now));
+        self.last_pose = Some(p.pose);
+        self.hello_wake = None;
+        self.density_short = p.density_version > self.density.latest_version();
+        let point = self.point().unwrap_or_else(Vec2::zeros);
+        let site = self.brain.project(point);
+        self.update_watch(cx, [site.x, site.y], self.watch.radius);
+        // Nothing older than the staleness window can count again.
+        if !self.keeps_stale() {
+            let oldest = p.tick.saturating_sub(STALE_TICKS);
+            self.positions.retain(|_, m| m.tick >= oldest);
+            self.ws.retain(|_, m| m.tick >= oldest);
+        }
+        // Positions of this tick that arrived before the pose count too.
+        self.heard_in.clear();
+        self.block_missing = None;
+        self.positions_this_tick = 0;
+        let positions = std::mem::take(&mut self.positions);
+        for m in positions.values().filter(|m| m.tick == p.tick) {
+            self.count_heard(m);
+        }
+        self.positions = positions;
+        let msg = PositionMsg::new(self.id, p.tick, [point.x, point.y]);
+        self.latest = Some(msg);
+        if let Some(own) = self.watch.own_topic(self.id) {
+            cx.net(Net::Put(own, Message::Position(msg)));
+        }
+        self.stage = Stage::Gathering(p.tick);
+        self.stage_wake = None;
+        match &self.timing {
+            Timing::Lockstep(_) => self.start_completing(cx, p.tick),
+            Timing::Realtime(_) => self.stage_wake = Some(cx.now + self.realtime_wait),
+        }
+    }
+
+    fn on_clock(&mut self, cx: &mut Ctx<'_>, c: &ClockMsg) -> Option<()> {
+        self.last_world = cx.now;
+        if c.phase == Phase::Finished {
+            return Some(());
+        }
+        self.timing.follow(c.lockstep);
+        // Counts older than the robot's pose are stale.
+        let current = self.tick().is_none_or(|t| c.tick >= t);
+        if let Timing::Lockstep(ls) = &mut self.timing {
+            if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
+                // A tick's counts come with its poses' clock; a recount of
+                // the same tick (a robot was lost) replaces them.
+                ls.occupancy.clone_from(&c.occupancy);
+                ls.counts_tick = Some(c.tick);
+                self.block_missing = None;
+                self.start_completing(cx, c.tick);
+            }
+        }
+        None
+    }
+
+    pub fn on_position(&mut self, m: &PositionMsg) {
+        let old = self.positions.get(&m.id).map(|o| o.tick);
+        if old.is_some_and(|t| m.tick < t) {
+            return;
+        }
+        self.positions.insert(m.id, *m);
+        let now = self.tick();
+        if Some(m.tick) == now && old != now {
+            self.count_heard(m);
+        }
+    }
+
+    /// Counts a position of the tick under way.
+    fn count_heard(&mut self, m: &PositionMsg) {
+        self.positions_this_tick += 1;
+        let grid = self.watch.grid;
+        let p = self.brain.project(Vec2::new(m.point[0], m.point[1]));
+        let cell = grid.cell_of([p.x, p.y]);
+        let heard = self.heard_in.bump(grid.index(cell));
+        if let Some(missing) = self.block_missing.filter(|m| *m > 0) {
+            if heard <= self.announced(cell) && self.watch.block().contains(&cell) {
+                self.block_missing = Some(missing - 1);
+            }
+        }
+    }
+
+    /// What a new position may let the robot do now.
+    fn after_position(&mut self, cx: &mut Ctx<'_>) {
+        match self.stage {
+            Stage::Completing(k) => self.try_complete(cx, k),
+            Stage::Gathering(k) if !self.timing.is_lockstep() && self.heard_all_again(k) => {
+                self.stage_wake = None;
+                self.compute(cx, k, self.watch.radius);
+            }
+            _ => {}
+        }
+    }
+
+    fn on_w(&mut self, cx: &mut Ctx<'_>, m: &WMsg) {
+        let newer = self.ws.get(&m.id).is_none_or(|old| m.tick >= old.tick);
+        if newer {
+            self.ws.insert(m.id, *m);
+        }
+        if let Stage::WaitingW(k) = self.stage {
+            if self.timing.is_lockstep() && self.all_w(k) {
+                self.finish(cx, k);
+            }
+        }
+    }
+
+    /// The stage's deadline has come.
+    fn stage_due(&mut self, cx: &mut Ctx<'_>) {
+        match self.stage.clone() {
+            Stage::Gathering(k) if !self.timing.is_lockstep() => {
+                self.compute(cx, k, self.watch.radius);
+            }
+            Stage::Completing(k) => self.recheck(cx, k),
+            Stage::Widening { tick, need, cells } => self.rewiden(cx, tick, need, &cells),
+            Stage::WaitingW(k) => {
+                if self.timing.is_lockstep() && !self.timed_out(cx.now) && !self.all_w(k) {
+                    self.stage_wake = Some(cx.now + super::tuning::RECHECK);
+                } else {
+                    self.finish(cx, k);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Real time: whether everyone heard last tick has sent tick `k`.
+    pub fn heard_all_again(&self, k: u64) -> bool {
+        let Timing::Realtime(rt) = &self.timing else {
+            return false;
+        };
+        !rt.heard_last.is_empty()
+            && rt
+                .heard_last
+                .iter()
+                .all(|j| self.positions.get(j).is_some_and(|m| m.tick >= k))
+    }
+
+    pub fn all_w(&self, tick: u64) -> bool {
+        self.brain
+            .integrals()
+            .dg_dx_neighbors
+            .iter()
+            .all(|(j, _)| self.ws.get(j).is_some_and(|w| w.tick == tick))
+    }
+
+    /// Lockstep: whether the wait for this tick has lasted too long.
+    pub fn timed_out(&self, now: Time) -> bool {
+        match &self.timing {
+            Timing::Lockstep(ls) => now.since(ls.waiting_since) >= super::tuning::COMPLETE_TIMEOUT,
+            Timing::Realtime(_) => false,
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! The robot's timing and watch constants, each with why it is what it is.
+
+use std::time::Duration;
+
+/// Real time: a neighbour's message up to this many ticks old still counts.
+pub const STALE_TICKS: u64 = 3;
+/// How long a query (farther cells, density updates, the id claim's
+/// liveliness check) may take.
+pub const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// Silence from the world after which a robot stops and waits for it.
+pub const WORLD_TIMEOUT: Duration = Duration::from_secs(1);
+/// How often a robot repeats its hello until the world answers (a put
+/// made before the session reached its router is lost).
+pub const HELLO_PERIOD: Duration = Duration::from_millis(200);
+/// Lockstep: how often to look again (and query the cells still short of
+/// their count) while positions are missing.
+pub const RECHECK: Duration = Duration::from_millis(25);
+/// Lockstep: how long to wait for missing positions or `w`s before going on
+/// with what was heard (the cell is then reported uncertified).
+pub const COMPLETE_TIMEOUT: Duration = Duration::from_secs(2);
+/// How long a robot started with `--id auto` keeps asking for an id.
+pub const CLAIM_TIMEOUT: Duration = Duration::from_secs(120);
+/// How long one claim waits for the world's answer.
+pub const CLAIM_QUERY_TIMEOUT: Duration = Duration::from_secs(1);
+/// Pause between claims while no world answers.
+pub const CLAIM_RETRY: Duration = Duration::from_millis(250);
+
+/// Ticks of comfortable slack before the watched radius shrinks.
+pub const SHRINK_AFTER: u32 = 10;
+/// Real time: ticks in a row with an uncertified cell before the watched
+/// radius grows.
+pub const GROW_AFTER: u32 = 3;
+/// The watched radius to start with, in mean robot spacings. An interior
+/// Voronoi cell needs about 1.4 (times [`GROW`]); a robot narrows it at its
+/// first certified cell. A wider start costs at once: at 3.2 spacings the
+/// first ticks of a 100-robot swarm brought each robot several times the
+/// positions it needs, with their keys still to declare, and ran late.
+pub const START_RADIUS: f64 = 2.0;
+/// Grow the watch to this multiple of the radius the certificate asks for.
+pub const GROW: f64 = 1.1;
+/// Shrink once the radius exceeds this multiple of what is asked ...
+pub const SHRINK_ABOVE: f64 = 1.3;
+/// ... to this multiple of it.
+pub const SHRINK_TO: f64 = 1.15;
+/// Lockstep: each widening round grows the radius by at least this factor.
+pub const LOCKSTEP_GROWTH: f64 = 1.25;
+/// Subscriptions dropped per watch update at most. Dropping one costs the
+/// router more than the positions it still brings: when all 100 robots of
+/// a swarm narrowed their watch on the same tick, each dropping dozens of
+/// cells, no tick was on time for several ticks.
+pub const UNSUBSCRIBE_PER_UPDATE: usize = 4;

@@ -1,0 +1,53 @@
+//! A tick's frame for the live view and the recording.
+
+use coverage_wire::{ViewMsg, ViewRobot};
+
+use super::{Observer, TickState};
+
+/// The frame of the tick observed in `state`, with the cells and centroids
+/// of the same observation.
+pub fn view_frame(state: &TickState, observer: &Observer) -> ViewMsg {
+    let robots: Vec<ViewRobot> = state
+        .ids
+        .iter()
+        .enumerate()
+        .map(|(i, id)| {
+            let p = state.points[i];
+            let pose = state.poses[i];
+            let centroid = observer
+                .integrals
+                .get(i)
+                .map_or([p.x, p.y], |g| [g.centroid.x, g.centroid.y]);
+            let (status, version) = state.last.get(i).copied().unwrap_or((0, 0));
+            ViewRobot::new(
+                *id,
+                [pose.x, pose.y, pose.theta],
+                [p.x, p.y],
+                centroid,
+                version,
+                status,
+            )
+        })
+        .collect();
+    let cells: Vec<Vec<[f32; 2]>> = observer
+        .cells
+        .iter()
+        .take(state.ids.len())
+        .map(|c| {
+            c.vertices
+                .iter()
+                .map(|v| [v.x as f32, v.y as f32])
+                .collect()
+        })
+        .collect();
+    ViewMsg::new(
+        state.k,
+        state.t,
+        state.steps,
+        state.density_version,
+        state.j,
+        state.effort_total,
+        robots,
+        cells,
+    )
+}

@@ -1,0 +1,243 @@
+//! What the world core reports besides network actions: one observation
+//! per tick, the commands it applied, notices, and the end of the run.
+
+use std::time::Duration;
+
+use coverage_density::{Density, DensityUpdate};
+use coverage_dynamics::Pose;
+use coverage_geometry::Vec2;
+use coverage_wire::CommandMsg;
+
+use crate::io::Net;
+use crate::time::Time;
+
+/// One output of [`crate::WorldCore::handle`].
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub enum WorldOutput {
+    /// A network action.
+    Net(Net),
+    /// Call `handle(Input::Wake)` at this time: replaces the previous
+    /// request, emitted only when it changes; [`Time::NEVER`] cancels it.
+    WakeAt(Time),
+    /// Something worth a line in the world's log.
+    Notice(WorldNotice),
+    /// The state at the start of a tick, as the world observes it. The
+    /// cells and their integrals are in [`crate::WorldCore::observer`]
+    /// until the next call to `handle`.
+    Observed(Box<TickState>),
+    /// The commands of a tick, as applied.
+    Stepped(Box<TickStep>),
+    /// A density update was scheduled (an operator's edit), at run time
+    /// `t`.
+    Scheduled {
+        /// The run time of the tick it was scheduled at (s).
+        t: f64,
+        /// The update.
+        update: DensityUpdate,
+    },
+    /// The run is over; the world's last word.
+    Finished(Result<Box<WorldEnd>, WorldError>),
+}
+
+/// The swarm at the start of tick `k`, before its poses go out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickState {
+    /// Tick.
+    pub k: u64,
+    /// Ticks in the run (the last state is tick `steps`).
+    pub steps: u64,
+    /// `t_k = k · dt`.
+    pub t: f64,
+    /// The members, ascending.
+    pub ids: Vec<u32>,
+    /// Their poses.
+    pub poses: Vec<Pose>,
+    /// Their controlled points projected onto the arena (what the cells are
+    /// made of).
+    pub points: Vec<Vec2>,
+    /// `J(x_k, t_k)` over the members' cells.
+    pub j: f64,
+    /// `H(x_k, t_k)`.
+    pub h: f64,
+    /// The smallest distance between two robots' centres.
+    pub min_distance: f64,
+    /// Whether some robot's centre is outside the arena.
+    pub outside: bool,
+    /// The density version in force at `t`.
+    pub density_version: u32,
+    /// `Σ dt ‖u‖²` of the commands applied so far.
+    pub effort_total: f64,
+    /// Each member's last command's status and density version (0, 0
+    /// before its first command).
+    pub last: Vec<(u8, u32)>,
+}
+
+/// One member's command for a tick, as the world applied it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Applied {
+    /// The robot.
+    pub id: u32,
+    /// The command applied: the tick's own, or (real time) the last one
+    /// within `--hold-ticks`; `None`: no motion.
+    pub command: Option<CommandMsg>,
+    /// Whether it is the tick's own command.
+    pub on_time: bool,
+}
+
+/// The commands of tick `k`, applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickStep {
+    /// Tick.
+    pub k: u64,
+    /// `t_k`.
+    pub t: f64,
+    /// Every member's, ascending by id.
+    pub applied: Vec<Applied>,
+    /// `Σ_i ‖u_i‖²` asked for.
+    pub effort: f64,
+    /// `Σ_i ‖ṗ_i‖²` of the controlled points after the limits.
+    pub effort_applied: f64,
+    /// From the poses going out to the last command in (when every member
+    /// answered).
+    pub latency: Option<Duration>,
+    /// Members without the tick's own command.
+    pub late: usize,
+    /// How far the members' own cells are from tiling the arena (relative
+    /// gap), when every failure has been detected and every member answered.
+    pub partition_gap: Option<f64>,
+}
+
+/// A robot lost during the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Failure {
+    /// The robot.
+    pub id: u32,
+    /// Run time at which the world saw its liveliness go (s).
+    pub killed_at: f64,
+    /// J when it went.
+    pub j_before: f64,
+    /// When the last surviving neighbour stopped listing it, or it rejoined
+    /// (s).
+    pub detected_at: Option<f64>,
+}
+
+/// A member at the end of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RobotRecord {
+    /// The robot.
+    pub id: u32,
+    /// The tick it joined at (0 for the start).
+    pub joined_at: u64,
+}
+
+/// What the world knows once the run is over.
+#[derive(Debug, Clone)]
+pub struct WorldEnd {
+    /// The members at the end.
+    pub members: Vec<RobotRecord>,
+    /// The robots lost.
+    pub failures: Vec<Failure>,
+    /// The density as it ended, operator edits included.
+    pub density: Density,
+    /// From tick 0's poses to the end.
+    pub tick_wall: Duration,
+}
+
+/// Why the run could not go on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorldError {
+    /// The world could not compute the cells (a position is not finite).
+    #[error("observer: {0}")]
+    Observer(String),
+}
+
+/// Things worth a line in the world's log.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum WorldNotice {
+    /// An id was granted to a robot started with `--id auto`.
+    Granted(u32),
+    /// Fewer robots than expected came in time.
+    StartedShort {
+        /// Robots present.
+        present: usize,
+        /// Robots expected.
+        expected: usize,
+        /// The start timeout.
+        waited: Duration,
+    },
+    /// A robot joined a running swarm.
+    Joined {
+        /// The robot.
+        id: u32,
+        /// At tick.
+        tick: u64,
+    },
+    /// A robot's liveliness token went.
+    Gone(u32),
+    /// Lockstep: a robot did not answer in time.
+    NoAnswer {
+        /// The robot.
+        id: u32,
+        /// The tick.
+        tick: u64,
+    },
+    /// A newer edit replaces one not yet scheduled.
+    EditReplaced,
+    /// An operator's edit did not validate.
+    EditRefused(String),
+    /// An edit became a density update.
+    Scheduled {
+        /// Its version.
+        version: u32,
+        /// How many bumps.
+        bumps: usize,
+        /// When it starts (s).
+        start: f64,
+        /// Its transition (s).
+        duration: f64,
+    },
+}
+
+impl std::fmt::Display for WorldNotice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WorldNotice::Granted(id) => {
+                write!(f, "granted id {id} to a robot started with --id auto")
+            }
+            WorldNotice::StartedShort {
+                present,
+                expected,
+                waited,
+            } => write!(
+                f,
+                "only {present} of {expected} robots came within {:.0} s; starting with them",
+                waited.as_secs_f64()
+            ),
+            WorldNotice::Joined { id, tick } => write!(f, "robot {id} joins at tick {tick}"),
+            WorldNotice::Gone(id) => write!(
+                f,
+                "robot {id} is gone (liveliness lost); it no longer takes part"
+            ),
+            WorldNotice::NoAnswer { id, tick } => write!(
+                f,
+                "robot {id} did not answer tick {tick} in time; treated as stopped"
+            ),
+            WorldNotice::EditReplaced => {
+                write!(f, "a newer edit replaces the one not yet scheduled")
+            }
+            WorldNotice::EditRefused(e) => write!(f, "operator edit refused: {e}"),
+            WorldNotice::Scheduled {
+                version,
+                bumps,
+                start,
+                duration,
+            } => write!(
+                f,
+                "density version {version}: {bumps} bumps from t = {start:.3} s over {duration:.2} s"
+            ),
+        }
+    }
+}

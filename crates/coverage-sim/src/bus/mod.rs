@@ -1,0 +1,500 @@
+//! An in-memory message bus that routes like the Zenoh router, in simulated
+//! time: a node hears a put only if it subscribed to a matching pattern
+//! (a robot hears only the grid cells it watches), queries reach only the
+//! nodes serving a matching topic, liveliness tokens come and go with
+//! their nodes. The cores ([`coverage_core::RobotNode`],
+//! [`coverage_core::WorldCore`]) run on it unchanged.
+//!
+//! Time advances from event to event. Every delivery has a latency given
+//! by a [`Links`] policy (zero for the in-process simulation; seeded delays,
+//! drops and duplicates for the fault simulator). Events due at the same
+//! time form a round: the nodes of a round handle their inputs in parallel
+//! (rayon, for large rounds), and their outputs are routed in node order,
+//! so a run is bit-identical whatever the number of threads.
+
+mod node;
+mod route;
+
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap, VecDeque};
+use std::sync::Arc;
+use std::time::Duration;
+
+use coverage_core::{QueryId, Time};
+use coverage_wire::{CellKey, Message, Pattern, Topic};
+
+pub use node::{Central, Node, NodeKind, WorldSink};
+
+/// A node's index on the bus.
+pub type NodeId = usize;
+
+/// Below this many nodes with work in a round, the round runs on one
+/// thread: handing a few robots to a thread pool costs more than their step.
+pub const PARALLEL_NODES: usize = 48;
+
+/// What the network does to one delivery.
+pub trait Links: Send {
+    /// What happens to a message from `from` to `to`.
+    fn deliver(&mut self, now: Time, from: NodeId, to: NodeId) -> Delivery;
+    /// How long after a node dies its liveliness tokens are seen to go.
+    fn token_loss(&mut self) -> Duration {
+        Duration::ZERO
+    }
+}
+
+/// What the network does to one message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delivery {
+    /// Lost.
+    Dropped,
+    /// Arrives after this latency.
+    Once(Duration),
+    /// Arrives twice.
+    Twice(Duration, Duration),
+}
+
+impl Delivery {
+    /// The latencies of the copies that arrive, in order.
+    pub fn latencies(self) -> impl Iterator<Item = Duration> {
+        let (a, b) = match self {
+            Delivery::Dropped => (None, None),
+            Delivery::Once(d) => (Some(d), None),
+            Delivery::Twice(d, e) => (Some(d), Some(e)),
+        };
+        a.into_iter().chain(b)
+    }
+
+    /// The latency of the first copy, if any arrives.
+    pub fn first(self) -> Option<Duration> {
+        self.latencies().next()
+    }
+}
+
+/// Every message arrives at once, exactly once: the in-process simulation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Instant;
+
+impl Links for Instant {
+    fn deliver(&mut self, _: Time, _: NodeId, _: NodeId) -> Delivery {
+        Delivery::Once(Duration::ZERO)
+    }
+}
+
+/// An input waiting for a node, owned.
+#[derive(Debug, Clone)]
+pub(crate) enum Inbound {
+    Start,
+    Message(Topic, Arc<Message>),
+    Token(Topic, bool),
+    Query(QueryId, Topic),
+    Reply(QueryId, Arc<Message>),
+    TokenFound(QueryId),
+    QueryDone(QueryId),
+    Wake,
+    /// A bus query's timeout: closes it if still open.
+    Expire(u64),
+}
+
+#[derive(Debug)]
+struct Event {
+    at: Time,
+    seq: u64,
+    from: NodeId,
+    to: NodeId,
+    what: Inbound,
+}
+
+/// The sender of what the bus injects itself (an operator's edit, a forged
+/// packet).
+pub const OUTSIDE: NodeId = usize::MAX;
+
+/// A put, as the bus saw it go out (see [`Bus::tap`]).
+#[derive(Debug, Clone)]
+pub struct Tapped {
+    /// When.
+    pub at: Time,
+    /// Who put it.
+    pub from: NodeId,
+    /// Where.
+    pub topic: Topic,
+    /// What.
+    pub message: Arc<Message>,
+}
+
+impl PartialEq for Event {
+    fn eq(&self, o: &Self) -> bool {
+        (self.at, self.seq) == (o.at, o.seq)
+    }
+}
+impl Eq for Event {}
+impl PartialOrd for Event {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Event {
+    /// Earliest first (the heap is a max-heap).
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        (o.at, o.seq).cmp(&(self.at, self.seq))
+    }
+}
+
+/// A query in flight: who asked, and how many servers still owe an end.
+#[derive(Debug)]
+struct OpenQuery {
+    asker: NodeId,
+    query: QueryId,
+    owed: usize,
+    /// When the last reply reaches the asker: the end comes after it, as
+    /// it does over one Zenoh link.
+    last_reply: Time,
+}
+
+/// The router's tables.
+#[derive(Debug, Default)]
+pub(crate) struct Tables {
+    subs: HashMap<Pattern, BTreeSet<NodeId>>,
+    /// Exact topics served (queryables), with their node.
+    served: HashMap<Topic, NodeId>,
+    /// Robots' keys served in each neighbourhood cell.
+    served_cells: HashMap<CellKey, BTreeSet<(u32, NodeId)>>,
+    token_watchers: BTreeMap<Pattern, BTreeSet<NodeId>>,
+    tokens: BTreeMap<Topic, NodeId>,
+    /// Bus query id → the asker's query.
+    open: BTreeMap<u64, OpenQuery>,
+    next_query: u64,
+}
+
+/// The bus: nodes, their tables and the pending events.
+pub struct Bus<L: Links = Instant> {
+    pub(crate) nodes: Vec<Option<Box<Node>>>,
+    pub(crate) tables: Tables,
+    /// Events later than now.
+    events: BinaryHeap<Event>,
+    /// Events due now, in the order they were made (a zero-latency bus
+    /// never touches the heap).
+    due: VecDeque<Event>,
+    /// Each node's inputs of the round under way (reused).
+    inboxes: Vec<Vec<Inbound>>,
+    /// Each node's outputs of the round under way (reused).
+    pub(crate) outboxes: Vec<Vec<node::Out>>,
+    /// Each node's wake-up (one at most: a core's `WakeAt` replaces the
+    /// last), ordered by time.
+    timers: BTreeSet<(Time, NodeId)>,
+    wakes: BTreeMap<NodeId, Time>,
+    seq: u64,
+    now: Time,
+    links: L,
+    /// Nodes paused (a stopped process): their events wait until resumed.
+    paused: BTreeSet<NodeId>,
+    held: Vec<Event>,
+    /// Every put, if tapped.
+    tapped: Option<Vec<Tapped>>,
+    /// When each node last got a message from each sender, if tapped.
+    heard: BTreeMap<(NodeId, NodeId), Time>,
+    /// Scratch for the subscribers of a put.
+    scratch: Vec<NodeId>,
+    /// Scratch for a round's events.
+    batch: Vec<Event>,
+}
+
+impl<L: Links> std::fmt::Debug for Bus<L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Bus")
+            .field("nodes", &self.nodes.len())
+            .field("now", &self.now)
+            .field("pending", &self.events.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<L: Links> Bus<L> {
+    /// An empty bus at time 0.
+    pub fn new(links: L) -> Self {
+        Self {
+            nodes: Vec::new(),
+            tables: Tables::default(),
+            events: BinaryHeap::new(),
+            due: VecDeque::new(),
+            inboxes: Vec::new(),
+            outboxes: Vec::new(),
+            timers: BTreeSet::new(),
+            wakes: BTreeMap::new(),
+            seq: 0,
+            now: Time::ZERO,
+            links,
+            paused: BTreeSet::new(),
+            held: Vec::new(),
+            tapped: None,
+            heard: BTreeMap::new(),
+            scratch: Vec::new(),
+            batch: Vec::new(),
+        }
+    }
+
+    /// Keeps every put and when each node last heard each sender, for
+    /// whoever checks the run ([`Bus::drain_tapped`], [`Bus::last_heard`]).
+    pub fn tap(mut self) -> Self {
+        self.tapped = Some(Vec::new());
+        self
+    }
+
+    /// The puts since the last call.
+    pub fn drain_tapped(&mut self) -> Vec<Tapped> {
+        self.tapped.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// When node `to` last got a message put by `from` (tapped buses only).
+    pub fn last_heard(&self, to: NodeId, from: NodeId) -> Option<Time> {
+        self.heard.get(&(to, from)).copied()
+    }
+
+    /// Puts `message` on `topic` from outside every node (an operator, an
+    /// attacker), now.
+    pub fn inject(&mut self, topic: Topic, message: Message) {
+        self.net_from(OUTSIDE, coverage_core::Net::Put(topic, message));
+    }
+
+    /// The simulated time.
+    pub fn now(&self) -> Time {
+        self.now
+    }
+
+    /// The links policy.
+    pub fn links_mut(&mut self) -> &mut L {
+        &mut self.links
+    }
+
+    /// Adds a node and starts it now; returns its id.
+    pub fn add(&mut self, node: Node) -> NodeId {
+        let id = self.nodes.len();
+        self.nodes.push(Some(Box::new(node)));
+        self.schedule(self.now, id, id, Inbound::Start);
+        id
+    }
+
+    /// Replaces a dead node's slot with a new node (a restart), started now.
+    pub fn replace(&mut self, id: NodeId, node: Node) {
+        if let Some(slot) = self.nodes.get_mut(id) {
+            *slot = Some(Box::new(node));
+            self.set_timer(id, Time::NEVER);
+            self.schedule(self.now, id, id, Inbound::Start);
+        }
+    }
+
+    /// The node, if it lives.
+    pub fn node(&self, id: NodeId) -> Option<&Node> {
+        self.nodes.get(id).and_then(|n| n.as_deref())
+    }
+
+    /// Every live node.
+    pub fn nodes(&self) -> impl Iterator<Item = (NodeId, &Node)> {
+        self.nodes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, n)| n.as_deref().map(|n| (i, n)))
+    }
+
+    /// Kills a node (SIGKILL): it vanishes from every table; its tokens are
+    /// seen to go after the links' token-loss delay.
+    pub fn kill(&mut self, id: NodeId) {
+        if self.nodes.get_mut(id).and_then(Option::take).is_none() {
+            return;
+        }
+        self.paused.remove(&id);
+        self.set_timer(id, Time::NEVER);
+        self.tables.forget(id);
+        let lost: Vec<Topic> = self
+            .tables
+            .tokens
+            .iter()
+            .filter(|(_, n)| **n == id)
+            .map(|(t, _)| *t)
+            .collect();
+        let delay = self.links.token_loss();
+        for topic in lost {
+            self.tables.tokens.remove(&topic);
+            for w in self.tables.token_watchers_of(&topic) {
+                self.schedule(self.now + delay, id, w, Inbound::Token(topic, false));
+            }
+        }
+        // Queries it owed ends for: the asker's timeout closes them.
+    }
+
+    /// Pauses a node (SIGSTOP): what arrives for it waits.
+    pub fn pause(&mut self, id: NodeId) {
+        self.paused.insert(id);
+    }
+
+    /// Resumes a paused node: what waited is delivered now.
+    pub fn resume(&mut self, id: NodeId) {
+        if self.paused.remove(&id) {
+            let (mine, rest): (Vec<Event>, Vec<Event>) = std::mem::take(&mut self.held)
+                .into_iter()
+                .partition(|e| e.to == id);
+            self.held = rest;
+            for e in mine {
+                self.schedule(self.now, e.from, e.to, e.what);
+            }
+        }
+    }
+
+    /// Whether events or timers are pending.
+    pub fn busy(&self) -> bool {
+        !self.due.is_empty() || !self.events.is_empty() || !self.timers.is_empty()
+    }
+
+    /// The time of the next event or timer.
+    pub fn next_at(&self) -> Option<Time> {
+        if !self.due.is_empty() {
+            return Some(self.now);
+        }
+        let e = self.events.peek().map(|e| e.at);
+        let t = self.timers.first().map(|t| t.0);
+        match (e, t) {
+            (Some(e), Some(t)) => Some(e.min(t)),
+            (e, t) => e.or(t),
+        }
+    }
+
+    /// Sets a node's one timer (`NEVER`: none).
+    pub(crate) fn set_timer(&mut self, id: NodeId, at: Time) {
+        if let Some(old) = self.wakes.remove(&id) {
+            self.timers.remove(&(old, id));
+        }
+        if at != Time::NEVER {
+            let at = at.max(self.now);
+            self.timers.insert((at, id));
+            self.wakes.insert(id, at);
+        }
+    }
+
+    fn schedule(&mut self, at: Time, from: NodeId, to: NodeId, what: Inbound) {
+        self.seq += 1;
+        let e = Event {
+            at: at.max(self.now),
+            seq: self.seq,
+            from,
+            to,
+            what,
+        };
+        if e.at == self.now {
+            self.due.push_back(e);
+        } else {
+            self.events.push(e);
+        }
+    }
+
+    /// Runs one round: every event due at the earliest pending time that
+    /// was pending when the round began. Returns `false` if none was.
+    pub fn step(&mut self) -> bool {
+        let Some(at) = self.next_at() else {
+            return false;
+        };
+        self.now = at;
+        let mut batch: Vec<Event> = std::mem::take(&mut self.batch);
+        batch.clear();
+        if !self.due.is_empty() {
+            // What came due while now was now: the heap holds nothing due.
+            batch.extend(self.due.drain(..));
+        } else if self.events.peek().is_some_and(|e| e.at == at) {
+            // Messages before timers due at the same time.
+            while self.events.peek().is_some_and(|e| e.at == at) {
+                if let Some(e) = self.events.pop() {
+                    batch.push(e);
+                }
+            }
+        } else {
+            while let Some(&(t, id)) = self.timers.first().filter(|t| t.0 == at) {
+                self.timers.remove(&(t, id));
+                self.wakes.remove(&id);
+                self.seq += 1;
+                batch.push(Event {
+                    at,
+                    seq: self.seq,
+                    from: id,
+                    to: id,
+                    what: Inbound::Wake,
+                });
+            }
+        }
+        let mut inboxes = std::mem::take(&mut self.inboxes);
+        inboxes.resize_with(self.nodes.len(), Vec::new);
+        self.outboxes.resize_with(self.nodes.len(), Vec::new);
+        let mut busy: Vec<NodeId> = Vec::new();
+        for e in batch.drain(..) {
+            if self.paused.contains(&e.to) {
+                self.held.push(e);
+                continue;
+            }
+            let what = match e.what {
+                Inbound::Expire(q) => match self.tables.open.remove(&q) {
+                    Some(open) => Inbound::QueryDone(open.query),
+                    None => continue,
+                },
+                other => other,
+            };
+            if matches!(self.nodes.get(e.to), Some(Some(_))) {
+                if self.tapped.is_some() && matches!(what, Inbound::Message(..)) {
+                    self.heard.insert((e.to, e.from), at);
+                }
+                if inboxes[e.to].is_empty() {
+                    busy.push(e.to);
+                }
+                inboxes[e.to].push(what);
+            }
+        }
+        self.batch = batch;
+        busy.sort_unstable();
+        let outs = self.run_nodes(&busy, &mut inboxes);
+        self.inboxes = inboxes;
+        for (id, out) in outs {
+            self.route(id, out);
+        }
+        true
+    }
+
+    /// Runs rounds until nothing is pending or `until` passes; returns the
+    /// number of rounds.
+    pub fn run_until(&mut self, until: Time) -> usize {
+        let mut rounds = 0;
+        while self.next_at().is_some_and(|t| t <= until) {
+            self.step();
+            rounds += 1;
+        }
+        if self.now < until && self.events.is_empty() {
+            self.now = until;
+        }
+        rounds
+    }
+
+    /// Moves the clock to `t` (no event may be pending before it).
+    pub fn advance_to(&mut self, t: Time) {
+        if self.next_at().is_none_or(|n| n >= t) {
+            self.now = self.now.max(t);
+        }
+    }
+}
+
+impl Tables {
+    /// Removes every entry of a node.
+    fn forget(&mut self, id: NodeId) {
+        for s in self.subs.values_mut() {
+            s.remove(&id);
+        }
+        self.served.retain(|_, n| *n != id);
+        for s in self.served_cells.values_mut() {
+            s.retain(|(_, n)| *n != id);
+        }
+        for s in self.token_watchers.values_mut() {
+            s.remove(&id);
+        }
+    }
+
+    fn token_watchers_of(&self, topic: &Topic) -> Vec<NodeId> {
+        self.token_watchers
+            .iter()
+            .filter(|(p, _)| p.matches(topic))
+            .flat_map(|(_, n)| n.iter().copied())
+            .collect()
+    }
+}

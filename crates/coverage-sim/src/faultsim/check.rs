@@ -1,0 +1,341 @@
+//! The invariants, checked at every tick of a fault schedule.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::Duration;
+
+use coverage_core::robot::tuning::WORLD_TIMEOUT;
+use coverage_core::robot::STATUS_MISSING_DENSITY;
+use coverage_core::{Time, WorldCore, WorldOutput};
+use coverage_dynamics::Pose;
+use coverage_scenario::Scenario;
+use coverage_wire::{Message, Topic};
+
+use super::schedule::{Episode, Schedule};
+use crate::bus::{Tapped, WorldSink, OUTSIDE};
+use crate::RECOVERY_MARGIN;
+
+/// After the last disturbance (and outside any network spell), the swarm
+/// counts as quiet after this long: every robot has heard everyone again
+/// and its watch has settled.
+pub const QUIET: Duration = Duration::from_millis(500);
+/// A lost robot must be dropped by every survivor within this much quiet
+/// time after its loss (about 0.17 s is usual).
+pub const DETECT_BOUND: Duration = Duration::from_millis(1500);
+/// The survivors' own cells tile the arena to this relative gap.
+pub const TILING_TOLERANCE: f64 = 1e-9;
+/// Density checks pause this long after the world is restarted, while
+/// commands computed for the old world are still in flight.
+const AFTER_RESTART: Duration = Duration::from_millis(500);
+/// The window at the end of the run in which J must be back.
+const FINAL_WINDOW: Duration = Duration::from_secs(1);
+
+/// A property that must hold at every tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[non_exhaustive]
+pub enum Invariant {
+    /// Nothing panics.
+    NoPanic,
+    /// Every number put on the network and every observation is finite.
+    Finite,
+    /// Once every failure is detected, in quiet ticks, the survivors' own
+    /// cells tile the arena.
+    Tiling,
+    /// A lost robot is dropped by every survivor within [`DETECT_BOUND`].
+    Detection,
+    /// A robot that has heard nothing from the world for
+    /// [`WORLD_TIMEOUT`] commands no motion.
+    Silence,
+    /// No robot computes with a density version it does not hold: every
+    /// command it computed names the version the world has in force.
+    DensityVersion,
+    /// Once the faults stop, J returns within the margin `recovery_time_s`
+    /// uses ([`RECOVERY_MARGIN`]) of its level before them.
+    Recovery,
+}
+
+impl std::fmt::Display for Invariant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Invariant::NoPanic => "no panic",
+            Invariant::Finite => "every output finite",
+            Invariant::Tiling => "the survivors' own cells tile the arena",
+            Invariant::Detection => "a lost robot is dropped",
+            Invariant::Silence => "no motion without word from the world",
+            Invariant::DensityVersion => "every robot computes with the density version in force",
+            Invariant::Recovery => "J recovers once the faults stop",
+        })
+    }
+}
+
+/// One broken invariant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// When (simulated time).
+    pub at: Time,
+    /// Which.
+    pub invariant: Invariant,
+    /// What was seen.
+    pub detail: String,
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} broken at t = {:.3} s: {}",
+            self.invariant,
+            self.at.as_secs_f64(),
+            self.detail
+        )
+    }
+}
+
+/// The invariants' bookkeeping for one seed.
+#[derive(Debug, Clone)]
+pub(crate) struct Checker {
+    dt: f64,
+    episodes: Vec<Episode>,
+    first_fault: Time,
+    disturbed_at: Time,
+    restarted_at: Option<Time>,
+    /// J at the last tick before the first fault.
+    j_ref: Option<f64>,
+    js: Vec<(Time, f64)>,
+    poses: BTreeMap<u32, Pose>,
+    ticks: u64,
+    violations: Vec<Violation>,
+    seen: BTreeSet<Invariant>,
+}
+
+impl Checker {
+    pub fn new(scenario: &Scenario, schedule: &Schedule) -> Self {
+        Self {
+            dt: scenario.time.dt,
+            episodes: schedule.episodes(),
+            first_fault: schedule.faults.first().map_or(Time::NEVER, |f| f.0),
+            disturbed_at: Time::ZERO,
+            restarted_at: None,
+            j_ref: None,
+            js: Vec::new(),
+            poses: BTreeMap::new(),
+            ticks: 0,
+            violations: Vec::new(),
+            seen: BTreeSet::new(),
+        }
+    }
+
+    /// Records the first violation of each invariant.
+    fn violate(&mut self, at: Time, invariant: Invariant, detail: String) {
+        if self.seen.insert(invariant) {
+            self.violations.push(Violation {
+                at,
+                invariant,
+                detail,
+            });
+        }
+    }
+
+    /// How long the swarm has been quiet at `now`.
+    fn quiet_for(&self, now: Time) -> Duration {
+        let mut since = self.disturbed_at;
+        for e in &self.episodes {
+            if e.start <= now {
+                if now < e.end {
+                    return Duration::ZERO;
+                }
+                since = since.max(e.end);
+            }
+        }
+        now.since(since)
+    }
+
+    pub fn disturbed(&mut self, at: Time) {
+        self.disturbed_at = self.disturbed_at.max(at);
+    }
+
+    pub fn world_restarted(&mut self, at: Time) {
+        self.restarted_at = Some(at);
+        self.disturbed(at);
+    }
+
+    pub fn last_pose(&self, id: u32) -> Option<Pose> {
+        self.poses.get(&id).copied()
+    }
+
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    pub fn final_j(&self) -> Option<f64> {
+        self.js.last().map(|j| j.1)
+    }
+
+    /// J once per simulated second (the first tick of each second).
+    pub fn j_per_second(&self) -> Vec<(f64, f64)> {
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        for (t, j) in &self.js {
+            let s = t.as_secs_f64().floor();
+            if out.last().is_none_or(|l| l.0 < s) {
+                out.push((s, *j));
+            }
+        }
+        out
+    }
+
+    pub fn violations(&self) -> &[Violation] {
+        &self.violations
+    }
+
+    /// One put, with the world as it is and when its sender last heard the
+    /// world.
+    pub fn put(&mut self, p: &Tapped, world: Option<&WorldCore>, heard_world: Option<Time>) {
+        if !p.message.is_finite() {
+            self.violate(
+                p.at,
+                Invariant::Finite,
+                format!("a non-finite message on {:?}", p.topic),
+            );
+        }
+        let (Topic::Command(id), Message::Command(c)) = (p.topic, &*p.message) else {
+            return;
+        };
+        if p.from == OUTSIDE {
+            return;
+        }
+        let silent = heard_world.is_none_or(|h| p.at.since(h) > WORLD_TIMEOUT);
+        if silent {
+            self.violate(
+                p.at,
+                Invariant::Silence,
+                format!(
+                    "robot {id} commanded tick {} after {} of silence from the world",
+                    c.tick,
+                    heard_world.map_or("a run".to_owned(), |h| format!(
+                        "{:.3} s",
+                        p.at.since(h).as_secs_f64()
+                    ))
+                ),
+            );
+        }
+        let settling = self
+            .restarted_at
+            .is_some_and(|r| p.at >= r && p.at.since(r) < AFTER_RESTART);
+        if let (Some(w), false, false) = (world, settling, c.status == STATUS_MISSING_DENSITY) {
+            let want = w.density().version_at(c.tick as f64 * self.dt);
+            if c.density_version != want {
+                self.violate(
+                    p.at,
+                    Invariant::DensityVersion,
+                    format!(
+                        "robot {id} computed tick {} with density version {}, the world has {want} in force",
+                        c.tick, c.density_version
+                    ),
+                );
+            }
+        }
+    }
+
+    fn observed(&mut self, now: Time, s: &coverage_core::TickState, world: &WorldCore) {
+        self.ticks += 1;
+        if s.k == 0 {
+            // A world's first tick: the robots have just found it.
+            self.disturbed(now);
+        }
+        let finite = s.j.is_finite()
+            && s.h.is_finite()
+            && s.poses
+                .iter()
+                .all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite());
+        if !finite {
+            self.violate(
+                now,
+                Invariant::Finite,
+                format!(
+                    "tick {}: J = {}, H = {}, or a pose is not finite",
+                    s.k, s.j, s.h
+                ),
+            );
+        }
+        if now < self.first_fault {
+            self.j_ref = Some(s.j);
+        }
+        self.js.push((now, s.j));
+        for (id, p) in s.ids.iter().zip(&s.poses) {
+            self.poses.insert(*id, *p);
+        }
+        if self.quiet_for(now) >= DETECT_BOUND {
+            for f in world.failures().iter().filter(|f| f.detected_at.is_none()) {
+                if s.t - f.killed_at > DETECT_BOUND.as_secs_f64() {
+                    self.violate(
+                        now,
+                        Invariant::Detection,
+                        format!(
+                            "robot {} lost at t = {:.3} s is still listed by a survivor at t = {:.3} s",
+                            f.id, f.killed_at, s.t
+                        ),
+                    );
+                }
+            }
+        }
+    }
+
+    fn stepped(&mut self, now: Time, s: &coverage_core::TickStep) {
+        if let Some(gap) = s.partition_gap {
+            if self.quiet_for(now) >= QUIET && gap > TILING_TOLERANCE {
+                self.violate(
+                    now,
+                    Invariant::Tiling,
+                    format!(
+                        "tick {}: the survivors' cells leave a relative gap of {gap:e}",
+                        s.k
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The end of the run: did J come back?
+    pub fn finish(&mut self, end: Time) {
+        let Some(j_ref) = self.j_ref else {
+            return;
+        };
+        let from = Time::from_duration(end.since_origin().saturating_sub(FINAL_WINDOW));
+        let last: Vec<f64> = self
+            .js
+            .iter()
+            .filter(|(t, _)| *t >= from)
+            .map(|(_, j)| *j)
+            .collect();
+        match last.iter().copied().reduce(f64::min) {
+            None => self.violate(
+                end,
+                Invariant::Recovery,
+                "the world observed no tick in the run's last second".to_owned(),
+            ),
+            Some(j) if j > j_ref + RECOVERY_MARGIN => self.violate(
+                end,
+                Invariant::Recovery,
+                format!(
+                    "J = {j:.4} in the last second, above its level before the faults ({j_ref:.4}) plus {RECOVERY_MARGIN}"
+                ),
+            ),
+            Some(_) => {}
+        }
+    }
+}
+
+/// Hands the world's outputs to the shared checker.
+pub(crate) struct CheckSink(pub std::sync::Arc<std::sync::Mutex<Checker>>);
+
+impl WorldSink for CheckSink {
+    fn world_output(&mut self, now: Time, out: &WorldOutput, world: &WorldCore) {
+        let Ok(mut c) = self.0.lock() else {
+            return;
+        };
+        match out {
+            WorldOutput::Observed(s) => c.observed(now, s, world),
+            WorldOutput::Stepped(s) => c.stepped(now, s),
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,257 @@
+//! A deterministic fault simulator: the real cores ([`coverage_core`]) in
+//! real time on the in-memory bus, in simulated time, under a seeded
+//! [`Schedule`] of faults (delayed, dropped, duplicated and reordered
+//! messages; robots killed, restarted and added; the world stalled and
+//! restarted; operator edits), with invariants checked at every tick (see
+//! [`Invariant`]). A failing seed replays exactly.
+
+mod check;
+mod schedule;
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use coverage_core::{
+    Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
+};
+use coverage_scenario::Scenario;
+use coverage_wire::{Message, Topic};
+
+use crate::bus::{Bus, Node, NodeId};
+use check::{CheckSink, Checker};
+pub use check::{Invariant, Violation};
+pub use schedule::{Episode, Fault, FaultLinks, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW};
+
+/// How long the world waits for the robots at its start.
+const START_TIMEOUT: Duration = Duration::from_secs(5);
+/// Real time: ticks a late robot's last command is reused.
+const HOLD_TICKS: u64 = 3;
+/// The robots' real-time wait for their neighbours (fraction of dt).
+const REALTIME_WAIT: f64 = 0.35;
+
+/// What one seed did and found.
+#[derive(Debug, Clone)]
+pub struct SeedReport {
+    /// The seed.
+    pub seed: u64,
+    /// Its schedule.
+    pub schedule: Schedule,
+    /// The invariants it broke (empty: all held).
+    pub violations: Vec<Violation>,
+    /// Ticks the world observed.
+    pub ticks: u64,
+    /// J at the end.
+    pub final_j: Option<f64>,
+    /// J once per simulated second.
+    pub j_per_second: Vec<(f64, f64)>,
+}
+
+/// Runs schedule `seed` on `scenario` (real time, simulated) and checks
+/// every invariant. A panic anywhere is caught and reported as the
+/// [`Invariant::NoPanic`] violation.
+pub fn run_seed(scenario: &Scenario, seed: u64) -> SeedReport {
+    run_seed_with(scenario, seed, &|_| {})
+}
+
+/// [`run_seed`], with `prepare` applied to every robot before it starts
+/// (to plant a bug).
+pub fn run_seed_with(
+    scenario: &Scenario,
+    seed: u64,
+    prepare: &(dyn Fn(&mut RobotNode) + Sync),
+) -> SeedReport {
+    let schedule = Schedule::generate(seed, scenario);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Sim::new(scenario, &schedule, prepare).run()
+    }));
+    match result {
+        Ok(mut r) => {
+            r.seed = seed;
+            r
+        }
+        Err(p) => {
+            let what = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_else(|| "a panic".to_owned());
+            SeedReport {
+                seed,
+                schedule,
+                violations: vec![Violation {
+                    at: Time::ZERO,
+                    invariant: Invariant::NoPanic,
+                    detail: what,
+                }],
+                ticks: 0,
+                final_j: None,
+                j_per_second: Vec::new(),
+            }
+        }
+    }
+}
+
+/// One seed's run.
+struct Sim<'a> {
+    scenario: Scenario,
+    schedule: &'a Schedule,
+    bus: Bus<FaultLinks>,
+    checker: Arc<Mutex<Checker>>,
+    /// Robot id → its node.
+    robots: BTreeMap<u32, NodeId>,
+    world: NodeId,
+    prepare: &'a (dyn Fn(&mut RobotNode) + Sync),
+}
+
+impl<'a> Sim<'a> {
+    fn new(
+        scenario: &Scenario,
+        schedule: &'a Schedule,
+        prepare: &'a (dyn Fn(&mut RobotNode) + Sync),
+    ) -> Self {
+        let mut scenario = scenario.clone();
+        scenario.time.duration = schedule.end.as_secs_f64() + 1.0;
+        let links = FaultLinks::new(schedule.seed, schedule.episodes());
+        let mut bus = Bus::new(links).tap();
+        let checker = Arc::new(Mutex::new(Checker::new(&scenario, schedule)));
+        let world = bus.add(Node::world(
+            world_core(&scenario, scenario.robot_count()),
+            Box::new(CheckSink(checker.clone())),
+        ));
+        let mut sim = Self {
+            scenario,
+            schedule,
+            bus,
+            checker,
+            robots: BTreeMap::new(),
+            world,
+            prepare,
+        };
+        for id in 0..sim.scenario.robot_count() as u32 {
+            sim.start_robot(id, None, None);
+        }
+        sim
+    }
+
+    fn start_robot(&mut self, id: u32, pose: Option<[f64; 3]>, slot: Option<NodeId>) {
+        let mut r = RobotNode::new(RobotConfig {
+            id: Some(id),
+            scenario: self.scenario.clone(),
+            pose,
+            realtime_wait: REALTIME_WAIT,
+            memo: None,
+        });
+        (self.prepare)(&mut r);
+        let node = match slot {
+            Some(s) => {
+                self.bus.replace(s, Node::robot(r));
+                s
+            }
+            None => self.bus.add(Node::robot(r)),
+        };
+        self.robots.insert(id, node);
+    }
+
+    fn run(mut self) -> SeedReport {
+        let faults = self.schedule.faults.clone();
+        for (at, fault) in faults {
+            self.run_until(at);
+            self.bus.advance_to(at);
+            self.apply(at, fault);
+        }
+        self.run_until(self.schedule.end);
+        let mut checker = match self.checker.lock() {
+            Ok(c) => c.clone(),
+            Err(p) => p.into_inner().clone(),
+        };
+        checker.finish(self.schedule.end);
+        SeedReport {
+            seed: self.schedule.seed,
+            schedule: self.schedule.clone(),
+            ticks: checker.ticks(),
+            final_j: checker.final_j(),
+            j_per_second: checker.j_per_second(),
+            violations: checker.violations().to_vec(),
+        }
+    }
+
+    /// Runs the bus up to `t`, checking what every node put.
+    fn run_until(&mut self, t: Time) {
+        while self.bus.next_at().is_some_and(|n| n <= t) {
+            self.bus.step();
+            let tapped = self.bus.drain_tapped();
+            if tapped.is_empty() {
+                continue;
+            }
+            let world = self.bus.node(self.world).and_then(Node::as_world);
+            let mut checker = self.checker.lock().unwrap_or_else(|p| p.into_inner());
+            for p in &tapped {
+                let heard = self.bus.last_heard(p.from, self.world);
+                checker.put(p, world, heard);
+            }
+        }
+    }
+
+    fn apply(&mut self, at: Time, fault: Fault) {
+        let disturbs = !matches!(fault, Fault::Edit(_) | Fault::Network(_));
+        match fault {
+            Fault::Kill(id) => {
+                if let Some(n) = self.robots.get(&id) {
+                    self.bus.kill(*n);
+                }
+            }
+            Fault::Restart(id) => {
+                // It stands where it was killed: the world's last pose of it.
+                let pose = self
+                    .checker
+                    .lock()
+                    .ok()
+                    .and_then(|c| c.last_pose(id))
+                    .map(|p| [p.x, p.y, p.theta]);
+                let slot = self.robots.get(&id).copied();
+                if slot.is_some_and(|s| self.bus.node(s).is_none()) {
+                    self.start_robot(id, pose, slot);
+                }
+            }
+            Fault::Join { id, pose } => self.start_robot(id, Some(pose), None),
+            Fault::PauseWorld(_) => self.bus.pause(self.world),
+            Fault::ResumeWorld => self.bus.resume(self.world),
+            Fault::RestartWorld => {
+                self.bus.kill(self.world);
+                let live = self
+                    .robots
+                    .values()
+                    .filter(|n| self.bus.node(**n).is_some())
+                    .count();
+                let sink = Box::new(CheckSink(self.checker.clone()));
+                let core = world_core(&self.scenario, live);
+                self.bus.replace(self.world, Node::world(core, sink));
+                if let Ok(mut c) = self.checker.lock() {
+                    c.world_restarted(at);
+                }
+            }
+            Fault::Edit(e) => self.bus.inject(Topic::Edit, Message::Edit(e)),
+            Fault::Network(_) => {} // the links know their spells
+        }
+        if disturbs {
+            self.disturbed(at);
+        }
+    }
+
+    fn disturbed(&mut self, at: Time) {
+        if let Ok(mut c) = self.checker.lock() {
+            c.disturbed(at);
+        }
+    }
+}
+
+fn world_core(scenario: &Scenario, expect: usize) -> WorldCore {
+    WorldCore::new(WorldConfig {
+        scenario: scenario.clone(),
+        expect: Some(expect),
+        start_timeout: START_TIMEOUT,
+        clocking: Clocking::Realtime(RealtimeClock::new(HOLD_TICKS)),
+        memo: None,
+    })
+}

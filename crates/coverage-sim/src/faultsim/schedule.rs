@@ -1,0 +1,297 @@
+//! Seeded fault schedules, and the network they run on.
+
+use std::time::Duration;
+
+use coverage_core::Time;
+use coverage_density::{Bump, Weight};
+use coverage_scenario::Scenario;
+use coverage_wire::EditMsg;
+
+use crate::bus::{Delivery, Links, NodeId};
+
+/// A small, fast, seeded generator (SplitMix64): the same seed gives the
+/// same schedule on every machine and version of the toolchain.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed ^ 0x5851_f42d_4c95_7f2d)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// Uniform in `0..n` (`n > 0`).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+
+    /// Whether an event of probability `p` happens.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+}
+
+/// A spell of bad network: every delivery in it is delayed by up to
+/// `delay`, dropped with probability `drop`, duplicated with probability
+/// `duplicate` (so messages also arrive out of order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Episode {
+    /// When it starts.
+    pub start: Time,
+    /// When it ends.
+    pub end: Time,
+    /// Largest extra delay.
+    pub delay: Duration,
+    /// Probability that a delivery is lost.
+    pub drop: f64,
+    /// Probability that a delivery arrives twice.
+    pub duplicate: f64,
+}
+
+/// One fault at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Fault {
+    /// The robot's process is killed.
+    Kill(u32),
+    /// A killed robot is started again with the same id, where it stands.
+    Restart(u32),
+    /// A new robot joins where it stands.
+    Join {
+        /// Its id.
+        id: u32,
+        /// Its pose.
+        pose: [f64; 3],
+    },
+    /// The world stops (SIGSTOP) for a while ...
+    PauseWorld(Duration),
+    /// ... and goes on (SIGCONT).
+    ResumeWorld,
+    /// The world is killed and a new one started on the same bus: it runs
+    /// its own clock from tick 0.
+    RestartWorld,
+    /// An operator's edit of the density.
+    Edit(EditMsg),
+    /// A spell of bad network (see [`Episode`]).
+    Network(Episode),
+}
+
+/// A seeded schedule of faults.
+#[derive(Debug, Clone)]
+pub struct Schedule {
+    /// The seed it was made from.
+    pub seed: u64,
+    /// The faults, by time.
+    pub faults: Vec<(Time, Fault)>,
+    /// When the last fault is over.
+    pub quiet_from: Time,
+    /// When the run ends.
+    pub end: Time,
+}
+
+/// Faults happen in this window of simulated time (s).
+pub const FAULT_WINDOW: (f64, f64) = (0.5, 4.0);
+/// After the last fault, the run goes on this long: time to recover.
+pub const RECOVERY_WINDOW: Duration = Duration::from_secs(8);
+
+fn secs(s: f64) -> Time {
+    Time::from_secs_f64(s)
+}
+
+impl Schedule {
+    /// The schedule of `seed` for a swarm of `scenario`'s robots.
+    pub fn generate(seed: u64, scenario: &Scenario) -> Self {
+        let mut rng = Rng::new(seed);
+        let n = scenario.robot_count() as u32;
+        let mut alive: Vec<u32> = (0..n).collect();
+        let mut next_id = n;
+        let mut faults: Vec<(Time, Fault)> = Vec::new();
+        let mut quiet_from = secs(FAULT_WINDOW.0);
+        let mut version_hint = 0;
+        // The world's own faults never overlap.
+        let mut world_busy: Vec<(f64, f64)> = Vec::new();
+        let mut free = |from: f64, to: f64| {
+            let ok = world_busy.iter().all(|(a, b)| to < *a || from > *b);
+            if ok {
+                world_busy.push((from, to));
+            }
+            ok
+        };
+        let count = 1 + rng.below(4);
+        for _ in 0..count {
+            let t = rng.range(FAULT_WINDOW.0, FAULT_WINDOW.1);
+            let mut over = t;
+            match rng.below(100) {
+                0..=29 => {
+                    let e = Episode {
+                        start: secs(t),
+                        end: secs(t + rng.range(0.2, 1.5)),
+                        delay: Duration::from_secs_f64(rng.range(0.0, 0.08)),
+                        drop: rng.range(0.0, 0.3),
+                        duplicate: rng.range(0.0, 0.2),
+                    };
+                    over = e.end.as_secs_f64();
+                    faults.push((secs(t), Fault::Network(e)));
+                }
+                30..=54 => {
+                    // One to three robots at once, never more than half.
+                    let k = 1 + rng.below(3);
+                    for _ in 0..k {
+                        if alive.len() as u32 <= n / 2 {
+                            break;
+                        }
+                        let id = alive.remove(rng.below(alive.len()));
+                        faults.push((secs(t), Fault::Kill(id)));
+                        if rng.chance(0.5) {
+                            let back = t + rng.range(0.3, 2.0);
+                            faults.push((secs(back), Fault::Restart(id)));
+                            over = over.max(back);
+                        }
+                    }
+                }
+                55..=64 => {
+                    let a = scenario.rect();
+                    let pose = [
+                        rng.range(a.min.x + 0.1, a.max.x - 0.1),
+                        rng.range(a.min.y + 0.1, a.max.y - 0.1),
+                        rng.range(-3.1, 3.1),
+                    ];
+                    faults.push((secs(t), Fault::Join { id: next_id, pose }));
+                    next_id += 1;
+                }
+                65..=77 => {
+                    let d = rng.range(0.2, 2.5);
+                    if free(t, t + d) {
+                        faults.push((secs(t), Fault::PauseWorld(Duration::from_secs_f64(d))));
+                        faults.push((secs(t + d), Fault::ResumeWorld));
+                        over = t + d;
+                    }
+                }
+                78..=84 => {
+                    // The robots notice after a second, then join the new one.
+                    if free(t, t + 2.0) {
+                        faults.push((secs(t), Fault::RestartWorld));
+                        over = t + 2.0;
+                    }
+                }
+                _ => {
+                    let a = scenario.rect();
+                    let bumps: Vec<Bump> = (0..1 + rng.below(3))
+                        .map(|_| Bump {
+                            center: [rng.range(a.min.x, a.max.x), rng.range(a.min.y, a.max.y)],
+                            width: rng.range(0.05, 0.5),
+                            weight: Weight::constant(rng.range(10.0, 800.0)),
+                            orbit: None,
+                        })
+                        .collect();
+                    let transition = rng.range(0.2, 3.0);
+                    faults.push((
+                        secs(t),
+                        Fault::Edit(EditMsg::new(version_hint, transition, &bumps)),
+                    ));
+                    version_hint += 1;
+                    over = t + transition + 0.2;
+                }
+            }
+            quiet_from = quiet_from.max(secs(over));
+        }
+        faults.sort_by_key(|a| a.0);
+        Schedule {
+            seed,
+            faults,
+            quiet_from,
+            end: quiet_from + RECOVERY_WINDOW,
+        }
+    }
+
+    /// The network spells of the schedule.
+    pub fn episodes(&self) -> Vec<Episode> {
+        self.faults
+            .iter()
+            .filter_map(|(_, f)| match f {
+                Fault::Network(e) => Some(*e),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// The simulated network: a small random latency on every delivery, worse
+/// (and lossy) during the schedule's spells.
+#[derive(Debug, Clone)]
+pub struct FaultLinks {
+    rng: Rng,
+    episodes: Vec<Episode>,
+}
+
+/// Every delivery takes between these (µs): loopback Zenoh through a router.
+const BASE_LATENCY_US: (f64, f64) = (100.0, 1000.0);
+/// A dead process's liveliness token is seen to go after this (ms): what
+/// ZENOH-NOTES measured for SIGKILL.
+const TOKEN_LOSS_MS: (f64, f64) = (3.0, 11.0);
+
+impl FaultLinks {
+    /// The network of a schedule.
+    pub fn new(seed: u64, episodes: Vec<Episode>) -> Self {
+        Self {
+            rng: Rng::new(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0xabcd),
+            episodes,
+        }
+    }
+
+    fn latency(&mut self) -> Duration {
+        let us = self.rng.range(BASE_LATENCY_US.0, BASE_LATENCY_US.1);
+        Duration::from_nanos((us * 1e3) as u64)
+    }
+}
+
+impl Links for FaultLinks {
+    fn deliver(&mut self, now: Time, _: NodeId, _: NodeId) -> Delivery {
+        let spell = self
+            .episodes
+            .iter()
+            .find(|e| e.start <= now && now < e.end)
+            .copied();
+        match spell {
+            None => Delivery::Once(self.latency()),
+            Some(e) => {
+                if self.rng.chance(e.drop) {
+                    return Delivery::Dropped;
+                }
+                let twice = self.rng.chance(e.duplicate);
+                let mut late = || {
+                    let extra = e.delay.mul_f64(self.rng.unit());
+                    self.latency() + extra
+                };
+                let first = late();
+                if twice {
+                    Delivery::Twice(first, late())
+                } else {
+                    Delivery::Once(first)
+                }
+            }
+        }
+    }
+
+    fn token_loss(&mut self) -> Duration {
+        Duration::from_secs_f64(self.rng.range(TOKEN_LOSS_MS.0, TOKEN_LOSS_MS.1) / 1e3)
+    }
+}

@@ -1,0 +1,71 @@
+//! The fault simulator: seeded schedules hold every invariant, a seed
+//! replays exactly, and a planted bug is caught within a stated number of
+//! seeds. (`swarm faultsim --seeds N` runs many more; CI runs thousands.)
+
+use coverage_core::robot::PlantedBug;
+use coverage_scenario::Scenario;
+use coverage_sim::faultsim::{run_seed, run_seed_with, Invariant, RECOVERY_WINDOW};
+
+fn faults() -> Scenario {
+    let text = include_str!("../../../configs/faults.toml");
+    Scenario::from_toml(text, "configs/faults.toml").expect("faults.toml loads")
+}
+
+#[test]
+fn seeded_fault_schedules_hold_every_invariant() {
+    let s = faults();
+    // The world ticks through the recovery window at least.
+    let least = (RECOVERY_WINDOW.as_secs_f64() / s.time.dt) as u64;
+    for seed in 0..24 {
+        let r = run_seed(&s, seed);
+        assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
+        assert!(r.ticks > least, "seed {seed} ran only {} ticks", r.ticks);
+    }
+}
+
+#[test]
+fn a_seed_replays_exactly() {
+    let s = faults();
+    for seed in [3, 17] {
+        let a = run_seed(&s, seed);
+        let b = run_seed(&s, seed);
+        assert_eq!(a.ticks, b.ticks);
+        assert_eq!(a.final_j.map(f64::to_bits), b.final_j.map(f64::to_bits));
+        assert_eq!(a.j_per_second, b.j_per_second);
+        assert_eq!(a.violations, b.violations);
+        assert!(!a.schedule.faults.is_empty());
+    }
+}
+
+/// The first seed (of `0..within`) at which `bug` breaks one of `expected`.
+fn caught(bug: PlantedBug, expected: &[Invariant], within: u64) -> (u64, Invariant) {
+    let s = faults();
+    for seed in 0..within {
+        let r = run_seed_with(&s, seed, &|robot| robot.plant(bug));
+        if let Some(v) = r.violations.first() {
+            assert!(
+                r.violations.iter().any(|v| expected.contains(&v.invariant)),
+                "seed {seed}: {bug:?} broke {:?}, expected one of {expected:?}",
+                r.violations
+            );
+            return (seed, v.invariant);
+        }
+    }
+    panic!("{bug:?} was not caught within {within} seeds");
+}
+
+#[test]
+fn a_dead_robot_that_is_never_dropped_is_caught_within_ten_seeds() {
+    let (seed, by) = caught(
+        PlantedBug::NeverForget,
+        &[Invariant::Detection, Invariant::Tiling, Invariant::Recovery],
+        10,
+    );
+    println!("NeverForget caught at seed {seed} by \"{by}\"");
+}
+
+#[test]
+fn an_update_applied_one_tick_early_is_caught_within_ten_seeds() {
+    let (seed, by) = caught(PlantedBug::EarlyDensity, &[Invariant::DensityVersion], 10);
+    println!("EarlyDensity caught at seed {seed} by \"{by}\"");
+}

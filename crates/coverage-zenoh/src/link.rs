@@ -1,0 +1,404 @@
+//! Carries out a core's network actions ([`coverage_core::Net`]) on a Zenoh
+//! session, and turns what Zenoh delivers into [`Event`]s for the core.
+//!
+//! Every callback decodes (strictly, counting bytes and rejected payloads
+//! in [`Traffic`]), names the key's [`Topic`], and hands the event to the
+//! driver's loop through one bounded queue: when the loop falls that far
+//! behind, what arrives is dropped and counted, never buffered without end.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use coverage_core::{Input, Net, QueryId};
+use coverage_wire::{CellKey, Keys, Message, Pattern, Topic};
+use tokio::sync::mpsc::Sender;
+use zenoh::key_expr::KeyExpr;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::Subscriber;
+use zenoh::query::{ConsolidationMode, Query, QueryTarget, Queryable};
+use zenoh::sample::{Locality, SampleKind};
+use zenoh::{Session, Wait};
+
+use crate::{failed, ProcessError, Traffic};
+
+/// How many events may wait for a driver's loop. A robot receives a few
+/// dozen messages per tick, the world one command per robot: this is
+/// seconds of traffic.
+pub const EVENT_QUEUE: usize = 16 * 1024;
+
+/// How long a liveliness look-up waits for a router first: a look-up made
+/// before the session has reached one would see nobody.
+const ROUTER_WAIT: Duration = Duration::from_secs(3);
+
+/// A sender's key not heard for this many ticks is undeclared.
+const FORGET_AFTER: u64 = 30;
+/// Senders' keys undeclared per tick at most (undeclaring costs the router,
+/// as dropping a subscription does).
+const UNDECLARE_PER_TICK: usize = 4;
+
+/// What Zenoh delivered, owned, for the loop to hand to its core.
+#[derive(Debug)]
+pub enum Event {
+    /// A message and the topic it came on.
+    Message(Topic, Message),
+    /// A liveliness token came or went.
+    Token(Topic, bool),
+    /// Somebody queries a topic the core serves.
+    Query(QueryId, Topic),
+    /// A reply to one of the core's queries.
+    Reply(QueryId, Message),
+    /// A liveliness look-up found a token.
+    TokenFound(QueryId),
+    /// A query of the core is over.
+    QueryDone(QueryId),
+}
+
+impl Event {
+    /// The core's view of it.
+    pub fn as_input(&self) -> Input<'_> {
+        match self {
+            Event::Message(topic, message) => Input::Message {
+                topic: *topic,
+                message,
+            },
+            Event::Token(topic, alive) => Input::Token {
+                topic: *topic,
+                alive: *alive,
+            },
+            Event::Query(query, topic) => Input::Query {
+                query: *query,
+                topic: *topic,
+            },
+            Event::Reply(query, message) => Input::Reply {
+                query: *query,
+                message,
+            },
+            Event::TokenFound(query) => Input::TokenFound { query: *query },
+            Event::QueryDone(query) => Input::QueryDone { query: *query },
+        }
+    }
+}
+
+/// The exact keys of the robots heard in the watched cells, declared to the
+/// session, with the tick each was last heard on.
+type Senders = Arc<Mutex<HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>>>;
+
+/// One core's presence on a Zenoh session.
+pub struct Link {
+    session: Session,
+    keys: Keys,
+    traffic: Traffic,
+    tx: Sender<Event>,
+    subs: HashMap<Pattern, Subscriber<()>>,
+    token_subs: Vec<Subscriber<()>>,
+    queryables: HashMap<Topic, Queryable<()>>,
+    tokens: Vec<LivelinessToken>,
+    /// Queries handed to the core, until it ends them.
+    incoming: Arc<Mutex<HashMap<QueryId, Query>>>,
+    next_incoming: Arc<AtomicU64>,
+    /// Declare the exact key of each robot heard in a watched cell (see
+    /// [`Link::declare_senders`]).
+    senders: Option<Senders>,
+}
+
+impl std::fmt::Debug for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Link")
+            .field("keys", &self.keys)
+            .field("subscriptions", &self.subs.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Link {
+    /// A link on `session` under `keys`, handing events to `tx`.
+    pub fn new(session: Session, keys: Keys, traffic: Traffic, tx: Sender<Event>) -> Self {
+        Self {
+            session,
+            keys,
+            traffic,
+            tx,
+            subs: HashMap::new(),
+            token_subs: Vec::new(),
+            queryables: HashMap::new(),
+            tokens: Vec::new(),
+            incoming: Arc::default(),
+            next_incoming: Arc::default(),
+            senders: None,
+        }
+    }
+
+    /// Declares the exact key `<p>/nb/<cx>/<cy>/<id>` of each robot heard in
+    /// a watched cell, from the subscription's callback the first time it is
+    /// heard, and undeclares it after [`FORGET_AFTER`] ticks of silence (see
+    /// [`Link::forget_senders`]).
+    ///
+    /// A sample on a key the receiving session has declared arrives as a
+    /// numeric id, which Zenoh resolves to its subscribers through a table
+    /// made at declaration; a sample on any other key is matched against
+    /// every subscription of the session, string by string. A robot
+    /// subscribes to a dozen or more cells, and that matching was the
+    /// largest cost of a 100-robot swarm (BENCHMARKS.md). This changes no
+    /// key and no message.
+    pub fn declare_senders(mut self) -> Self {
+        self.senders = Some(Arc::default());
+        self
+    }
+
+    /// The session.
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// The traffic counters.
+    pub fn traffic(&self) -> &Traffic {
+        &self.traffic
+    }
+
+    /// Carries out one network action.
+    ///
+    /// # Errors
+    /// Zenoh's, when a declaration or a put fails.
+    pub async fn apply(&mut self, n: Net) -> Result<(), ProcessError> {
+        match n {
+            Net::Put(topic, message) => self.put(topic, message).await?,
+            Net::Subscribe(p) if !self.subs.contains_key(&p) => {
+                let sub = self.subscribe(p).await?;
+                self.subs.insert(p, sub);
+            }
+            Net::Unsubscribe(p) => {
+                self.subs.remove(&p);
+            }
+            Net::WatchTokens(p) => {
+                let (tx, keys, traffic) =
+                    (self.tx.clone(), self.keys.clone(), self.traffic.clone());
+                let sub = self
+                    .session
+                    .liveliness()
+                    .declare_subscriber(self.keys.pattern(&p))
+                    .history(true)
+                    .callback(move |s| {
+                        if let Some(topic) = keys.topic(s.key_expr().as_str()) {
+                            let alive = s.kind() == SampleKind::Put;
+                            send(&tx, &traffic, Event::Token(topic, alive));
+                        }
+                    })
+                    .await
+                    .map_err(failed)?;
+                self.token_subs.push(sub);
+            }
+            Net::DeclareToken(topic) => {
+                let token = self
+                    .session
+                    .liveliness()
+                    .declare_token(self.keys.key(&topic))
+                    .await
+                    .map_err(failed)?;
+                self.tokens.push(token);
+            }
+            Net::Serve(topic) => {
+                let (tx, traffic) = (self.tx.clone(), self.traffic.clone());
+                let (incoming, next) = (self.incoming.clone(), self.next_incoming.clone());
+                let q = self
+                    .session
+                    .declare_queryable(self.keys.key(&topic))
+                    .callback(move |query| {
+                        let id = QueryId(next.fetch_add(1, Ordering::Relaxed));
+                        if let Ok(mut m) = incoming.lock() {
+                            m.insert(id, query);
+                        }
+                        send(&tx, &traffic, Event::Query(id, topic));
+                    })
+                    .await
+                    .map_err(failed)?;
+                self.queryables.insert(topic, q);
+            }
+            Net::Unserve(topic) => {
+                self.queryables.remove(&topic);
+            }
+            Net::Query {
+                query,
+                target,
+                timeout,
+            } => self.query(query, target, timeout),
+            Net::QueryToken {
+                query,
+                topic,
+                timeout,
+            } => self.query_token(query, topic, timeout),
+            Net::Reply {
+                query,
+                topic,
+                message,
+            } => {
+                let bytes = self.traffic.encode(&message);
+                let q = self.incoming.lock().ok().and_then(|m| {
+                    m.get(&query)
+                        .map(|q| q.reply(self.keys.key(&topic), bytes).wait())
+                });
+                if let Some(Err(e)) = q {
+                    return Err(failed(format!("cannot reply to a query: {e}")));
+                }
+            }
+            Net::ReplyEnd(query) => {
+                // Dropping the query ends it.
+                if let Ok(mut m) = self.incoming.lock() {
+                    m.remove(&query);
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    async fn put(&self, topic: Topic, message: Message) -> Result<(), ProcessError> {
+        let mut message = message;
+        if let Message::Command(c) = &mut message {
+            // The transport's counters ride on the command.
+            c.stats.bytes_in = self.traffic.bytes_in();
+            c.stats.bytes_out = self.traffic.bytes_out();
+            c.stats.rejected += self.traffic.rejected();
+        }
+        let bytes = self.traffic.encode(&message);
+        // What robots send and the world's poses have no listener in the
+        // sending process; the world's clock, density and view may (the
+        // live view is a subscriber in the world's session).
+        let local = matches!(
+            topic,
+            Topic::Clock | Topic::Density | Topic::View | Topic::Edit | Topic::Claim
+        );
+        let put = self.session.put(self.keys.key(&topic), bytes);
+        let put = if local {
+            put
+        } else {
+            put.allowed_destination(Locality::Remote)
+        };
+        put.await.map_err(failed)
+    }
+
+    async fn subscribe(&self, p: Pattern) -> Result<Subscriber<()>, ProcessError> {
+        let (tx, keys, traffic) = (self.tx.clone(), self.keys.clone(), self.traffic.clone());
+        let declare = match (p, &self.senders) {
+            (Pattern::Cell(cell), Some(s)) => Some((cell, s.clone(), self.session.clone())),
+            _ => None,
+        };
+        self.session
+            .declare_subscriber(self.keys.pattern(&p))
+            .callback(move |sample| {
+                let Some(message) = traffic.decode_sample(&sample) else {
+                    return;
+                };
+                let Some(topic) = keys.topic(sample.key_expr().as_str()) else {
+                    traffic.reject();
+                    return;
+                };
+                if let (Some((cell, senders, session)), Message::Position(m)) = (&declare, &message)
+                {
+                    if topic == Topic::Neighbourhood(*cell, m.id) {
+                        heard(session, senders, &keys, *cell, m.id, m.tick);
+                    }
+                }
+                send(&tx, &traffic, Event::Message(topic, message));
+            })
+            .await
+            .map_err(failed)
+    }
+
+    fn query(&self, query: QueryId, target: Pattern, timeout: Duration) {
+        let (tx, traffic, session) = (self.tx.clone(), self.traffic.clone(), self.session.clone());
+        let key = self.keys.pattern(&target);
+        tokio::spawn(async move {
+            let get = session
+                .get(key)
+                .target(QueryTarget::All)
+                .consolidation(ConsolidationMode::None)
+                .timeout(timeout);
+            if let Ok(replies) = get.await {
+                while let Ok(reply) = replies.recv_async().await {
+                    if let Ok(sample) = reply.result() {
+                        if let Some(m) = traffic.decode_sample(sample) {
+                            send(&tx, &traffic, Event::Reply(query, m));
+                        }
+                    }
+                }
+            }
+            send(&tx, &traffic, Event::QueryDone(query));
+        });
+    }
+
+    fn query_token(&self, query: QueryId, topic: Topic, timeout: Duration) {
+        let (tx, traffic, session) = (self.tx.clone(), self.traffic.clone(), self.session.clone());
+        let key = self.keys.key(&topic);
+        tokio::spawn(async move {
+            let deadline = tokio::time::Instant::now() + ROUTER_WAIT;
+            while session.info().routers_zid().await.next().is_none()
+                && tokio::time::Instant::now() < deadline
+            {
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+            if let Ok(replies) = session.liveliness().get(key).timeout(timeout).await {
+                while let Ok(reply) = replies.recv_async().await {
+                    if reply.result().is_ok() {
+                        send(&tx, &traffic, Event::TokenFound(query));
+                        break;
+                    }
+                }
+            }
+            send(&tx, &traffic, Event::QueryDone(query));
+        });
+    }
+
+    /// Undeclares the senders' keys not heard since [`FORGET_AFTER`] ticks
+    /// before `tick`, or in cells no longer subscribed to, at most
+    /// [`UNDECLARE_PER_TICK`] of them per call.
+    pub async fn forget_senders(&self, tick: u64) {
+        let Some(senders) = &self.senders else {
+            return;
+        };
+        let stale: Vec<KeyExpr<'static>> = match senders.lock() {
+            Ok(mut senders) => {
+                let keys: Vec<(CellKey, u32)> = senders
+                    .iter()
+                    .filter(|((c, _), (_, last))| {
+                        tick.saturating_sub(*last) > FORGET_AFTER
+                            || !self.subs.contains_key(&Pattern::Cell(*c))
+                    })
+                    .map(|(k, _)| *k)
+                    .take(UNDECLARE_PER_TICK)
+                    .collect();
+                keys.iter()
+                    .filter_map(|k| senders.remove(k))
+                    .map(|(ke, _)| ke)
+                    .collect()
+            }
+            Err(_) => Vec::new(),
+        };
+        for ke in stale {
+            let _ = self.session.undeclare(ke).await;
+        }
+    }
+}
+
+/// Hands an event to the loop, or drops and counts it if the queue is full.
+fn send(tx: &Sender<Event>, traffic: &Traffic, ev: Event) {
+    if tx.try_send(ev).is_err() {
+        traffic.drop_one();
+    }
+}
+
+/// Notes, from a subscription's callback, that robot `id` was heard
+/// publishing from `cell` on `tick` (see [`Link::declare_senders`]).
+fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u32, tick: u64) {
+    let Ok(mut senders) = senders.lock() else {
+        return;
+    };
+    if let Some(entry) = senders.get_mut(&(cell, id)) {
+        entry.1 = entry.1.max(tick);
+        return;
+    }
+    if let Ok(ke) = session.declare_keyexpr(keys.neighbourhood(cell, id)).wait() {
+        senders.insert((cell, id), (ke, tick));
+    }
+}

@@ -1,0 +1,76 @@
+//! The Zenoh driver of one robot's core: events in, outputs carried out.
+
+use coverage_core::{Input, RobotConfig, RobotNode, RobotOutput, Time};
+use coverage_wire::Topic;
+use coverage_zenoh::{failed, Event, Link, ProcessError, Traffic, EVENT_QUEUE};
+use tokio::sync::mpsc::channel;
+
+use crate::setup::Setup;
+
+/// Runs the robot until the world says the run is over (or it cannot go on).
+///
+/// # Errors
+/// A taken id ([`ProcessError::BadInput`]); no world to grant an id, or a
+/// Zenoh failure ([`ProcessError::Failed`]).
+pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
+    let session = coverage_zenoh::zenoh::open(setup.config.clone())
+        .await
+        .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))?;
+    let (tx, mut rx) = channel(EVENT_QUEUE);
+    let mut link = Link::new(session, setup.keys.clone(), Traffic::default(), tx).declare_senders();
+    let mut core = RobotNode::new(RobotConfig {
+        id: setup.id,
+        scenario: setup.scenario,
+        pose: setup.pose,
+        realtime_wait: setup.realtime_wait,
+        memo: None,
+    });
+    let origin = tokio::time::Instant::now();
+    let now = || Time::from_duration(origin.elapsed());
+    let mut wake: Option<tokio::time::Instant> = None;
+    let mut out = Vec::new();
+    core.handle(now(), Input::Start, &mut out);
+    loop {
+        for o in out.drain(..) {
+            match o {
+                RobotOutput::Net(n) => link.apply(n).await?,
+                RobotOutput::WakeAt(t) => {
+                    wake = (t != Time::NEVER).then(|| origin + t.since_origin());
+                }
+                RobotOutput::Notice(n) => {
+                    let who = core.id().map_or("auto".to_owned(), |id| id.to_string());
+                    eprintln!("robot-node {who}: {n}");
+                }
+                RobotOutput::Finished(r) => {
+                    return r.map_err(|e| {
+                        if e.is_bad_input() {
+                            ProcessError::BadInput(e.to_string())
+                        } else {
+                            ProcessError::Failed(e.to_string())
+                        }
+                    })
+                }
+                _ => {}
+            }
+        }
+        let ev = tokio::select! {
+            ev = rx.recv() => ev,
+            _ = sleep_until(wake), if wake.is_some() => {
+                wake = None;
+                core.handle(now(), Input::Wake, &mut out);
+                continue;
+            }
+        };
+        let Some(ev) = ev else { return Ok(()) };
+        core.handle(now(), ev.as_input(), &mut out);
+        if let Event::Message(Topic::Pose(_), coverage_wire::Message::Pose(p)) = &ev {
+            link.forget_senders(p.tick).await;
+        }
+    }
+}
+
+async fn sleep_until(at: Option<tokio::time::Instant>) {
+    if let Some(at) = at {
+        tokio::time::sleep_until(at).await;
+    }
+}
