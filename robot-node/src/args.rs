@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use coverage_zenoh::ZenohArgs;
+use coverage_zenoh::{flags, ZenohArgs};
 
 /// `robot-node --id K|auto --scenario FILE [--prefix P] [--pose x,y,θ] [zenoh flags]`
 #[derive(Debug, Clone, clap::Parser)]
@@ -25,8 +25,8 @@ pub struct RobotArgs {
     #[arg(long, value_name = "X,Y,THETA")]
     pub pose: Option<String>,
     /// Real time: how long after its pose a robot waits for its neighbours'
-    /// positions before computing, as a fraction of dt.
-    #[arg(long, default_value_t = 0.35)]
+    /// positions before computing, as a fraction of dt (between 0 and 1).
+    #[arg(long, default_value_t = 0.35, value_parser = flags::open_fraction)]
     pub realtime_wait: f64,
     /// Zenoh settings.
     #[command(flatten)]

@@ -53,6 +53,12 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
                 _ => {}
             }
         }
+        // Due now: taken now, not a timer's millisecond later.
+        if wake.is_some_and(|w| w <= tokio::time::Instant::now()) {
+            wake = None;
+            core.handle(now(), Input::Wake, &mut out);
+            continue;
+        }
         let ev = tokio::select! {
             ev = rx.recv() => ev,
             _ = sleep_until(wake), if wake.is_some() => {
@@ -63,8 +69,9 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         };
         let Some(ev) = ev else { return Ok(()) };
         core.handle(now(), ev.as_input(), &mut out);
-        if let Event::Message(Topic::Pose(_), coverage_wire::Message::Pose(p)) = &ev {
-            link.forget_senders(p.tick).await;
+        // Once per tick, by the tick the core took (never a forged one).
+        if let (Event::Message(Topic::Pose(_), _), Some(tick)) = (&ev, core.tick()) {
+            link.forget_senders(tick).await;
         }
     }
 }

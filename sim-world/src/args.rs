@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use coverage_zenoh::ZenohArgs;
+use coverage_zenoh::{flags, ZenohArgs};
 
 /// How the world keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -35,18 +35,21 @@ pub struct WorldArgs {
     /// Output folder (metrics.json, timeseries.csv, network.json, plots).
     #[arg(long, default_value = "runs/world")]
     pub out: PathBuf,
-    /// Robots to wait for before tick 0 (default: the scenario's).
-    #[arg(long)]
+    /// Robots to wait for before tick 0 (default: the scenario's; at most
+    /// 10 000).
+    #[arg(long, value_parser = flags::robot_count)]
     pub expect: Option<usize>,
-    /// Seconds to wait for them; then the run starts with those present.
-    #[arg(long, default_value_t = 60.0)]
+    /// Seconds to wait for them; then the run starts with those present
+    /// (0.001 to 86400).
+    #[arg(long, default_value_t = 60.0, value_parser = flags::timeout_secs)]
     pub start_timeout: f64,
     /// Lockstep: seconds to wait for a robot's answer before treating it as
-    /// stopped for that tick.
-    #[arg(long, default_value_t = 2.0)]
+    /// stopped for that tick (0.001 to 86400).
+    #[arg(long, default_value_t = 2.0, value_parser = flags::timeout_secs)]
     pub tick_timeout: f64,
-    /// Real time: ticks a late robot's last command is reused before zero.
-    #[arg(long, default_value_t = 3)]
+    /// Real time: ticks a late robot's last command is reused before zero
+    /// (0 to 10 000).
+    #[arg(long, default_value_t = 3, value_parser = flags::hold_ticks)]
     pub hold_ticks: u64,
     /// Draw the PNG/SVG figures at the end.
     #[arg(long)]
@@ -57,7 +60,7 @@ pub struct WorldArgs {
     /// Serve the live view in a browser at this address (e.g.
     /// `127.0.0.1:8080`; port 0 picks a free one). The URL is printed as
     /// `view: http://...` on stdout.
-    #[arg(long, value_name = "HOST:PORT")]
+    #[arg(long, value_name = "HOST:PORT", value_parser = flags::host_port)]
     pub view: Option<String>,
     /// Record the run to this MCAP file (default: `run.mcap` in `--out`).
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
@@ -67,12 +70,12 @@ pub struct WorldArgs {
     pub no_record: bool,
     /// Lockstep: run no faster than this many times real time (1: one tick
     /// per dt of wall time, to watch it; 0: as fast as possible, the
-    /// default). Results do not depend on it.
-    #[arg(long, value_name = "X")]
+    /// default; otherwise 0.001 to 1000). Results do not depend on it.
+    #[arg(long, value_name = "X", value_parser = flags::pace)]
     pub pace: Option<f64>,
     /// Seconds the view keeps serving after the run ends (so a page can
-    /// show the last frame).
-    #[arg(long, default_value_t = 0.0)]
+    /// show the last frame; 0 to 86400).
+    #[arg(long, default_value_t = 0.0, value_parser = flags::wait_secs)]
     pub view_linger: f64,
     /// Print `progress K_DONE K_TOTAL` lines on stdout (for launchers).
     #[arg(long)]

@@ -65,7 +65,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         )
     };
     let mut observers = Observers::new(&setup, recorder, view_pub, traffic.clone());
-    let mut core = WorldCore::new(setup.world_config());
+    let mut core = WorldCore::new(setup.world_config()).observe_after_poses(true);
     let origin = tokio::time::Instant::now();
     let now = || Time::from_duration(origin.elapsed());
     let mut wake: Option<tokio::time::Instant> = None;
@@ -94,6 +94,13 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         }
         if finished.is_some() {
             break;
+        }
+        // A wake-up that is due now is taken now: through tokio's timer it
+        // would cost up to a millisecond (its resolution) per tick.
+        if wake.is_some_and(|w| w <= tokio::time::Instant::now()) {
+            wake = None;
+            core.handle(now(), Input::Wake, &mut out);
+            continue;
         }
         tokio::select! {
             ev = rx.recv() => match ev {

@@ -19,12 +19,10 @@ pub struct Args {
     /// The scenario (TOML).
     #[arg(long)]
     pub scenario: PathBuf,
-    /// Comma-separated laws (default: all six).
-    #[arg(
-        long,
-        default_value = "lloyd,quasi_static,lee_centralized,lee_neumann,min_energy,min_energy_no_slack"
-    )]
-    pub laws: String,
+    /// Comma-separated laws (default: all six, without lee_centralized above
+    /// its 1000 robots).
+    #[arg(long)]
+    pub laws: Option<String>,
     /// Output folder (default: a fresh folder under `runs/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -102,13 +100,42 @@ pub fn write_outputs(
     Ok(write_run(dir, scenario, &logs, &files)?)
 }
 
+/// Every law, in the order of the summary table.
+pub const ALL_LAWS: &str =
+    "lloyd,quasi_static,lee_centralized,lee_neumann,min_energy,min_energy_no_slack";
+
+/// The laws `--laws` names (a law that cannot run this many robots is bad
+/// input), or all of them that can.
+///
+/// # Errors
+/// [`CliError`] (bad input) naming the law and the limit.
+pub fn chosen_laws(scenario: &Scenario, laws: Option<&str>) -> Result<Vec<LawKind>, CliError> {
+    let mut kinds = input::laws(laws.unwrap_or(ALL_LAWS))?;
+    if laws.is_some() {
+        for k in &kinds {
+            scenario
+                .check_law_size(*k)
+                .map_err(|m| CliError::input(format!("--laws: {m}")))?;
+        }
+    } else {
+        kinds.retain(|k| match scenario.check_law_size(*k) {
+            Ok(()) => true,
+            Err(m) => {
+                crate::say_line!("compare: leaving {} out: {m}", k.name());
+                false
+            }
+        });
+    }
+    Ok(kinds)
+}
+
 /// Runs the subcommand.
 ///
 /// # Errors
 /// [`CliError`] for bad input (status 2) or a file that cannot be written.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let scenario = input::scenario(&args.scenario, &args.set)?;
-    let laws = input::laws(&args.laws)?;
+    let laws = chosen_laws(&scenario, args.laws.as_deref())?;
     let dir = outdir::prepare(args.out.as_deref(), "compare", &scenario.name)?;
     let snap_law = if laws.contains(&scenario.law.kind) {
         scenario.law.kind

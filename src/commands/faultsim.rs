@@ -50,6 +50,7 @@ fn kind(f: &Fault) -> &'static str {
         Fault::RestartWorld => "world restarts",
         Fault::Edit(_) => "edits",
         Fault::Network(_) => "network spells",
+        Fault::Forge(_) => "forged messages",
     }
 }
 

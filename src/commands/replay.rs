@@ -23,20 +23,26 @@ pub struct Args {
     /// Where the view is served (default 127.0.0.1:8080, or a free port if
     /// that one is taken). Without `--poses`/`--plots` the view is served
     /// unless `--no-view`.
-    #[arg(long, value_name = "HOST:PORT", conflicts_with = "no_view")]
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        conflicts_with = "no_view",
+        value_parser = coverage_zenoh::flags::host_port
+    )]
     pub view: Option<String>,
     /// Serve no view (only write what `--poses`/`--plots` ask for).
     #[arg(long)]
     pub no_view: bool,
-    /// Playback speed: 1 is the run's own pace, 4 four times faster.
-    #[arg(long, default_value_t = 1.0)]
+    /// Playback speed: 1 is the run's own pace, 4 four times faster (0.001
+    /// to 1000).
+    #[arg(long, default_value_t = 1.0, value_parser = coverage_zenoh::flags::speed)]
     pub speed: f64,
     /// Start over at the end instead of stopping.
     #[arg(long = "loop")]
     pub repeat: bool,
     /// Seconds to keep serving the last frame after the end (default: until
-    /// Ctrl-C).
-    #[arg(long)]
+    /// Ctrl-C; 0 to 86400).
+    #[arg(long, value_parser = coverage_zenoh::flags::wait_secs)]
     pub linger: Option<f64>,
     /// Write every recorded pose to this CSV (`k,id,x,y,theta`, the format
     /// of a run's poses.csv).

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use coverage_scenario::Scenario;
+use coverage_zenoh::flags;
 
 use crate::{input, outdir, CliError};
 
@@ -44,23 +45,29 @@ pub struct Args {
     /// (seconds of simulated time, e.g. `--kill 3@20,7@20`).
     #[arg(long, value_name = "ID@TIME,...")]
     pub kill: Option<String>,
-    /// Seconds a robot may take to answer a lockstep tick.
-    #[arg(long, default_value_t = 5.0)]
+    /// Seconds a robot may take to answer a lockstep tick (0.001 to 86400).
+    #[arg(long, default_value_t = 5.0, value_parser = flags::timeout_secs)]
     pub tick_timeout: f64,
     /// Where the live view is served (the URL is printed). Default
     /// 127.0.0.1:8080, or a free port if that one is taken.
-    #[arg(long, value_name = "HOST:PORT", conflicts_with = "no_view")]
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        conflicts_with = "no_view",
+        value_parser = flags::host_port
+    )]
     pub view: Option<String>,
     /// Serve no live view.
     #[arg(long)]
     pub no_view: bool,
     /// Lockstep: run no faster than X times real time (default: 1 while the
     /// view is served, as fast as possible otherwise). Results do not
-    /// depend on it.
-    #[arg(long, value_name = "X")]
+    /// depend on it. 0 or 0.001 to 1000.
+    #[arg(long, value_name = "X", value_parser = flags::pace)]
     pub pace: Option<f64>,
-    /// Seconds the view stays up after the run (to look at the last frame).
-    #[arg(long, default_value_t = 0.0)]
+    /// Seconds the view stays up after the run (to look at the last frame;
+    /// 0 to 86400).
+    #[arg(long, default_value_t = 0.0, value_parser = flags::wait_secs)]
     pub view_linger: f64,
     /// Record the run to this MCAP file (default: run.mcap in the output folder).
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
@@ -72,7 +79,7 @@ pub struct Args {
     /// after its pose before computing anyway, as a fraction of dt, in
     /// (0, 1) (passed to every `robot-node --realtime-wait`; default: the
     /// robots' own, 0.35).
-    #[arg(long, value_name = "FRACTION")]
+    #[arg(long, value_name = "FRACTION", value_parser = flags::open_fraction)]
     pub realtime_wait: Option<f64>,
 }
 
@@ -247,6 +254,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .arg("--tick-timeout")
         .arg(args.tick_timeout.to_string())
         .arg("--progress")
+        .env(
+            coverage_zenoh::LAUNCHER_PID_ENV,
+            std::process::id().to_string(),
+        )
         .stdout(Stdio::piped())
         .stderr(log("sim-world.log")?);
     if !args.no_plots {
@@ -290,6 +301,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .arg("--no-multicast-scouting")
             .arg("--prefix")
             .arg(&prefix)
+            .env(
+                coverage_zenoh::LAUNCHER_PID_ENV,
+                std::process::id().to_string(),
+            )
             .stdout(Stdio::null())
             .stderr(log(&format!("robot-{id}.log"))?)
             .spawn()

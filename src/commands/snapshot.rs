@@ -24,8 +24,8 @@ pub struct Args {
     /// (repeatable; TOML values, bare words are strings).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// The time t at which the density is evaluated (s).
-    #[arg(long, default_value_t = 0.0)]
+    /// The time t at which the density is evaluated (s, 0 to 1e9).
+    #[arg(long, default_value_t = 0.0, value_parser = snapshot_time)]
     pub time: f64,
 }
 
@@ -112,13 +112,21 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         )));
     }
     let name = args.positions.display();
-    let text = std::fs::read_to_string(&args.positions)
+    let text = read_capped(&args.positions)
         .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
     let pos: Positions =
         serde_json::from_str(&text).map_err(|e| CliError::input(format!("{name}: {e}")))?;
     if pos.positions.is_empty() {
         return Err(CliError::input(format!(
             "{name}: positions: expected at least one [x, y]"
+        )));
+    }
+    // Every law's command is computed, Lee's centralized one included.
+    let max = coverage_scenario::LEE_CENTRALIZED_MAX_ROBOTS;
+    if pos.positions.len() > max {
+        return Err(CliError::input(format!(
+            "{name}: positions: {} robots; a snapshot computes every law, and lee_centralized runs at most {max}",
+            pos.positions.len()
         )));
     }
     let domain = scenario.rect();
@@ -201,4 +209,27 @@ fn laws_at(params: &LawParams, ints: &[CellIntegrals]) -> Vec<(LawKind, Vec<Vec2
             )
         })
         .collect()
+}
+
+/// `--time`: a finite time from 0 to 1e9 s.
+fn snapshot_time(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if (0.0..=1e9).contains(&t) => Ok(t),
+        _ => Err(format!("expected a time from 0 to 1e9 s, got {s:?}")),
+    }
+}
+
+/// The positions file, refused past [`coverage_zenoh::MAX_SCENARIO_BYTES`]
+/// (a thousand positions take a few tens of kilobytes).
+fn read_capped(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let cap = coverage_zenoh::MAX_SCENARIO_BYTES;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(cap + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > cap {
+        return Err(std::io::Error::other(format!("larger than {cap} bytes")));
+    }
+    Ok(text)
 }

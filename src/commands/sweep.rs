@@ -136,7 +136,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     scenario.law = base_law;
     let others: Vec<LawKind> = LawKind::ALL
         .into_iter()
-        .filter(|k| *k != LawKind::MinEnergy)
+        .filter(|k| *k != LawKind::MinEnergy && scenario.check_law_size(*k).is_ok())
         .collect();
     for run in run_laws(&scenario, &others, None, false) {
         let m = &run.metrics;

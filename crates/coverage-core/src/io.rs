@@ -124,4 +124,37 @@ pub enum Net {
 pub enum Rejection {
     /// The message's kind or sender does not fit the key it came on.
     WrongKey,
+    /// Its tick lies further ahead of the receiver's than any genuine one
+    /// can (a forged or corrupted tick; see `robot::plausible`).
+    FutureTick,
+    /// Its tick lies further behind than any that still counts, or than a
+    /// world that is still running sends.
+    StaleTick,
+    /// A `Finished` clock that does not name the run's last tick near the
+    /// receiver's own, while the world is still alive.
+    EarlyFinish,
+    /// A new sender past the most a robot keeps (a flood of ids).
+    TooMany,
+}
+
+impl Rejection {
+    /// Every reason, in order.
+    pub const ALL: [Rejection; 5] = [
+        Rejection::WrongKey,
+        Rejection::FutureTick,
+        Rejection::StaleTick,
+        Rejection::EarlyFinish,
+        Rejection::TooMany,
+    ];
+
+    /// The reason's name in `network.json`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Rejection::WrongKey => "wrong_key",
+            Rejection::FutureTick => "future_tick",
+            Rejection::StaleTick => "stale_tick",
+            Rejection::EarlyFinish => "early_finish",
+            Rejection::TooMany => "too_many_senders",
+        }
+    }
 }

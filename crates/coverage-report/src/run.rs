@@ -62,7 +62,7 @@ pub fn write_run(
             (
                 *law,
                 LawReport {
-                    metrics: log.metrics().summary(),
+                    metrics: log.summary(),
                     statuses: log.statuses(),
                     extra,
                 },

@@ -34,4 +34,6 @@ mod error;
 mod spec;
 
 pub use error::ScenarioError;
-pub use spec::{Arena, QuadratureSpec, Robots, Scenario, TimeSpec};
+pub use spec::{
+    Arena, QuadratureSpec, Robots, Scenario, TimeSpec, LEE_CENTRALIZED_MAX_ROBOTS, MAX_ROBOTS,
+};

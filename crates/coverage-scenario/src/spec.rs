@@ -8,6 +8,16 @@ use coverage_laws::{LawParams, SafetyParams};
 
 use crate::ScenarioError;
 
+/// The most robots a scenario may have: memory and time grow with N (the
+/// in-process N = 1000 run of BENCHMARKS.md takes tens of seconds per
+/// simulated minute), and every robot is a process in a swarm.
+pub const MAX_ROBOTS: usize = 10_000;
+
+/// The most robots Lee's centralized law runs: its restarted GMRES keeps a
+/// dense basis of 2N vectors of length 2N (about 16 N² bytes, 32 MB at
+/// this size), and its cost per tick grows faster than N².
+pub const LEE_CENTRALIZED_MAX_ROBOTS: usize = 1_000;
+
 /// `[arena]`: the rectangle `x × y` (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -200,9 +210,14 @@ impl Scenario {
         if self.robots.initial.is_empty() {
             return Err(err("robots.initial: expected at least one [x, y, θ]".into()));
         }
-        if self.robots.initial.len() > u32::MAX as usize / 2 {
-            return Err(err("robots.initial: too many robots".into()));
+        if self.robots.initial.len() > MAX_ROBOTS {
+            return Err(err(format!(
+                "robots.initial: {} robots; at most {MAX_ROBOTS} are supported",
+                self.robots.initial.len()
+            )));
         }
+        self.check_law_size(self.law.kind)
+            .map_err(|m| err(format!("law.kind: {m}")))?;
         for (i, p) in self.robots.initial.iter().enumerate() {
             if p.iter().any(|v| !v.is_finite()) {
                 return Err(err(format!(
@@ -240,6 +255,22 @@ impl Scenario {
     /// `K = round(duration / dt)`: the number of steps.
     pub fn steps(&self) -> usize {
         (self.time.duration / self.time.dt).round() as usize
+    }
+
+    /// Whether `kind` can run this many robots (Lee's centralized law keeps
+    /// a dense Krylov basis of 2N vectors of length 2N: its memory grows as
+    /// N²).
+    ///
+    /// # Errors
+    /// A message naming the law, the count and the limit.
+    pub fn check_law_size(&self, kind: coverage_laws::LawKind) -> Result<(), String> {
+        let n = self.robot_count();
+        if kind == coverage_laws::LawKind::LeeCentralized && n > LEE_CENTRALIZED_MAX_ROBOTS {
+            return Err(format!(
+                "lee_centralized runs at most {LEE_CENTRALIZED_MAX_ROBOTS} robots (its GMRES keeps a dense 2N × 2N basis), this scenario has {n}"
+            ));
+        }
+        Ok(())
     }
 
     /// Refuses a scenario that cannot run as separate robot processes

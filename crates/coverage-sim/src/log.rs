@@ -95,6 +95,8 @@ pub struct NetFile {
     mean_delaunay_degree: f64,
     position_msgs_per_tick_mean: f64,
     world_rejected_payloads: u64,
+    /// Of those, the ones that decoded but were implausible, by reason.
+    world_rejections: BTreeMap<&'static str, u64>,
     robots: Vec<NetRobot>,
 }
 
@@ -106,6 +108,8 @@ pub struct RunLog {
     statuses: StatusCounts,
     trail_length: usize,
     trails: BTreeMap<u32, VecDeque<[f64; 2]>>,
+    /// Robots observed at each tick.
+    robot_counts: Vec<usize>,
     snapshot_ticks: Vec<u64>,
     snapshots: Vec<Snapshot>,
     poses: Option<Vec<(Vec<u32>, Vec<Pose>)>>,
@@ -145,6 +149,7 @@ impl RunLog {
             statuses: StatusCounts::default(),
             trail_length: options.trail_length.max(1),
             trails: BTreeMap::new(),
+            robot_counts: Vec::new(),
             snapshot_ticks: options
                 .snapshot_times
                 .iter()
@@ -183,6 +188,7 @@ impl RunLog {
     fn record_state(&mut self, s: &TickState, world: &WorldCore) {
         self.metrics
             .record_state(s.k as usize, s.j, s.h, s.min_distance, s.outside);
+        self.robot_counts.push(s.ids.len());
         self.last_tick = Some(s.k);
         for (i, id) in s.ids.iter().enumerate() {
             let p = s.points[i];
@@ -298,6 +304,19 @@ impl RunLog {
     }
 
     /// The run's bookkeeping of J, H and effort.
+    /// The run's figures; with no robot left at the end, `final_J` and
+    /// `final_H` are not numbers (`null` in metrics.json): an empty arena's
+    /// J of 0 is no coverage.
+    pub fn summary(&self) -> crate::LawMetrics {
+        let mut m = self.metrics.summary();
+        if self.robot_counts.last() == Some(&0) {
+            m.final_j = f64::NAN;
+            m.final_h = f64::NAN;
+        }
+        m
+    }
+
+    /// The running metrics.
     pub fn metrics(&self) -> &Metrics {
         &self.metrics
     }
@@ -378,12 +397,18 @@ impl RunLog {
                 .iter()
                 .map(|f| f.killed_at)
                 .fold(f64::INFINITY, f64::min);
+            // A swarm with nobody left has J = 0 and recovered nothing.
             self.metrics
                 .rows()
                 .iter()
-                .find(|r| r.t > t0 && r.j <= first.j_before + RECOVERY_MARGIN)
-                .map(|r| r.t - t0)
+                .zip(&self.robot_counts)
+                .find(|(r, n)| **n > 0 && r.t > t0 && r.j <= first.j_before + RECOVERY_MARGIN)
+                .map(|(r, _)| r.t - t0)
         });
+        extra.insert(
+            "robots_left".to_owned(),
+            serde_json::json!(self.robot_counts.last()),
+        );
         extra.insert("recovery_time_s".to_owned(), serde_json::json!(recovery));
         extra.insert(
             "recovery_margin".to_owned(),
@@ -493,6 +518,13 @@ impl RunLog {
                 .sum::<f64>()
                 / k,
             world_rejected_payloads: world_rejected,
+            world_rejections: coverage_core::Rejection::ALL
+                .iter()
+                .map(|r| {
+                    let n = self.end.as_ref().and_then(|e| e.rejected.get(r));
+                    (r.name(), n.copied().unwrap_or(0))
+                })
+                .collect(),
             robots,
         }
     }

@@ -169,7 +169,7 @@ pub fn simulate(
         .unwrap_or_else(|| RunLog::new(&scenario, options));
     SimRun {
         law,
-        metrics: log.metrics().summary(),
+        metrics: log.summary(),
         rows: log.metrics().rows().to_vec(),
         snapshots: log.snapshots().to_vec(),
         trajectory: log

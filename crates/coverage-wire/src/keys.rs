@@ -10,6 +10,7 @@
 //!                                   update); also the world's queryable,
 //!                                   replying every update so far
 //! <prefix>/world/view               world → observers    ViewMsg, per tick
+//! <prefix>/world/alive              the world's liveliness token
 //! <prefix>/operator/edit            operator → world     EditMsg
 //! <prefix>/robot/<id>/pose          world → robot id     PoseMsg
 //! <prefix>/robot/<id>/cmd           robot id → world     CommandMsg
@@ -63,6 +64,12 @@ impl Keys {
     /// The world's per-tick frames for observers.
     pub fn view(&self) -> String {
         format!("{}/world/view", self.prefix)
+    }
+
+    /// The world's liveliness token: robots honour an early `Finished`
+    /// clock only once it is gone.
+    pub fn world_alive(&self) -> String {
+        format!("{}/world/alive", self.prefix)
     }
 
     /// Operators' edits of the density.

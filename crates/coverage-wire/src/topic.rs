@@ -21,6 +21,8 @@ pub enum Topic {
     Density,
     /// `<p>/world/view`.
     View,
+    /// `<p>/world/alive` (the world's liveliness token).
+    WorldAlive,
     /// `<p>/operator/edit`.
     Edit,
     /// `<p>/robot/<id>/pose`.
@@ -63,7 +65,12 @@ impl Topic {
             | Topic::Hello(id)
             | Topic::Alive(id)
             | Topic::Neighbourhood(_, id) => Some(id),
-            Topic::Clock | Topic::Claim | Topic::Density | Topic::View | Topic::Edit => None,
+            Topic::Clock
+            | Topic::Claim
+            | Topic::Density
+            | Topic::View
+            | Topic::WorldAlive
+            | Topic::Edit => None,
         }
     }
 
@@ -76,7 +83,12 @@ impl Topic {
             Topic::Hello(_) => Some(Pattern::AllHellos),
             Topic::Pose(_) => Some(Pattern::AllPoses),
             Topic::Alive(_) => Some(Pattern::AllAlive),
-            Topic::Clock | Topic::Claim | Topic::Density | Topic::View | Topic::Edit => None,
+            Topic::Clock
+            | Topic::Claim
+            | Topic::Density
+            | Topic::View
+            | Topic::WorldAlive
+            | Topic::Edit => None,
         }
     }
 }
@@ -128,6 +140,7 @@ impl Keys {
             Topic::Claim => self.claim(),
             Topic::Density => self.density(),
             Topic::View => self.view(),
+            Topic::WorldAlive => self.world_alive(),
             Topic::Edit => self.edit(),
             Topic::Pose(id) => self.pose(id),
             Topic::Command(id) => self.command(id),
@@ -166,6 +179,7 @@ impl Keys {
             ["world", "claim"] => Topic::Claim,
             ["world", "density"] => Topic::Density,
             ["world", "view"] => Topic::View,
+            ["world", "alive"] => Topic::WorldAlive,
             ["operator", "edit"] => Topic::Edit,
             ["robot", i, "pose"] => Topic::Pose(id(i)?),
             ["robot", i, "cmd"] => Topic::Command(id(i)?),
@@ -191,6 +205,7 @@ mod tests {
             Topic::Claim,
             Topic::Density,
             Topic::View,
+            Topic::WorldAlive,
             Topic::Edit,
             Topic::Pose(4),
             Topic::Command(0),

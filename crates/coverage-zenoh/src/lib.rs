@@ -5,6 +5,7 @@
 //! bytes and rejected payloads.
 
 mod args;
+pub mod flags;
 mod link;
 mod scenario_file;
 mod traffic;
@@ -94,8 +95,17 @@ where
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
             .map_err(|e| ProcessError::Failed(format!("cannot watch for SIGTERM: {e}")))?;
         let task = tokio::spawn(fut);
+        let launcher = launcher_pid();
         tokio::select! {
             r = task => r.map_err(|e| ProcessError::Failed(format!("the main task failed: {e}")))?,
+            pid = launcher_gone(launcher), if launcher.is_some() => {
+                // Nobody waits for this process's outputs any more.
+                std::thread::spawn(|| {
+                    std::thread::sleep(LAUNCHER_GRACE);
+                    std::process::exit(TERMINATED_STATUS);
+                });
+                Err(ProcessError::LauncherGone(pid))
+            }
             _ = term.recv() => {
                 // Closing the session normally takes milliseconds; never
                 // let a stuck close keep a stopped container alive.
@@ -109,6 +119,37 @@ where
     })
 }
 
+/// The environment variable a launcher (`swarm run`) sets to its own pid
+/// for the processes it starts: each one ends when its parent is no longer
+/// that process, however the launcher died (even by SIGKILL), so a run
+/// leaves no orphan behind.
+pub const LAUNCHER_PID_ENV: &str = "COVERAGE_LAUNCHER_PID";
+
+/// How long an orphan may take to close its session before it exits.
+const LAUNCHER_GRACE: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// How often a launched process looks at its parent.
+const LAUNCHER_POLL: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// The launcher's pid from [`LAUNCHER_PID_ENV`], if set (and a number).
+fn launcher_pid() -> Option<u32> {
+    std::env::var(LAUNCHER_PID_ENV).ok()?.trim().parse().ok()
+}
+
+/// Resolves once this process's parent is no longer `launcher` (an orphan
+/// is adopted by init or a subreaper); never without a launcher.
+async fn launcher_gone(launcher: Option<u32>) -> u32 {
+    let Some(pid) = launcher else {
+        return std::future::pending().await;
+    };
+    loop {
+        if std::os::unix::process::parent_id() != pid {
+            return pid;
+        }
+        tokio::time::sleep(LAUNCHER_POLL).await;
+    }
+}
+
 /// Why a process of the swarm stopped before its run was over.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -116,6 +157,9 @@ pub enum ProcessError {
     /// SIGTERM (what `docker stop` and compose send).
     #[error("stopped by SIGTERM")]
     Terminated,
+    /// The launcher that started it (pid) is gone ([`LAUNCHER_PID_ENV`]).
+    #[error("stopped: the launcher (pid {0}) is gone")]
+    LauncherGone(u32),
     /// The user's input: a flag, a file, an id already taken, an address
     /// that cannot be bound.
     #[error("{0}")]
@@ -130,7 +174,7 @@ impl ProcessError {
     /// after SIGTERM, 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
-            ProcessError::Terminated => TERMINATED_STATUS,
+            ProcessError::Terminated | ProcessError::LauncherGone(_) => TERMINATED_STATUS,
             ProcessError::BadInput(_) => 2,
             ProcessError::Failed(_) => 1,
         }
@@ -147,7 +191,7 @@ pub fn failed(e: impl std::fmt::Display) -> ProcessError {
 pub fn exit_status(who: &str, result: Result<(), ProcessError>) -> i32 {
     match result {
         Ok(()) => 0,
-        Err(e @ ProcessError::Terminated) => {
+        Err(e @ (ProcessError::Terminated | ProcessError::LauncherGone(_))) => {
             eprintln!("{who}: {e}");
             e.exit_code()
         }

@@ -34,6 +34,13 @@ const ROUTER_WAIT: Duration = Duration::from_secs(3);
 
 /// A sender's key not heard for this many ticks is undeclared.
 const FORGET_AFTER: u64 = 30;
+/// Senders' keys declared per tick at most: a robot meets a handful of new
+/// neighbours per tick and a whole neighbourhood (a few dozen) at its start;
+/// a flood of forged ids must not make it declare thousands (each costs
+/// the router a round of work for every watcher).
+const DECLARE_PER_TICK: usize = 32;
+/// Senders' keys declared at once at most (a robot hears a few dozen).
+const MAX_SENDERS: usize = 512;
 /// Senders' keys undeclared per tick at most (undeclaring costs the router,
 /// as dropping a subscription does).
 const UNDECLARE_PER_TICK: usize = 4;
@@ -83,7 +90,27 @@ impl Event {
 
 /// The exact keys of the robots heard in the watched cells, declared to the
 /// session, with the tick each was last heard on.
-type Senders = Arc<Mutex<HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>>>;
+type Senders = Arc<Mutex<SenderTable>>;
+
+/// The declared senders' keys, and the budget of new declarations.
+struct SenderTable {
+    keys: HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>,
+    /// The robot's tick at the last [`Link::forget_senders`]: a sender's
+    /// tick is counted no further ahead than a neighbour's can be.
+    tick: u64,
+    /// Declarations left this tick.
+    budget: usize,
+}
+
+impl Default for SenderTable {
+    fn default() -> Self {
+        Self {
+            keys: HashMap::new(),
+            tick: 0,
+            budget: DECLARE_PER_TICK,
+        }
+    }
+}
 
 /// One core's presence on a Zenoh session.
 pub struct Link {
@@ -358,7 +385,10 @@ impl Link {
             return;
         };
         let stale: Vec<KeyExpr<'static>> = match senders.lock() {
-            Ok(mut senders) => {
+            Ok(mut table) => {
+                table.tick = tick;
+                table.budget = DECLARE_PER_TICK;
+                let senders = &mut table.keys;
                 let keys: Vec<(CellKey, u32)> = senders
                     .iter()
                     .filter(|((c, _), (_, last))| {
@@ -391,14 +421,26 @@ fn send(tx: &Sender<Event>, traffic: &Traffic, ev: Event) {
 /// Notes, from a subscription's callback, that robot `id` was heard
 /// publishing from `cell` on `tick` (see [`Link::declare_senders`]).
 fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u32, tick: u64) {
-    let Ok(mut senders) = senders.lock() else {
+    let Ok(mut table) = senders.lock() else {
         return;
     };
-    if let Some(entry) = senders.get_mut(&(cell, id)) {
+    // A forged far-future tick must not keep a key declared for ever.
+    let tick = tick.min(
+        table
+            .tick
+            .saturating_add(coverage_core::robot::plausible::AHEAD_TICKS),
+    );
+    if let Some(entry) = table.keys.get_mut(&(cell, id)) {
         entry.1 = entry.1.max(tick);
         return;
     }
+    // Past the budget the sample still arrives, matched by string: only
+    // the shortcut is refused.
+    if table.budget == 0 || table.keys.len() >= MAX_SENDERS {
+        return;
+    }
     if let Ok(ke) = session.declare_keyexpr(keys.neighbourhood(cell, id)).wait() {
-        senders.insert((cell, id), (ke, tick));
+        table.budget -= 1;
+        table.keys.insert((cell, id), (ke, tick));
     }
 }

@@ -13,6 +13,7 @@
 mod density;
 mod lockstep;
 mod output;
+pub mod plausible;
 mod run;
 mod step;
 mod timing;

@@ -13,6 +13,7 @@ use coverage_wire::{
     Topic, WMsg,
 };
 
+use super::plausible::{self, PoseTick};
 use super::timing::{CellCounts, Timing};
 use super::tuning::{HELLO_PERIOD, STALE_TICKS, START_RADIUS, WORLD_TIMEOUT};
 use super::watch::Watch;
@@ -71,6 +72,16 @@ pub(crate) struct Robot {
     /// The time step (s).
     #[cfg(feature = "planted-bugs")]
     pub dt: f64,
+    /// The run's last tick: the one a genuine `Finished` clock names.
+    pub steps: u64,
+    /// How far ahead of its own a pose may move the robot's tick
+    /// ([`plausible::POSE_JUMP`] in ticks).
+    pub max_pose_jump: u64,
+    /// The world's liveliness token was seen to go (and not come back).
+    pub world_gone: bool,
+    /// A `Finished` clock came that was not plausible yet: it ends the run
+    /// once the world's token is gone.
+    pub finish_heard: bool,
     pub realtime_wait: Duration,
     pub watch: Watch,
     pub positions: BTreeMap<u32, PositionMsg>,
@@ -130,6 +141,10 @@ impl Robot {
             arena_centre: scenario.rect().center(),
             #[cfg(feature = "planted-bugs")]
             dt: scenario.time.dt,
+            steps: scenario.steps() as u64,
+            max_pose_jump: plausible::pose_jump_ticks(scenario.time.dt),
+            world_gone: false,
+            finish_heard: false,
             realtime_wait: config.realtime_wait_duration(),
             watch: Watch::new(grid, START_RADIUS * grid.spacing()),
             positions: BTreeMap::new(),
@@ -188,6 +203,7 @@ impl Robot {
     /// announces itself.
     pub fn declare(&mut self, cx: &mut Ctx<'_>) {
         cx.net(Net::Subscribe(Pattern::Exact(Topic::Pose(self.id))));
+        cx.net(Net::WatchTokens(Pattern::Exact(Topic::WorldAlive)));
         let start = self.last_pose.map(|p| {
             let q = Pose::from_array(p).controlled_point(&self.dynamics);
             self.brain.project(q)
@@ -258,16 +274,29 @@ impl Robot {
                         self.on_density(cx, d);
                     }
                     Message::Position(m) if m.id != self.id => {
-                        self.on_position(m);
-                        self.after_position(cx);
+                        if self.take_neighbour(cx, m.tick) && self.room_for(cx, m.id) {
+                            self.on_position(m);
+                            self.after_position(cx);
+                        }
                     }
-                    Message::W(m) if m.id != self.id => self.on_w(cx, m),
+                    Message::W(m) if m.id != self.id => {
+                        let room =
+                            self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&m.id);
+                        if !room {
+                            cx.reject(Rejection::TooMany);
+                        } else if self.take_neighbour(cx, m.tick) {
+                            self.on_w(cx, m);
+                        }
+                    }
                     _ => cx.reject(Rejection::WrongKey),
                 }
             }
             Input::Reply { query, message } => match (self.queries.get_mut(&query), message) {
                 (Some(Pending::Density(got)), Message::Density(d)) => got.push(d.clone()),
                 (Some(Pending::Cells(_)), Message::Position(m)) if m.id != self.id => {
+                    if !(self.take_neighbour(cx, m.tick) && self.room_for(cx, m.id)) {
+                        return None;
+                    }
                     self.on_position(m);
                     if matches!(self.stage, Stage::Completing(_)) {
                         self.after_position(cx);
@@ -295,9 +324,40 @@ impl Robot {
                 cx.net(Net::ReplyEnd(query));
             }
             Input::Wake => self.on_wake(cx),
+            Input::Token {
+                topic: Topic::WorldAlive,
+                alive,
+            } => {
+                self.world_gone = !alive;
+                if self.world_gone && self.finish_heard {
+                    return Some(());
+                }
+            }
             Input::Start | Input::Token { .. } | Input::TokenFound { .. } => {}
         }
         None
+    }
+
+    /// Whether robot `id`'s position may be kept: it is known already, or
+    /// there is room for one more (counted when not).
+    fn room_for(&self, cx: &mut Ctx<'_>, id: u32) -> bool {
+        if self.positions.len() < plausible::MAX_HEARD || self.positions.contains_key(&id) {
+            return true;
+        }
+        cx.reject(Rejection::TooMany);
+        false
+    }
+
+    /// Whether a neighbour's message of tick `sent` may change anything
+    /// (counted when not).
+    fn take_neighbour(&self, cx: &mut Ctx<'_>, sent: u64) -> bool {
+        match plausible::neighbour_tick(self.tick(), sent) {
+            Ok(()) => true,
+            Err(why) => {
+                cx.reject(why);
+                false
+            }
+        }
     }
 
     fn on_wake(&mut self, cx: &mut Ctx<'_>) {
@@ -337,14 +397,22 @@ impl Robot {
     }
 
     fn on_pose(&mut self, cx: &mut Ctx<'_>, p: &PoseMsg) {
-        self.last_world = cx.now;
         let waiting = match &self.stage {
             Stage::Syncing(q) => Some(q.tick),
             _ => None,
         };
-        if self.tick().max(waiting).is_some_and(|t| p.tick <= t) {
-            return; // stale or duplicate
+        match plausible::pose_tick(self.tick().max(waiting), p.tick, self.max_pose_jump) {
+            PoseTick::Next => {}
+            PoseTick::Old => {
+                self.last_world = cx.now; // a duplicate: the world is there
+                return;
+            }
+            PoseTick::Implausible(why) => {
+                cx.reject(why);
+                return;
+            }
         }
+        self.last_world = cx.now;
         // The world announces an update before the first pose that names
         // its version; one still in flight is fetched before computing.
         if p.density_version > self.density.latest_version() {
@@ -372,6 +440,7 @@ impl Robot {
         self.pose = Some((p, cx.now));
         self.last_pose = Some(p.pose);
         self.hello_wake = None;
+        self.finish_heard = false;
         self.density_short = p.density_version > self.density.latest_version();
         let point = self.point().unwrap_or_else(Vec2::zeros);
         let site = self.brain.project(point);
@@ -379,8 +448,12 @@ impl Robot {
         // Nothing older than the staleness window can count again.
         if !self.keeps_stale() {
             let oldest = p.tick.saturating_sub(STALE_TICKS);
-            self.positions.retain(|_, m| m.tick >= oldest);
-            self.ws.retain(|_, m| m.tick >= oldest);
+            let newest = p.tick.saturating_add(plausible::AHEAD_TICKS);
+            // Taken before the robot had a tick to judge them by, some may
+            // lie beyond what a genuine neighbour sends.
+            let near = |t: u64| (oldest..=newest).contains(&t);
+            self.positions.retain(|_, m| near(m.tick));
+            self.ws.retain(|_, m| near(m.tick));
         }
         // Positions of this tick that arrived before the pose count too.
         self.heard_in.clear();
@@ -405,13 +478,32 @@ impl Robot {
     }
 
     fn on_clock(&mut self, cx: &mut Ctx<'_>, c: &ClockMsg) -> Option<()> {
-        self.last_world = cx.now;
+        let own = self.tick();
         if c.phase == Phase::Finished {
-            return Some(());
+            // A forged `Finished` must not stop a running swarm: honoured
+            // at the run's end, or once the world is gone.
+            if plausible::finish_now(own, c.tick, self.steps, self.max_pose_jump) || self.world_gone
+            {
+                return Some(());
+            }
+            cx.reject(Rejection::EarlyFinish);
+            self.finish_heard = true;
+            return None;
         }
+        if !plausible::clock_tick(own, c.tick, self.max_pose_jump) {
+            cx.reject(if own.is_some_and(|t| c.tick > t) {
+                Rejection::FutureTick
+            } else {
+                Rejection::StaleTick
+            });
+            return None;
+        }
+        self.last_world = cx.now;
         self.timing.follow(c.lockstep);
-        // Counts older than the robot's pose are stale.
-        let current = self.tick().is_none_or(|t| c.tick >= t);
+        // Counts older than the robot's pose are stale, and no genuine
+        // count runs further ahead than a neighbour's position.
+        let current =
+            own.is_none_or(|t| c.tick >= t && c.tick <= t.saturating_add(plausible::AHEAD_TICKS));
         if let Timing::Lockstep(ls) = &mut self.timing {
             if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
                 // A tick's counts come with its poses' clock; a recount of

@@ -1,9 +1,20 @@
 //! Who takes part: hellos, liveliness, id claims, admission, commands in.
 
 use coverage_dynamics::Pose;
+use coverage_geometry::Vec2;
 use coverage_wire::{ClaimMsg, DensityMsg, Message, Topic};
 
 use super::{Failure, Member, Phase, WorldCore, WorldNotice, WorldOutput};
+
+/// A granted id whose robot shows no liveliness token within this is given
+/// back (a robot declares its token within a second of its claim).
+pub(super) const CLAIM_TTL: std::time::Duration = std::time::Duration::from_secs(10);
+/// Claims outstanding at most: past this a claim gets no answer (the robot
+/// asks again) until older ones are taken up or expire.
+pub(super) const MAX_PENDING_CLAIMS: usize = 1024;
+/// A robot placed by the world starts on a point of this many by this many
+/// over the arena.
+const FREE_SPOT_GRID: usize = 32;
 use crate::io::{Net, QueryId, Rejection};
 use crate::time::Time;
 
@@ -22,6 +33,13 @@ impl WorldCore {
         match message {
             Message::Command(c) => {
                 if !self.members.contains_key(&c.id) {
+                    return;
+                }
+                // A command for a tick whose poses are not out yet is
+                // forged or corrupt: taken, it would shadow every genuine
+                // one after it.
+                if self.published().is_none_or(|k| c.tick > k) {
+                    *self.rejected.entry(Rejection::FutureTick).or_default() += 1;
                     return;
                 }
                 let newer = self.commands.get(&c.id).is_none_or(|old| c.tick > old.tick);
@@ -72,6 +90,10 @@ impl WorldCore {
             return;
         }
         self.alive.remove(&id);
+        // Its id is free again (a restarted robot may claim it back); back,
+        // it says hello again.
+        self.claimed.remove(&id);
+        self.hellos.remove(&id);
         if self.members.remove(&id).is_some() {
             if let Phase::Awaiting { tick, .. } = self.phase {
                 if self.commands.get(&id).is_some_and(|c| c.tick == tick) {
@@ -98,17 +120,29 @@ impl WorldCore {
         }
     }
 
-    pub(super) fn on_query(&mut self, query: QueryId, topic: Topic, out: &mut Vec<WorldOutput>) {
+    pub(super) fn on_query(
+        &mut self,
+        now: Time,
+        query: QueryId,
+        topic: Topic,
+        out: &mut Vec<WorldOutput>,
+    ) {
         match topic {
             Topic::Claim => {
-                let id = self.free_id();
-                self.claimed.insert(id);
-                out.push(WorldOutput::Net(Net::Reply {
-                    query,
-                    topic: Topic::Claim,
-                    message: Message::Claim(ClaimMsg::new(id)),
-                }));
-                out.push(WorldOutput::Notice(WorldNotice::Granted(id)));
+                // A claim whose robot never showed up is given back.
+                let alive = &self.alive;
+                self.claimed
+                    .retain(|id, at| alive.contains(id) || now.since(*at) < CLAIM_TTL);
+                if self.claimed.len() < MAX_PENDING_CLAIMS {
+                    let id = self.free_id();
+                    self.claimed.insert(id, now);
+                    out.push(WorldOutput::Net(Net::Reply {
+                        query,
+                        topic: Topic::Claim,
+                        message: Message::Claim(ClaimMsg::new(id)),
+                    }));
+                    out.push(WorldOutput::Notice(WorldNotice::Granted(id)));
+                }
             }
             Topic::Density => {
                 for u in &self.scenario.density.updates {
@@ -129,7 +163,7 @@ impl WorldCore {
     fn free_id(&self) -> u32 {
         (0..=u32::MAX)
             .find(|id| {
-                !self.claimed.contains(id)
+                !self.claimed.contains_key(id)
                     && !self.alive.contains(id)
                     && !self.members.contains_key(id)
                     && !self.hellos.contains_key(id)
@@ -145,10 +179,7 @@ impl WorldCore {
             let pose = self.hellos[&id]
                 .pose
                 .or_else(|| self.scenario.robots.initial.get(id as usize).copied())
-                .unwrap_or_else(|| {
-                    let c = self.scenario.rect().center();
-                    [c.x, c.y, 0.0]
-                });
+                .unwrap_or_else(|| self.free_spot());
             if tick > 0 {
                 out.push(WorldOutput::Notice(WorldNotice::Joined { id, tick }));
             }
@@ -170,6 +201,41 @@ impl WorldCore {
                 },
             );
         }
+    }
+
+    /// Where a robot that brings no pose and has none in the scenario
+    /// starts: the point of a fixed grid over the arena farthest from
+    /// every member (ties to the first, row by row), so that robots
+    /// admitted together never share a spot.
+    fn free_spot(&self) -> [f64; 3] {
+        let r = self.scenario.rect();
+        let taken: Vec<Vec2> = self
+            .members
+            .values()
+            .map(|m| Vec2::new(m.pose.x, m.pose.y))
+            .collect();
+        if taken.is_empty() {
+            let c = r.center();
+            return [c.x, c.y, 0.0];
+        }
+        let mut best = (r.center(), f64::NEG_INFINITY);
+        for i in 0..FREE_SPOT_GRID {
+            for j in 0..FREE_SPOT_GRID {
+                let f = |k: usize| (k as f64 + 0.5) / FREE_SPOT_GRID as f64;
+                let p = Vec2::new(
+                    r.min.x + f(j) * (r.max.x - r.min.x),
+                    r.min.y + f(i) * (r.max.y - r.min.y),
+                );
+                let gap = taken
+                    .iter()
+                    .map(|q| (p - q).norm_squared())
+                    .fold(f64::INFINITY, f64::min);
+                if gap > best.1 {
+                    best = (p, gap);
+                }
+            }
+        }
+        [best.0.x, best.0.y, 0.0]
     }
 
     /// Whether every member has answered `tick`, the tick under way (the

@@ -102,7 +102,9 @@ pub struct WorldCore {
     hellos: BTreeMap<u32, HelloMsg>,
     alive: BTreeSet<u32>,
     /// Ids handed out to `--id auto` robots (each once).
-    claimed: BTreeSet<u32>,
+    /// Ids granted to `--id auto` robots, with when: released when the
+    /// robot's token goes, or after `members::CLAIM_TTL` if it never showed one.
+    claimed: BTreeMap<u32, Time>,
     /// Each member's latest command.
     commands: BTreeMap<u32, CommandMsg>,
     /// The members of the tick under way, as it began.
@@ -125,6 +127,12 @@ pub struct WorldCore {
     started: Time,
     rejected: BTreeMap<Rejection, u64>,
     wake: Option<Time>,
+    /// Observe a tick after its poses went out (see
+    /// [`WorldCore::observe_after_poses`]).
+    observe_after_poses: bool,
+    /// A tick whose poses are out and whose observation is still to make,
+    /// with the poses it is of.
+    unobserved: Option<(u64, Vec<Pose>)>,
 }
 
 impl WorldCore {
@@ -145,7 +153,7 @@ impl WorldCore {
             members: BTreeMap::new(),
             hellos: BTreeMap::new(),
             alive: BTreeSet::new(),
-            claimed: BTreeSet::new(),
+            claimed: BTreeMap::new(),
             commands: BTreeMap::new(),
             tick_ids: Vec::new(),
             answers: 0,
@@ -159,6 +167,8 @@ impl WorldCore {
             started: Time::ZERO,
             rejected: BTreeMap::new(),
             wake: None,
+            observe_after_poses: false,
+            unobserved: None,
         }
     }
 
@@ -166,6 +176,19 @@ impl WorldCore {
     /// (see [`Observer::parallel`]); results are the same bits.
     pub fn parallel_observer(mut self, on: bool) -> Self {
         self.observer = self.observer.parallel(on);
+        self
+    }
+
+    /// Makes each tick's observation (every cell and its integrals, which
+    /// takes time at large N) only after the tick's poses are handed over:
+    /// the core asks to be woken at once, and a driver that sends the
+    /// poses before waking it lets the robots work while the world
+    /// observes. The observation is the same; it is made at the latest
+    /// before the tick ends. (`sim-world` does this; in one process the
+    /// robots take their integrals from the observation, so it comes
+    /// first.)
+    pub fn observe_after_poses(mut self, on: bool) -> Self {
+        self.observe_after_poses = on;
         self
     }
 
@@ -178,8 +201,8 @@ impl WorldCore {
             Input::Start if self.phase == Phase::New => self.start(now, out),
             Input::Message { topic, message } => self.on_message(now, topic, message, out),
             Input::Token { topic, alive } => self.on_token(now, topic, alive, out),
-            Input::Query { query, topic } => self.on_query(query, topic, out),
-            Input::Wake => self.on_wake(now, out),
+            Input::Query { query, topic } => self.on_query(now, query, topic, out),
+            Input::Wake if self.catch_up(out) => self.on_wake(now, out),
             _ => {}
         }
         let wake = match self.phase {
@@ -187,6 +210,11 @@ impl WorldCore {
             | Phase::Before { at: t, .. }
             | Phase::Awaiting { deadline: t, .. } => Some(t),
             Phase::New | Phase::Done => None,
+        };
+        let wake = if self.unobserved.is_some() {
+            Some(now)
+        } else {
+            wake
         };
         if wake != self.wake {
             out.push(WorldOutput::WakeAt(wake.unwrap_or(Time::NEVER)));
@@ -203,6 +231,7 @@ impl WorldCore {
 
     fn start(&mut self, now: Time, out: &mut Vec<WorldOutput>) {
         for n in [
+            Net::DeclareToken(Topic::WorldAlive),
             Net::Subscribe(Pattern::AllCommands),
             Net::Subscribe(Pattern::AllHellos),
             Net::Subscribe(Pattern::Exact(Topic::Edit)),
@@ -229,6 +258,18 @@ impl WorldCore {
             Phase::Before { tick, at } if now >= at => self.begin_tick(now, tick, out),
             Phase::Awaiting { tick, deadline } if now >= deadline => self.end_tick(now, tick, out),
             _ => {}
+        }
+    }
+
+    /// The last tick whose poses went out (`None` before the first): a
+    /// command for a later tick is refused.
+    pub fn published(&self) -> Option<u64> {
+        match self.phase {
+            Phase::Awaiting { tick, .. } => Some(tick),
+            Phase::Before { tick, .. } => tick.checked_sub(1),
+            // The run's last tick (`steps`) has no poses; the one before did.
+            Phase::Done => (self.scenario.steps() as u64).checked_sub(1),
+            Phase::New | Phase::Starting(_) => None,
         }
     }
 

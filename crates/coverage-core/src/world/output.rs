@@ -142,6 +142,10 @@ pub struct WorldEnd {
     pub density: Density,
     /// From tick 0's poses to the end.
     pub tick_wall: Duration,
+    /// Messages dropped after decoding, by reason (see [`Rejection`]).
+    ///
+    /// [`Rejection`]: crate::Rejection
+    pub rejected: std::collections::BTreeMap<crate::Rejection, u64>,
 }
 
 /// Why the run could not go on.

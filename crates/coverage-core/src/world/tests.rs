@@ -8,6 +8,8 @@ use coverage_wire::{
     WireCommand,
 };
 
+use coverage_geometry::Vec2;
+
 use super::*;
 use crate::testing::*;
 use crate::{Input, Net, QueryId, Time};
@@ -136,6 +138,7 @@ fn the_world_declares_what_it_serves_and_waits_for_the_expected_robots() {
         Net::WatchTokens(Pattern::AllAlive),
         Net::Serve(Topic::Claim),
         Net::Serve(Topic::Density),
+        Net::DeclareToken(Topic::WorldAlive),
     ] {
         assert!(n.contains(&&x), "{x:?}");
     }
@@ -363,29 +366,85 @@ fn claims_grant_the_lowest_free_id_once_each() {
     let mut w = lockstep(scenario(1.0, "lloyd"));
     w.handle_vec(at(0), Input::Start);
     arrive(&mut w, 0, 0, None);
-    let grant = |w: &mut WorldCore, q: u64| {
-        let out = w.handle_vec(
-            at(1),
-            Input::Query {
-                query: QueryId(q),
-                topic: Topic::Claim,
-            },
-        );
-        let n = world_nets(&out);
-        assert_eq!(n.last(), Some(&&Net::ReplyEnd(QueryId(q))));
-        n.iter()
-            .find_map(|n| match n {
-                Net::Reply {
-                    message: Message::Claim(c),
-                    ..
-                } => Some(c.id),
-                _ => None,
-            })
-            .unwrap()
-    };
-    assert_eq!(grant(&mut w, 1), 1);
-    assert_eq!(grant(&mut w, 2), 2);
-    assert_eq!(grant(&mut w, 3), 3);
+    assert_eq!(grant(&mut w, 1, 1), Some(1));
+    assert_eq!(grant(&mut w, 2, 1), Some(2));
+    assert_eq!(grant(&mut w, 3, 1), Some(3));
+}
+
+/// Asks the world for an id at `ms`; the id granted, if any.
+fn grant(w: &mut WorldCore, q: u64, ms: u64) -> Option<u32> {
+    let out = w.handle_vec(
+        at(ms),
+        Input::Query {
+            query: QueryId(q),
+            topic: Topic::Claim,
+        },
+    );
+    let n = world_nets(&out);
+    assert_eq!(n.last(), Some(&&Net::ReplyEnd(QueryId(q))));
+    n.iter().find_map(|n| match n {
+        Net::Reply {
+            message: Message::Claim(c),
+            ..
+        } => Some(c.id),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_claimed_id_is_given_back_when_its_robot_goes_or_never_comes() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    assert_eq!(grant(&mut w, 1, 1), Some(0));
+    arrive(&mut w, 2, 0, None);
+    assert_eq!(
+        grant(&mut w, 2, 3),
+        Some(1),
+        "1 is claimed and never shows up"
+    );
+    lose(&mut w, 4, 0);
+    assert_eq!(
+        grant(&mut w, 3, 5),
+        Some(0),
+        "0's robot is gone: 0 is free again"
+    );
+    // Neither 0's second claim nor 1's was taken up by a robot's token.
+    let later = 5 + members::CLAIM_TTL.as_millis() as u64;
+    assert_eq!(grant(&mut w, 4, later), Some(0), "both claims expired");
+    assert_eq!(grant(&mut w, 5, later), Some(1));
+}
+
+#[test]
+fn a_flood_of_claims_is_capped() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    let granted = (0..members::MAX_PENDING_CLAIMS as u64 + 10)
+        .filter(|q| grant(&mut w, *q, 1).is_some())
+        .count();
+    assert_eq!(granted, members::MAX_PENDING_CLAIMS);
+}
+
+#[test]
+fn robots_the_world_places_get_distinct_free_spots() {
+    let mut s = scenario(1.0, "lloyd");
+    s.robots.initial.truncate(1); // robots 1.. have no scenario pose
+    let mut w = lockstep(s);
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, None);
+    answer(&mut w, 2, 0, 0, [0.0, 0.0]);
+    for id in 1..6 {
+        arrive(&mut w, 2, id, None);
+    }
+    let out = w.handle_vec(at(3), Input::Wake);
+    let poses = &observed(&out)[0].poses;
+    assert_eq!(poses.len(), 6);
+    for (a, p) in poses.iter().enumerate() {
+        assert!(w.scenario().rect().contains(Vec2::new(p.x, p.y), 0.0));
+        for q in &poses[a + 1..] {
+            let d = ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt();
+            assert!(d > 0.2, "two robots placed {d} m apart");
+        }
+    }
 }
 
 fn edit() -> Message {
@@ -491,4 +550,22 @@ fn a_command_from_a_robot_that_is_not_a_member_or_on_another_key_is_ignored() {
     msg(&mut w, 2, Topic::Command(1), &cmd(0, 0, [1.0, 0.0], vec![]));
     assert!(w.commands().is_empty());
     assert_eq!(w.rejected().values().sum::<u64>(), 1);
+}
+
+#[test]
+fn a_command_for_a_tick_not_yet_published_is_refused_and_shadows_nothing() {
+    let (mut w, _) = started();
+    // A forged command of tick u64::MAX would look newer than every
+    // genuine one after it.
+    for tick in [u64::MAX, 1, 2] {
+        assert!(stepped(&answer(&mut w, 2, 0, tick, [9.0, 0.0])).is_empty());
+    }
+    assert_eq!(w.rejected().get(&crate::Rejection::FutureTick), Some(&3));
+    assert!(w.commands().get(&0).is_none());
+    answer(&mut w, 2, 0, 0, [1.0, 0.0]);
+    answer(&mut w, 2, 1, 0, [0.0, 0.0]);
+    let s = stepped(&answer(&mut w, 2, 2, 0, [0.0, 0.0]));
+    assert_eq!(s.len(), 1, "tick 0 ends on the genuine commands");
+    assert!((s[0].effort - 1.0).abs() < 1e-15);
+    assert_eq!(w.published(), Some(0));
 }

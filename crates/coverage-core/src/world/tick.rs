@@ -18,6 +18,9 @@ impl WorldCore {
     /// pending edit, the poses out, the observation.
     pub(super) fn begin_tick(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
         let steps = self.scenario.steps() as u64;
+        if !self.catch_up(out) {
+            return;
+        }
         // Joins and failures take effect between ticks.
         self.admit(k, out);
         if k > 0 && !self.is_lockstep() {
@@ -33,7 +36,15 @@ impl WorldCore {
         if k < steps {
             self.publish_poses(k, out);
         }
-        if let Err(e) = self.observe(k, steps, out) {
+        let poses: Vec<Pose> = self
+            .tick_ids
+            .iter()
+            .map(|id| self.members[id].pose)
+            .collect();
+        if self.observe_after_poses && k < steps {
+            // The driver sends the poses first and wakes the core at once.
+            self.unobserved = Some((k, poses));
+        } else if let Err(e) = self.observe(k, steps, poses, out) {
             self.phase = Phase::Done;
             out.push(WorldOutput::Finished(Err(e)));
             return;
@@ -123,21 +134,35 @@ impl WorldCore {
     }
 
     /// The swarm from outside: every cell, J and H; failures detected.
+    /// Makes the observation a tick's poses left for later
+    /// ([`WorldCore::observe_after_poses`]); `false` if it failed (the run
+    /// is then over).
+    pub(super) fn catch_up(&mut self, out: &mut Vec<WorldOutput>) -> bool {
+        let Some((k, poses)) = self.unobserved.take() else {
+            return true;
+        };
+        let steps = self.scenario.steps() as u64;
+        match self.observe(k, steps, poses, out) {
+            Ok(()) => true,
+            Err(e) => {
+                self.phase = Phase::Done;
+                out.push(WorldOutput::Finished(Err(e)));
+                false
+            }
+        }
+    }
+
     fn observe(
         &mut self,
         k: u64,
         steps: u64,
+        poses: Vec<Pose>,
         out: &mut Vec<WorldOutput>,
     ) -> Result<(), WorldError> {
         let dt = self.scenario.time.dt;
         let dynamics = self.scenario.dynamics;
         let domain = self.scenario.rect();
         let t = k as f64 * dt;
-        let poses: Vec<Pose> = self
-            .tick_ids
-            .iter()
-            .map(|id| self.members[id].pose)
-            .collect();
         let points: Vec<Vec2> = poses
             .iter()
             .map(|p| p.controlled_point(&dynamics))
@@ -190,6 +215,9 @@ impl WorldCore {
     /// Lockstep: the commands of tick `k` are in (or the time is up):
     /// apply them, integrate, and go on to the next tick.
     pub(super) fn end_tick(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
+        if !self.catch_up(out) {
+            return;
+        }
         let dt = self.scenario.time.dt;
         let dynamics = self.scenario.dynamics;
         let latency = Some(now.since(self.sent));
@@ -333,6 +361,7 @@ impl WorldCore {
             failures: self.failures.clone(),
             density: self.scenario.density.clone(),
             tick_wall: now.since(self.started),
+            rejected: self.rejected.clone(),
         };
         out.push(WorldOutput::Finished(Ok(Box::new(end))));
     }

@@ -202,6 +202,12 @@ impl Checker {
         if p.from == OUTSIDE {
             return;
         }
+        // The world refuses a command for a tick it has not published (from
+        // a robot that took a forged pose while it had no tick to judge it
+        // by): it moves nothing.
+        if world.is_some_and(|w| w.published().is_none_or(|k| c.tick > k)) {
+            return;
+        }
         let silent = heard_world.is_none_or(|h| p.at.since(h) > WORLD_TIMEOUT);
         if silent {
             self.violate(

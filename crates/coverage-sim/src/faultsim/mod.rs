@@ -16,12 +16,17 @@ use coverage_core::{
     Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
 };
 use coverage_scenario::Scenario;
-use coverage_wire::{Message, Topic};
+use coverage_wire::{
+    ClockMsg, CommandMsg, Message, NeighbourGrid, NetStats, Phase, PoseMsg, PositionMsg, Topic,
+    WireCommand,
+};
 
 use crate::bus::{Bus, Node, NodeId};
 use check::{CheckSink, Checker};
 pub use check::{Invariant, Violation};
-pub use schedule::{Episode, Fault, FaultLinks, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW};
+pub use schedule::{
+    Episode, Fault, FaultLinks, Forgery, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW,
+};
 
 /// How long the world waits for the robots at its start.
 const START_TIMEOUT: Duration = Duration::from_secs(5);
@@ -194,7 +199,7 @@ impl<'a> Sim<'a> {
     }
 
     fn apply(&mut self, at: Time, fault: Fault) {
-        let disturbs = !matches!(fault, Fault::Edit(_) | Fault::Network(_));
+        let disturbs = !matches!(fault, Fault::Edit(_) | Fault::Network(_) | Fault::Forge(_));
         match fault {
             Fault::Kill(id) => {
                 if let Some(n) = self.robots.get(&id) {
@@ -233,10 +238,81 @@ impl<'a> Sim<'a> {
             }
             Fault::Edit(e) => self.bus.inject(Topic::Edit, Message::Edit(e)),
             Fault::Network(_) => {} // the links know their spells
+            Fault::Forge(f) => self.forge(f),
         }
         if disturbs {
             self.disturbed(at);
         }
+    }
+
+    /// Puts a forged message from outside every node.
+    fn forge(&mut self, f: Forgery) {
+        let steps = self.scenario.steps() as u64;
+        let dt = self.scenario.time.dt;
+        let point = |id: u32| {
+            let p = self.checker.lock().ok().and_then(|c| c.last_pose(id));
+            p.map_or([0.0, 0.0], |p| [p.x, p.y])
+        };
+        let grid = NeighbourGrid::for_arena(
+            self.scenario.arena.x,
+            self.scenario.arena.y,
+            self.scenario.robot_count(),
+        );
+        let at_cell = |id: u32, tick: u64| {
+            let q = point(id);
+            let cell = grid.cell_of(q);
+            (
+                Topic::Neighbourhood(cell, id),
+                Message::Position(PositionMsg::new(id, tick, q)),
+            )
+        };
+        let (topic, message) = match f {
+            Forgery::FuturePose(id) => (
+                Topic::Pose(id),
+                Message::Pose(PoseMsg::new(
+                    u64::MAX,
+                    1e9,
+                    [point(id)[0], point(id)[1], 0.0],
+                    0,
+                )),
+            ),
+            Forgery::FuturePosition(id) => at_cell(id, u64::MAX - 3),
+            Forgery::PastPosition(id) => at_cell(id, 0),
+            Forgery::FutureCommand(id) => {
+                let c = CommandMsg::new(
+                    id,
+                    u64::MAX,
+                    WireCommand::Velocity([0.5, 0.0]),
+                    [0.5, 0.0],
+                    [0.5, 0.0],
+                    0.0,
+                    0.0,
+                    0,
+                    true,
+                    0.0,
+                    0,
+                    Vec::new(),
+                    NetStats::default(),
+                    0,
+                );
+                (Topic::Command(id), Message::Command(c))
+            }
+            Forgery::Finished => (
+                Topic::Clock,
+                Message::Clock(ClockMsg::new(
+                    steps,
+                    steps as f64 * dt,
+                    0,
+                    Phase::Finished,
+                    false,
+                )),
+            ),
+            Forgery::FutureClock => (
+                Topic::Clock,
+                Message::Clock(ClockMsg::new(u64::MAX, 1e9, 0, Phase::Poses, false)),
+            ),
+        };
+        self.bus.inject(topic, message);
     }
 
     fn disturbed(&mut self, at: Time) {

@@ -92,7 +92,31 @@ pub enum Fault {
     Edit(EditMsg),
     /// A spell of bad network (see [`Episode`]).
     Network(Episode),
+    /// A message put by someone without credentials (see [`Forgery`]).
+    Forge(Forgery),
 }
+
+/// A forged message, as an attacker on an open network could put it: the
+/// ticks are the ones that once wedged a swarm (issue: one bad packet).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Forgery {
+    /// Robot `id`'s pose at tick `u64::MAX`.
+    FuturePose(u32),
+    /// Robot `id`'s position, in the cell it stands in, at `u64::MAX - 3`.
+    FuturePosition(u32),
+    /// Robot `id`'s position at tick 0, in the cell it stands in.
+    PastPosition(u32),
+    /// Robot `id`'s command at tick `u64::MAX`.
+    FutureCommand(u32),
+    /// The world's `Finished` clock, with the run's last tick.
+    Finished,
+    /// A clock with counts at tick `u64::MAX`.
+    FutureClock,
+}
+
+/// Forgeries are drawn from their own stream of the seed, so adding them
+/// left every other fault of a seed's schedule as it was.
+const FORGERY_STREAM: u64 = 0x0f0f_1234_5678_9abc;
 
 /// A seeded schedule of faults.
 #[derive(Debug, Clone)]
@@ -212,6 +236,22 @@ impl Schedule {
                 }
             }
             quiet_from = quiet_from.max(secs(over));
+        }
+        let mut forge = Rng::new(seed ^ FORGERY_STREAM);
+        if forge.chance(0.5) {
+            for _ in 0..1 + forge.below(3) {
+                let t = forge.range(FAULT_WINDOW.0, FAULT_WINDOW.1);
+                let id = forge.below(n.max(1) as usize) as u32;
+                let f = match forge.below(6) {
+                    0 => Forgery::FuturePose(id),
+                    1 => Forgery::FuturePosition(id),
+                    2 => Forgery::PastPosition(id),
+                    3 => Forgery::FutureCommand(id),
+                    4 => Forgery::Finished,
+                    _ => Forgery::FutureClock,
+                };
+                faults.push((secs(t), Fault::Forge(f)));
+            }
         }
         faults.sort_by_key(|a| a.0);
         Schedule {

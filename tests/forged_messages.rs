@@ -1,0 +1,146 @@
+//! One forged packet must not stall, stop or change a swarm: messages put
+//! without credentials (the far-future and far-past ticks, the early
+//! `Finished` clock and the future command that once wedged or stopped a
+//! run) into a running lockstep swarm leave its poses equal to `swarm
+//! compare`'s byte for byte, and into a real-time one leave every tick on
+//! time.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+use coverage_scenario::Scenario;
+use coverage_wire::{
+    encode, ClockMsg, CommandMsg, Message, NeighbourGrid, NetStats, Phase, PoseMsg, PositionMsg,
+    WireCommand,
+};
+
+/// A radius that reaches every cell of the paper's arena.
+const EVERYWHERE: f64 = 100.0;
+
+fn load(path: &std::path::Path) -> Scenario {
+    let text = std::fs::read_to_string(path).unwrap();
+    Scenario::from_toml(&text, "scenario.toml").unwrap()
+}
+
+/// Every forgery the issue lists, as (key, payload).
+fn forgeries(scenario: &Scenario, keys: &coverage_wire::Keys) -> Vec<(String, Vec<u8>)> {
+    let steps = scenario.steps() as u64;
+    let grid = NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
+    let mut out = Vec::new();
+    for id in 0..scenario.robot_count() as u32 {
+        let p = scenario.robots.initial[id as usize];
+        out.push((
+            keys.pose(id),
+            encode(&Message::Pose(PoseMsg::new(u64::MAX, 1e9, p, 0))),
+        ));
+        let command = CommandMsg::new(
+            id,
+            u64::MAX,
+            WireCommand::Velocity([0.2, 0.0]),
+            [0.2, 0.0],
+            [0.2, 0.0],
+            0.0,
+            0.0,
+            0,
+            true,
+            0.0,
+            0,
+            Vec::new(),
+            NetStats::default(),
+            0,
+        );
+        out.push((keys.command(id), encode(&Message::Command(command))));
+        // The robot's key in every cell: wherever it stands now, its
+        // watchers hear these.
+        for cell in grid.cells_within([p[0], p[1]], EVERYWHERE) {
+            for tick in [u64::MAX, u64::MAX - 3, 0] {
+                let m = Message::Position(PositionMsg::new(id, tick, [p[0], p[1]]));
+                out.push((keys.neighbourhood(cell, id), encode(&m)));
+            }
+        }
+    }
+    let lockstep = true;
+    out.push((
+        keys.clock(),
+        encode(&Message::Clock(
+            ClockMsg::new(u64::MAX, 1e9, 0, Phase::Poses, lockstep)
+                .with_occupancy(vec![0; grid.len()]),
+        )),
+    ));
+    out.push((
+        keys.clock(),
+        encode(&Message::Clock(ClockMsg::new(
+            steps,
+            steps as f64 * scenario.time.dt,
+            0,
+            Phase::Finished,
+            lockstep,
+        ))),
+    ));
+    out
+}
+
+fn forge(world: &World, scenario: &Scenario, rounds: usize) {
+    with_session(world, async |s, keys| {
+        for _ in 0..rounds {
+            for (key, bytes) in forgeries(scenario, &keys) {
+                s.put(key, bytes).await.unwrap();
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    });
+}
+
+#[test]
+fn forged_ticks_and_an_early_finish_leave_a_lockstep_run_equal_to_compare() {
+    let dir = tmp("forged-lockstep");
+    let path = paper(&dir, 3.0, "min_energy");
+    let scenario = load(&path);
+    let mut procs = Procs::default();
+    let world = start_swarm(&mut procs, &dir, &path, &["--pace", "1"], 6);
+    world.wait_for_tick(10);
+    forge(&world, &scenario, 5);
+    wait_world(&mut procs, Duration::from_secs(120));
+    let metrics = json(&world.out.join("metrics.json"));
+    assert_eq!(
+        robots_final(&metrics, "min_energy"),
+        6,
+        "a robot stopped: {metrics}"
+    );
+    let network = json(&world.out.join("network.json"));
+    let rejected = &network["world_rejections"];
+    assert!(
+        rejected["future_tick"].as_u64().unwrap_or(0) >= 6,
+        "the world refused no forged command: {network}"
+    );
+    let ours = std::fs::read_to_string(world.out.join("poses.csv")).unwrap();
+    let theirs = std::fs::read_to_string(compare_poses(&dir, &path, "min_energy")).unwrap();
+    assert!(ours == theirs, "poses.csv differs from swarm compare's");
+    // Every robot refused the forgeries addressed to it and went on.
+    for id in 0..6 {
+        let log = std::fs::read_to_string(dir.join(format!("robot-{id}.log"))).unwrap();
+        assert!(!log.contains("panicked"), "robot {id}: {log}");
+    }
+}
+
+#[test]
+fn forged_ticks_leave_a_real_time_run_on_time() {
+    let dir = tmp("forged-realtime");
+    let path = paper(&dir, 4.0, "min_energy");
+    let scenario = load(&path);
+    let mut procs = Procs::default();
+    let world = start_swarm(&mut procs, &dir, &path, &["--clock", "realtime"], 6);
+    world.wait_for_tick(15);
+    forge(&world, &scenario, 5);
+    wait_world(&mut procs, Duration::from_secs(120));
+    let metrics = json(&world.out.join("metrics.json"));
+    assert_eq!(robots_final(&metrics, "min_energy"), 6, "{metrics}");
+    let law = &metrics["laws"]["min_energy"];
+    // The machine is shared: a tick or two may be late for its own
+    // reasons; the forgeries once cost every tick after them.
+    let late = law["late_ticks"].as_u64().unwrap_or(u64::MAX);
+    let steps = scenario.steps() as u64;
+    assert!(late * 20 <= steps, "{late} of {steps} ticks late: {law}");
+}
