@@ -294,7 +294,10 @@ fn bad_kill_lists_waits_and_lee_centralized_runs_are_refused_before_anything_sta
         (vec!["run", "--kill", "2@soon"], "not a number"),
         (vec!["run", "--law", "lee_centralized"], "lee_centralized"),
         (vec!["run", "--law", "nonsense"], "unknown law"),
-        (vec!["run", "--realtime-wait", "1.5"], "--realtime-wait 1.5"),
+        (
+            vec!["run", "--realtime-wait", "1.5"],
+            "'1.5' for '--realtime-wait",
+        ),
         (vec!["run", "--realtime-wait", "NaN"], "between 0 and 1"),
     ] {
         let out = swarm().args(&args).output().unwrap();

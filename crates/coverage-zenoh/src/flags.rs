@@ -13,16 +13,11 @@ pub const MAX_RATE: f64 = 1e3;
 /// `--hold-ticks`: at most this many ticks.
 pub const MAX_HOLD_TICKS: u64 = 10_000;
 
+/// A number (NaN and the infinities parse, and then fail every range).
 fn number(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
+    s.trim()
         .parse()
-        .map_err(|_| format!("expected a number, got {s:?}"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("expected a finite number, got {s}"))
-    }
+        .map_err(|_| format!("expected a number, got {s:?}"))
 }
 
 fn within(v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, String> {

@@ -77,7 +77,10 @@ pub(crate) struct Robot {
     /// How far ahead of its own a pose may move the robot's tick
     /// ([`plausible::POSE_JUMP`] in ticks).
     pub max_pose_jump: u64,
-    /// The world's liveliness token was seen to go (and not come back).
+    /// The world's liveliness tokens present, as seen: a restarted world's
+    /// may be seen to come before the old one's is seen to go.
+    pub world_tokens: u32,
+    /// The world's liveliness token was seen to go (and none is left).
     pub world_gone: bool,
     /// A `Finished` clock came that was not plausible yet: it ends the run
     /// once the world's token is gone.
@@ -143,6 +146,7 @@ impl Robot {
             dt: scenario.time.dt,
             steps: scenario.steps() as u64,
             max_pose_jump: plausible::pose_jump_ticks(scenario.time.dt),
+            world_tokens: 0,
             world_gone: false,
             finish_heard: false,
             realtime_wait: config.realtime_wait_duration(),
@@ -328,7 +332,12 @@ impl Robot {
                 topic: Topic::WorldAlive,
                 alive,
             } => {
-                self.world_gone = !alive;
+                if alive {
+                    self.world_tokens += 1;
+                } else {
+                    self.world_tokens = self.world_tokens.saturating_sub(1);
+                }
+                self.world_gone = !alive && self.world_tokens == 0;
                 if self.world_gone && self.finish_heard {
                     return Some(());
                 }

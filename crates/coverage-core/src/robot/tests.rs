@@ -586,6 +586,22 @@ fn a_forged_early_finished_clock_waits_for_the_worlds_token_to_go() {
 }
 
 #[test]
+fn a_restarted_worlds_token_seen_before_the_old_one_goes_keeps_the_world_alive() {
+    let s = scenario(10.0, "lloyd");
+    let mut r = running(&s, 0);
+    msg(&mut r, 1, Topic::Pose(0), &pose(2, 0, 0));
+    world_token(&mut r, 1, true); // the first world
+    world_token(&mut r, 2, true); // the new one, seen first
+    world_token(&mut r, 3, false); // the old one's, seen last
+    msg(&mut r, 4, Topic::Clock, &finished(100));
+    assert!(
+        !r.is_finished(),
+        "a world is still there: the early finish is forged"
+    );
+    assert!(world_token(&mut r, 5, false).contains(&RobotOutput::Finished(Ok(()))));
+}
+
+#[test]
 fn a_robot_without_a_pose_honours_finished_once_the_world_is_gone_whatever_the_order() {
     let s = scenario(1.0, "lloyd");
     let mut r = running(&s, 0);
