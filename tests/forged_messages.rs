@@ -12,8 +12,7 @@ use std::time::Duration;
 use common::*;
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    encode, ClockMsg, CommandMsg, Message, NeighbourGrid, NetStats, Phase, PoseMsg, PositionMsg,
-    WireCommand,
+    encode, ClockMsg, CommandMsg, Message, NeighbourGrid, Phase, PoseMsg, PositionMsg,
 };
 
 /// A radius that reaches every cell of the paper's arena.
@@ -35,22 +34,7 @@ fn forgeries(scenario: &Scenario, keys: &coverage_wire::Keys) -> Vec<(String, Ve
             keys.pose(id),
             encode(&Message::Pose(PoseMsg::new(u64::MAX, 1e9, p, 0))),
         ));
-        let command = CommandMsg::new(
-            id,
-            u64::MAX,
-            WireCommand::Velocity([0.2, 0.0]),
-            [0.2, 0.0],
-            [0.2, 0.0],
-            0.0,
-            0.0,
-            0,
-            true,
-            0.0,
-            0,
-            Vec::new(),
-            NetStats::default(),
-            0,
-        );
+        let command = CommandMsg::velocity(id, u64::MAX, [0.2, 0.0]);
         out.push((keys.command(id), encode(&Message::Command(command))));
         // The robot's key in every cell: wherever it stands now, its
         // watchers hear these.

@@ -460,4 +460,25 @@ impl CommandMsg {
             density_version,
         }
     }
+
+    /// A bare velocity command `u` for `tick`: no cell, no counters, status
+    /// 0 (what a tool, a test or an attacker puts).
+    pub fn velocity(id: u32, tick: u64, u: [f64; 2]) -> Self {
+        Self::new(
+            id,
+            tick,
+            WireCommand::Velocity(u),
+            u,
+            u,
+            0.0,
+            0.0,
+            0,
+            true,
+            0.0,
+            0,
+            Vec::new(),
+            NetStats::default(),
+            0,
+        )
+    }
 }

@@ -77,6 +77,11 @@ pub(crate) struct Robot {
     /// How far ahead of its own a pose may move the robot's tick
     /// ([`plausible::POSE_JUMP`] in ticks).
     pub max_pose_jump: u64,
+    /// The tick of the last pose the robot held (kept when it loses the
+    /// world): a pose far beyond it is taken only once the next confirms it.
+    pub last_tick: Option<u64>,
+    /// A far pose's tick waiting for that confirmation.
+    pub far_pose: Option<u64>,
     /// The world's liveliness tokens present, as seen: a restarted world's
     /// may be seen to come before the old one's is seen to go.
     pub world_tokens: u32,
@@ -146,6 +151,8 @@ impl Robot {
             dt: scenario.time.dt,
             steps: scenario.steps() as u64,
             max_pose_jump: plausible::pose_jump_ticks(scenario.time.dt),
+            last_tick: None,
+            far_pose: None,
             world_tokens: 0,
             world_gone: false,
             finish_heard: false,
@@ -347,6 +354,26 @@ impl Robot {
         None
     }
 
+    /// Without a pose: whether a pose of tick `sent` may be taken. One far
+    /// beyond the last tick the robot held (a forged one, or a world that
+    /// ran on while this robot was away) waits for the next pose to confirm
+    /// it: a world sends one every tick, a single forged packet does not.
+    fn confirmed(&mut self, sent: u64) -> bool {
+        let Some(last) = self.last_tick else {
+            return true;
+        };
+        if sent <= last.saturating_add(self.max_pose_jump) {
+            return true;
+        }
+        let follows = self
+            .far_pose
+            .is_some_and(|t| sent > t && sent <= t.saturating_add(STALE_TICKS));
+        if !follows {
+            self.far_pose = Some(sent);
+        }
+        follows
+    }
+
     /// Whether robot `id`'s position may be kept: it is known already, or
     /// there is room for one more (counted when not).
     fn room_for(&self, cx: &mut Ctx<'_>, id: u32) -> bool {
@@ -410,7 +437,12 @@ impl Robot {
             Stage::Syncing(q) => Some(q.tick),
             _ => None,
         };
-        match plausible::pose_tick(self.tick().max(waiting), p.tick, self.max_pose_jump) {
+        let own = self.tick().max(waiting);
+        match plausible::pose_tick(own, p.tick, self.max_pose_jump) {
+            PoseTick::Next if own.is_none() && !self.confirmed(p.tick) => {
+                cx.reject(Rejection::FutureTick);
+                return;
+            }
             PoseTick::Next => {}
             PoseTick::Old => {
                 self.last_world = cx.now; // a duplicate: the world is there
@@ -448,6 +480,8 @@ impl Robot {
     pub(super) fn accept_pose(&mut self, cx: &mut Ctx<'_>, p: PoseMsg) {
         self.pose = Some((p, cx.now));
         self.last_pose = Some(p.pose);
+        self.last_tick = Some(p.tick);
+        self.far_pose = None;
         self.hello_wake = None;
         self.finish_heard = false;
         self.density_short = p.density_version > self.density.latest_version();

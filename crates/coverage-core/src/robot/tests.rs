@@ -645,6 +645,36 @@ fn a_forged_future_pose_is_dropped_and_keeps_no_dead_world_alive() {
 }
 
 #[test]
+fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it() {
+    let s = scenario(10.0, "lloyd");
+    let mut r = running(&s, 0);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    msg(&mut r, 1, Topic::Pose(0), &pose(40, 0, 0));
+    r.handle_vec(
+        Time::ZERO + WORLD_TIMEOUT + Duration::from_millis(2),
+        Input::Wake,
+    );
+    assert_eq!(r.tick(), None, "the world is lost");
+    let later = 2000;
+    // A forged far pose alone is not taken; the world's own next one is.
+    msg(&mut r, later, Topic::Pose(0), &pose(u64::MAX, 0, 0));
+    assert_eq!(r.tick(), None);
+    msg(&mut r, later + 1, Topic::Pose(0), &pose(41, 0, 0));
+    assert_eq!(r.tick(), Some(41));
+    // A world that ran far on while the robot was away is taken on its
+    // second pose.
+    r.handle_vec(
+        at(later + 1) + WORLD_TIMEOUT + Duration::from_millis(2),
+        Input::Wake,
+    );
+    assert_eq!(r.tick(), None);
+    msg(&mut r, later + 3000, Topic::Pose(0), &pose(5000, 0, 0));
+    assert_eq!(r.tick(), None);
+    msg(&mut r, later + 3033, Topic::Pose(0), &pose(5001, 0, 0));
+    assert_eq!(r.tick(), Some(5001));
+}
+
+#[test]
 fn a_forged_future_position_neither_shadows_the_genuine_one_nor_counts() {
     let s = scenario(1.0, "lloyd");
     let mut r = running(&s, 1);

@@ -3,10 +3,7 @@
 use std::time::Duration;
 
 use coverage_density::{Bump, Weight};
-use coverage_wire::{
-    CommandMsg, EditMsg, HelloMsg, Message, NetStats, Pattern, Phase as ClockPhase, Topic,
-    WireCommand,
-};
+use coverage_wire::{CommandMsg, EditMsg, HelloMsg, Message, Pattern, Phase as ClockPhase, Topic};
 
 use coverage_geometry::Vec2;
 
@@ -69,22 +66,10 @@ fn lose(w: &mut WorldCore, ms: u64, id: u32) -> Vec<WorldOutput> {
 }
 
 fn cmd(id: u32, tick: u64, u: [f64; 2], neighbors: Vec<u32>) -> Message {
-    Message::Command(CommandMsg::new(
-        id,
-        tick,
-        WireCommand::Velocity(u),
-        u,
-        u,
-        0.0,
-        0.0,
-        0,
-        true,
-        1.0,
-        0,
-        neighbors,
-        NetStats::default(),
-        0,
-    ))
+    let mut c = CommandMsg::velocity(id, tick, u);
+    c.cell_area = 1.0;
+    c.neighbors = neighbors;
+    Message::Command(c)
 }
 
 fn answer(w: &mut WorldCore, ms: u64, id: u32, tick: u64, u: [f64; 2]) -> Vec<WorldOutput> {

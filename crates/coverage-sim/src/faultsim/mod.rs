@@ -17,8 +17,7 @@ use coverage_core::{
 };
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    ClockMsg, CommandMsg, Message, NeighbourGrid, NetStats, Phase, PoseMsg, PositionMsg, Topic,
-    WireCommand,
+    ClockMsg, CommandMsg, Message, NeighbourGrid, Phase, PoseMsg, PositionMsg, Topic,
 };
 
 use crate::bus::{Bus, Node, NodeId};
@@ -278,25 +277,10 @@ impl<'a> Sim<'a> {
             ),
             Forgery::FuturePosition(id) => at_cell(id, u64::MAX - 3),
             Forgery::PastPosition(id) => at_cell(id, 0),
-            Forgery::FutureCommand(id) => {
-                let c = CommandMsg::new(
-                    id,
-                    u64::MAX,
-                    WireCommand::Velocity([0.5, 0.0]),
-                    [0.5, 0.0],
-                    [0.5, 0.0],
-                    0.0,
-                    0.0,
-                    0,
-                    true,
-                    0.0,
-                    0,
-                    Vec::new(),
-                    NetStats::default(),
-                    0,
-                );
-                (Topic::Command(id), Message::Command(c))
-            }
+            Forgery::FutureCommand(id) => (
+                Topic::Command(id),
+                Message::Command(CommandMsg::velocity(id, u64::MAX, [0.5, 0.0])),
+            ),
             Forgery::Finished => (
                 Topic::Clock,
                 Message::Clock(ClockMsg::new(
