@@ -303,7 +303,14 @@ impl Robot {
                 }
             }
             Input::Reply { query, message } => match (self.queries.get_mut(&query), message) {
-                (Some(Pending::Density(got)), Message::Density(d)) => got.push(d.clone()),
+                (Some(Pending::Density(got)), Message::Density(d)) => {
+                    // A flood of replies must not grow without end.
+                    if got.len() < plausible::MAX_HEARD {
+                        got.push(d.clone());
+                    } else {
+                        cx.reject(Rejection::TooMany);
+                    }
+                }
                 (Some(Pending::Cells(_)), Message::Position(m)) if m.id != self.id => {
                     if !(self.take_neighbour(cx, m.tick) && self.room_for(cx, m.id)) {
                         return None;

@@ -1,0 +1,88 @@
+//! The robot's rules, one test each, without processes or sockets.
+
+mod start;
+mod timing;
+mod untrusted;
+mod world;
+
+use std::time::Duration;
+
+use coverage_density::{Bump, DensityUpdate, Weight};
+use coverage_wire::{
+    CellKey, ClaimMsg, ClockMsg, DensityMsg, Message, Pattern, Phase, PoseMsg, PositionMsg, Topic,
+};
+
+use super::tuning::{
+    COMPLETE_TIMEOUT, GROW, GROW_AFTER, HELLO_PERIOD, RECHECK, SHRINK_TO, START_RADIUS,
+    WORLD_TIMEOUT,
+};
+use super::*;
+use crate::testing::*;
+use crate::{Input, Net, Rejection, Time};
+
+const X: [f64; 3] = [0.5, 1.5, 2.5];
+
+fn cell_of(id: u32) -> CellKey {
+    grid(&scenario(1.0, "lloyd")).cell_of([X[id as usize], 0.5])
+}
+
+/// Robot `id`, started and announced (nobody held its id).
+fn running(s: &coverage_scenario::Scenario, id: u32) -> RobotNode {
+    let mut r = RobotNode::new(robot_config(s, id));
+    let out = r.handle_vec(at(0), Input::Start);
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::QueryToken { query, .. } => Some(*query),
+            _ => None,
+        })
+        .expect("the robot checks its id");
+    let out = r.handle_vec(at(0), Input::QueryDone { query });
+    let n = nets(&out);
+    assert!(puts(&n)
+        .iter()
+        .any(|(t, m)| *t == Topic::Hello(id) && matches!(m, Message::Hello(_))));
+    assert!(n.contains(&&Net::DeclareToken(Topic::Alive(id))));
+    r
+}
+
+fn msg(r: &mut RobotNode, ms: u64, topic: Topic, m: &Message) -> Vec<RobotOutput> {
+    r.handle_vec(at(ms), Input::Message { topic, message: m })
+}
+
+fn clock(tick: u64, lockstep: bool, counts: Vec<u16>) -> Message {
+    let c = ClockMsg::new(tick, tick as f64 * 0.1, 0, Phase::Poses, lockstep);
+    Message::Clock(if lockstep {
+        c.with_occupancy(counts)
+    } else {
+        c
+    })
+}
+
+fn pose(tick: u64, id: u32, version: u32) -> Message {
+    Message::Pose(PoseMsg::new(
+        tick,
+        tick as f64 * 0.1,
+        [X[id as usize], 0.5, 0.0],
+        version,
+    ))
+}
+
+fn position(id: u32, tick: u64) -> (Topic, Message) {
+    (
+        Topic::Neighbourhood(cell_of(id), id),
+        Message::Position(PositionMsg::new(id, tick, [X[id as usize], 0.5])),
+    )
+}
+
+fn hear(r: &mut RobotNode, ms: u64, id: u32, tick: u64) -> Vec<RobotOutput> {
+    let (t, m) = position(id, tick);
+    msg(r, ms, t, &m)
+}
+
+fn command(out: &[RobotOutput]) -> Option<coverage_wire::CommandMsg> {
+    puts(&nets(out)).into_iter().find_map(|(t, m)| match m {
+        Message::Command(c) if matches!(t, Topic::Command(_)) => Some(c.clone()),
+        _ => None,
+    })
+}

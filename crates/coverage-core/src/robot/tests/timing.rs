@@ -1,0 +1,184 @@
+//! Each tick, in lockstep and in real time: completion, fetching, the
+//! real-time deadline, the watch radius.
+
+use super::*;
+
+#[test]
+fn lockstep_waits_for_every_robot_the_counts_announce_then_commands() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 1, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let out = msg(&mut r, 2, Topic::Pose(1), &pose(0, 1, 0));
+    let p = puts(&nets(&out));
+    assert!(p
+        .iter()
+        .any(|(t, m)| *t == Topic::Neighbourhood(cell_of(1), 1)
+            && matches!(m, Message::Position(m) if m.tick == 0)));
+    assert!(command(&out).is_none(), "it must wait for robots 0 and 2");
+    assert!(
+        command(&hear(&mut r, 3, 0, 0)).is_none(),
+        "robot 2 is missing"
+    );
+    let c = command(&hear(&mut r, 4, 2, 0)).expect("everyone heard: the command");
+    assert_eq!((c.id, c.tick, c.status), (1, 0, 0));
+    assert!(c.certified);
+    assert_eq!(c.neighbors, vec![0, 2]);
+    assert!((c.cell_area - 1.0).abs() < 1e-12);
+    assert_eq!(c.stats.positions_this_tick, 2);
+    assert_eq!(c.stats.from_delaunay_this_tick, 2);
+}
+
+#[test]
+fn lockstep_counts_may_come_after_the_pose_and_the_positions() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 1, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 2, 0, 0);
+    assert!(command(&hear(&mut r, 3, 2, 0)).is_none(), "no counts yet");
+    let out = msg(&mut r, 4, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    assert!(command(&out).is_some());
+}
+
+#[test]
+fn lockstep_queries_cells_still_short_and_goes_on_uncertified_after_the_timeout() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    assert_eq!(wake(&out), Some(Time::ZERO + RECHECK));
+    let mut queried = Vec::new();
+    let mut t = Time::ZERO;
+    let mut c = None;
+    let mut next = None;
+    for _ in 0..1000 {
+        next = wake(&out).or(next);
+        let q: Vec<_> = nets(&out)
+            .into_iter()
+            .filter_map(|n| match n {
+                Net::Query {
+                    query,
+                    target: Pattern::Cell(cell),
+                    ..
+                } => Some((*query, *cell)),
+                _ => None,
+            })
+            .collect();
+        out = if let Some((query, cell)) = q.first() {
+            queried.push(*cell);
+            r.handle_vec(t, Input::QueryDone { query: *query })
+        } else {
+            t = match next.take() {
+                Some(w) => w,
+                None => break,
+            };
+            r.handle_vec(t, Input::Wake)
+        };
+        if let Some(cmd) = command(&out) {
+            c = Some(cmd);
+            assert!(out.iter().any(|o| matches!(
+                o,
+                RobotOutput::Notice(RobotNotice::StillMissing {
+                    tick: 0,
+                    cells: 1,
+                    ..
+                })
+            )));
+            break;
+        }
+    }
+    let c = c.expect("it went on");
+    assert!(!c.certified, "robot 2 was never heard");
+    assert!(t.since(Time::ZERO) >= COMPLETE_TIMEOUT);
+    assert!(queried.iter().all(|q| *q == cell_of(2)), "{queried:?}");
+    assert!(!queried.is_empty());
+}
+
+#[test]
+fn a_fetched_position_completes_the_tick() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    let out = r.handle_vec(Time::ZERO + RECHECK, Input::Wake);
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::Query { query, .. } => Some(*query),
+            _ => None,
+        })
+        .unwrap();
+    let (_, m) = position(2, 0);
+    let out = r.handle_vec(Time::ZERO + RECHECK, Input::Reply { query, message: &m });
+    let c = command(&out).expect("the reply completed the tick");
+    assert!(c.certified);
+}
+
+#[test]
+fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_have_sent() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    assert!(!r.is_lockstep());
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let deadline = wake(&out).expect("a deadline");
+    assert_eq!(deadline, at(35), "0.35 of dt = 0.1 s");
+    hear(&mut r, 5, 0, 0);
+    assert!(
+        command(&hear(&mut r, 6, 2, 0)).is_none(),
+        "it waits for the deadline"
+    );
+    let c = command(&r.handle_vec(deadline, Input::Wake)).expect("at the deadline");
+    assert_eq!(c.neighbors, vec![0, 2]);
+    // Tick 1: once 0 and 2 have sent tick 1, no need to wait.
+    msg(&mut r, 100, Topic::Clock, &clock(1, false, Vec::new()));
+    msg(&mut r, 100, Topic::Pose(1), &pose(1, 1, 0));
+    assert!(command(&hear(&mut r, 101, 0, 1)).is_none());
+    assert!(command(&hear(&mut r, 102, 2, 1)).is_some());
+}
+
+#[test]
+fn real_time_positions_up_to_three_ticks_old_count() {
+    let t = Timing::Realtime(Realtime::default());
+    assert!(t.fresh(7, 10));
+    assert!(!t.fresh(6, 10));
+    assert!(t.fresh(u64::MAX, 0) || !t.fresh(u64::MAX, 0)); // no overflow
+    let l = Timing::default();
+    assert!(l.fresh(10, 10));
+    assert!(!l.fresh(9, 10));
+}
+
+#[test]
+fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    let mut radius = Vec::new();
+    for k in 0..GROW_AFTER as u64 {
+        let t = 100 * k;
+        msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
+        let out = msg(&mut r, t, Topic::Pose(1), &pose(k, 1, 0));
+        let c = command(&r.handle_vec(wake(&out).unwrap(), Input::Wake)).unwrap();
+        assert!(!c.certified, "alone, it cannot certify its cell");
+        radius.push(r.watch_radius().unwrap());
+    }
+    // The whole arena from (1.5, 0.5): 2 · √(1.5² + 0.5²).
+    let required = 2.0 * (1.5f64.hypot(0.5));
+    assert_eq!(radius[0], START_RADIUS);
+    assert_eq!(radius[1], START_RADIUS);
+    assert!((radius[2] - GROW * required).abs() < 1e-12, "{radius:?}");
+}
+
+#[test]
+fn the_first_certified_cell_narrows_the_watch_at_once() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    assert!(command(&hear(&mut r, 0, 2, 0)).unwrap().certified);
+    // Its cell [1, 2] × [0, 1] asks for 2 · √(0.5² + 0.5²).
+    let required = 2.0 * 0.5f64.hypot(0.5);
+    let now = r.watch_radius().unwrap();
+    assert!((now - SHRINK_TO * required).abs() < 1e-12, "{now}");
+}

@@ -1,0 +1,147 @@
+//! The world: losing it, and the density versions it names.
+
+use super::*;
+
+#[test]
+fn a_robot_that_hears_nothing_from_the_world_for_a_second_commands_no_motion_and_says_hello_again()
+{
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    assert!(command(&hear(&mut r, 0, 2, 0)).is_some());
+    assert_eq!(r.tick(), Some(0));
+    let lost = Time::ZERO + WORLD_TIMEOUT;
+    let out = r.handle_vec(lost, Input::Wake);
+    assert!(out.iter().any(|o| matches!(
+        o,
+        RobotOutput::Notice(RobotNotice::WorldLost { tick: 0, .. })
+    )));
+    assert!(command(&out).is_none());
+    assert_eq!(r.tick(), None);
+    // Late neighbours no longer make it compute.
+    assert!(command(&hear(&mut r, 1100, 0, 1)).is_none());
+    assert!(command(&hear(&mut r, 1100, 2, 1)).is_none());
+    let out = r.handle_vec(lost + HELLO_PERIOD, Input::Wake);
+    let hello = puts(&nets(&out)).into_iter().find_map(|(t, m)| match m {
+        Message::Hello(h) if t == Topic::Hello(1) => Some(*h),
+        _ => None,
+    });
+    assert_eq!(hello.and_then(|h| h.pose), Some([1.5, 0.5, 0.0]));
+    // A world that comes back starts its own clock at tick 0.
+    msg(&mut r, 1300, Topic::Pose(1), &pose(0, 1, 0));
+    assert_eq!(r.tick(), Some(0));
+}
+
+#[test]
+fn a_lockstep_robot_waiting_for_its_neighbours_does_not_give_the_world_up() {
+    // The world waits for it, and nothing moves meanwhile.
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    assert!(!out
+        .iter()
+        .any(|o| matches!(o, RobotOutput::Notice(RobotNotice::WorldLost { .. }))));
+    assert_eq!(r.tick(), Some(0));
+}
+
+#[test]
+fn a_real_time_robot_gives_the_world_up_a_second_after_its_pose() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let deadline = wake(&out).unwrap();
+    assert!(command(&r.handle_vec(deadline, Input::Wake)).is_some());
+    let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    assert!(out
+        .iter()
+        .any(|o| matches!(o, RobotOutput::Notice(RobotNotice::WorldLost { .. }))));
+}
+
+fn update(version: u32) -> Message {
+    Message::Density(DensityMsg::from(&DensityUpdate {
+        version,
+        start: 0.05,
+        duration: 0.1,
+        bumps: vec![Bump {
+            center: [1.0, 0.5],
+            width: 0.2,
+            weight: Weight::constant(5.0),
+            orbit: None,
+        }],
+    }))
+}
+
+#[test]
+fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_it() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 1));
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::Query {
+                query,
+                target: Pattern::Exact(Topic::Density),
+                ..
+            } => Some(*query),
+            _ => None,
+        })
+        .expect("it asks the world");
+    assert!(
+        puts(&nets(&out)).is_empty(),
+        "no position before the density"
+    );
+    let u = update(1);
+    r.handle_vec(at(1), Input::Reply { query, message: &u });
+    let out = r.handle_vec(at(1), Input::QueryDone { query });
+    assert_eq!(r.density_version(), 1);
+    assert!(puts(&nets(&out))
+        .iter()
+        .any(|(_, m)| matches!(m, Message::Position(_))));
+    hear(&mut r, 2, 0, 0);
+    let c = command(&hear(&mut r, 2, 2, 0)).unwrap();
+    assert_eq!(c.status, 0);
+}
+
+#[test]
+fn a_robot_that_cannot_get_the_density_version_commands_no_motion() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 1));
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::Query { query, .. } => Some(*query),
+            _ => None,
+        })
+        .unwrap();
+    let out = r.handle_vec(at(500), Input::QueryDone { query });
+    assert!(out.iter().any(|o| matches!(
+        o,
+        RobotOutput::Notice(RobotNotice::DensityBehind { want: 1, have: 0 })
+    )));
+    hear(&mut r, 501, 0, 0);
+    let c = command(&hear(&mut r, 501, 2, 0)).unwrap();
+    assert_eq!(c.status, STATUS_MISSING_DENSITY);
+    assert_eq!(c.u, [0.0, 0.0]);
+}
+
+#[test]
+fn density_updates_are_taken_only_in_version_order() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Density, &update(2));
+    assert_eq!(r.density_version(), 0, "a gap is not taken");
+    msg(&mut r, 0, Topic::Density, &update(1));
+    assert_eq!(r.density_version(), 1);
+    msg(&mut r, 0, Topic::Density, &update(1));
+    assert_eq!(r.density_version(), 1, "a repeat changes nothing");
+}
