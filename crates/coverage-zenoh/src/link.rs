@@ -236,7 +236,13 @@ impl Link {
                         if let Ok(mut m) = incoming.lock() {
                             m.insert(id, query);
                         }
-                        send(&tx, &traffic, Event::Query(id, topic));
+                        // A query the loop never hears of must not stay.
+                        if tx.try_send(Event::Query(id, topic)).is_err() {
+                            traffic.drop_one();
+                            if let Ok(mut m) = incoming.lock() {
+                                m.remove(&id);
+                            }
+                        }
                     })
                     .await
                     .map_err(failed)?;

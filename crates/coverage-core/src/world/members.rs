@@ -12,6 +12,9 @@ pub(super) const CLAIM_TTL: std::time::Duration = std::time::Duration::from_secs
 /// Claims outstanding at most: past this a claim gets no answer (the robot
 /// asks again) until older ones are taken up or expire.
 pub(super) const MAX_PENDING_CLAIMS: usize = 1024;
+/// Robots alive or said hello that the world keeps track of at most: the
+/// largest scenario's robots twice over (a flood of ids goes no further).
+const MAX_WAITING: usize = 2 * coverage_scenario::MAX_ROBOTS;
 /// A robot placed by the world starts on a point of this many by this many
 /// over the arena.
 const FREE_SPOT_GRID: usize = 32;
@@ -61,7 +64,19 @@ impl WorldCore {
                 }
             }
             Message::Hello(h) => {
-                self.hellos.insert(h.id, *h);
+                // Hellos of ids with no token yet wait, but not without end.
+                let room = self.hellos.len() < MAX_WAITING || self.hellos.contains_key(&h.id);
+                if !room {
+                    *self.rejected.entry(Rejection::TooMany).or_default() += 1;
+                    return;
+                }
+                // A pose outside the arena is no place to start.
+                let arena = self.scenario.rect();
+                let mut h = *h;
+                h.pose = h
+                    .pose
+                    .filter(|p| arena.contains(Vec2::new(p[0], p[1]), 0.0));
+                self.hellos.insert(h.id, h);
                 self.try_start(now, out);
             }
             Message::Edit(e) => {
@@ -85,6 +100,10 @@ impl WorldCore {
             return;
         };
         if alive {
+            if self.alive.len() >= MAX_WAITING && !self.members.contains_key(&id) {
+                *self.rejected.entry(Rejection::TooMany).or_default() += 1;
+                return;
+            }
             self.alive.insert(id);
             self.try_start(now, out);
             return;

@@ -554,3 +554,41 @@ fn a_command_for_a_tick_not_yet_published_is_refused_and_shadows_nothing() {
     assert!((s[0].effort - 1.0).abs() < 1e-15);
     assert_eq!(w.published(), Some(0));
 }
+
+#[test]
+fn a_hello_pose_outside_the_arena_is_no_place_to_start_and_hellos_are_capped() {
+    let mut s = scenario(1.0, "lloyd");
+    s.robots.initial.truncate(1);
+    let mut w = lockstep(s);
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, Some([1e300, -1e300, 0.0]));
+    let o = observed(&w.handle_vec(at(2), Input::Wake));
+    let p = o
+        .first()
+        .map(|s| s.poses[0])
+        .or_else(|| w.members().next().map(|m| m.1));
+    let p = p.expect("robot 0 is a member");
+    assert!(
+        w.scenario().rect().contains(Vec2::new(p.x, p.y), 0.0),
+        "{p:?}"
+    );
+    let before = w
+        .rejected()
+        .get(&crate::Rejection::TooMany)
+        .copied()
+        .unwrap_or(0);
+    for id in 1..=(2 * coverage_scenario::MAX_ROBOTS as u32 + 5) {
+        msg(
+            &mut w,
+            3,
+            Topic::Hello(id),
+            &Message::Hello(HelloMsg::new(id, None)),
+        );
+    }
+    let after = w
+        .rejected()
+        .get(&crate::Rejection::TooMany)
+        .copied()
+        .unwrap_or(0);
+    assert!(after >= before + 5, "the flood of hellos was kept");
+}
