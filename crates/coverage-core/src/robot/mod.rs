@@ -131,6 +131,11 @@ impl Ctx<'_> {
         self.out.push(RobotOutput::Net(n));
     }
 
+    /// Where a batch of network actions goes.
+    pub fn nets(&mut self) -> Nets<'_> {
+        Nets(self.out)
+    }
+
     pub fn notice(&mut self, n: RobotNotice) {
         self.out.push(RobotOutput::Notice(n));
     }
@@ -146,6 +151,15 @@ impl Ctx<'_> {
 
     pub fn rejected_total(&self) -> u64 {
         self.rejected.values().sum()
+    }
+}
+
+/// The robot's outputs, taking network actions.
+pub(crate) struct Nets<'a>(&'a mut Vec<RobotOutput>);
+
+impl Extend<Net> for Nets<'_> {
+    fn extend<I: IntoIterator<Item = Net>>(&mut self, nets: I) {
+        self.0.extend(nets.into_iter().map(RobotOutput::Net));
     }
 }
 

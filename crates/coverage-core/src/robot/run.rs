@@ -1,6 +1,7 @@
 //! A robot that knows its id: its state between messages, and what it does
 //! with each kind of input.
 
+use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -234,11 +235,7 @@ impl Robot {
 
     pub fn update_watch(&mut self, cx: &mut Ctx<'_>, point: [f64; 2], radius: f64) {
         self.block_missing = None;
-        let mut net = Vec::new();
-        self.watch.update(self.id, point, radius, &mut net);
-        for n in net {
-            cx.net(n);
-        }
+        self.watch.update(self.id, point, radius, &mut cx.nets());
     }
 
     pub fn point(&self) -> Option<Vec2> {
@@ -285,8 +282,7 @@ impl Robot {
                         self.on_density(cx, d);
                     }
                     Message::Position(m) if m.id != self.id => {
-                        if self.take_neighbour(cx, m.tick) && self.room_for(cx, m.id) {
-                            self.on_position(m);
+                        if self.take_position(cx, m) {
                             self.after_position(cx);
                         }
                     }
@@ -312,10 +308,9 @@ impl Robot {
                     }
                 }
                 (Some(Pending::Cells(_)), Message::Position(m)) if m.id != self.id => {
-                    if !(self.take_neighbour(cx, m.tick) && self.room_for(cx, m.id)) {
+                    if !self.take_position(cx, m) {
                         return None;
                     }
-                    self.on_position(m);
                     if matches!(self.stage, Stage::Completing(_)) {
                         self.after_position(cx);
                     }
@@ -381,14 +376,38 @@ impl Robot {
         follows
     }
 
-    /// Whether robot `id`'s position may be kept: it is known already, or
-    /// there is room for one more (counted when not).
-    fn room_for(&self, cx: &mut Ctx<'_>, id: u32) -> bool {
-        if self.positions.len() < plausible::MAX_HEARD || self.positions.contains_key(&id) {
-            return true;
+    /// Keeps a neighbour's position if its tick is plausible and it is not
+    /// older than the one held; a new sender only while there is room
+    /// (what is dropped is counted). Returns whether it was plausible and
+    /// had room.
+    fn take_position(&mut self, cx: &mut Ctx<'_>, m: &PositionMsg) -> bool {
+        if !self.take_neighbour(cx, m.tick) {
+            return false;
         }
-        cx.reject(Rejection::TooMany);
-        false
+        let full = self.positions.len() >= plausible::MAX_HEARD;
+        let old = match self.positions.entry(m.id) {
+            Entry::Occupied(mut e) => {
+                let old = e.get().tick;
+                if m.tick < old {
+                    return true;
+                }
+                e.insert(*m);
+                Some(old)
+            }
+            Entry::Vacant(_) if full => {
+                cx.reject(Rejection::TooMany);
+                return false;
+            }
+            Entry::Vacant(e) => {
+                e.insert(*m);
+                None
+            }
+        };
+        let now = self.tick();
+        if Some(m.tick) == now && old != now {
+            self.count_heard(m);
+        }
+        true
     }
 
     /// Whether a neighbour's message of tick `sent` may change anything
@@ -565,18 +584,6 @@ impl Robot {
             }
         }
         None
-    }
-
-    pub fn on_position(&mut self, m: &PositionMsg) {
-        let old = self.positions.get(&m.id).map(|o| o.tick);
-        if old.is_some_and(|t| m.tick < t) {
-            return;
-        }
-        self.positions.insert(m.id, *m);
-        let now = self.tick();
-        if Some(m.tick) == now && old != now {
-            self.count_heard(m);
-        }
     }
 
     /// Counts a position of the tick under way.

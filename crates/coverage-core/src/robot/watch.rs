@@ -59,14 +59,14 @@ impl Watch {
     /// changed. Cells no longer watched are let go of at most
     /// [`UNSUBSCRIBE_PER_UPDATE`] per update; until then their positions
     /// still arrive, and are as good as any.
-    pub fn update(&mut self, id: u32, point: [f64; 2], radius: f64, out: &mut Vec<Net>) {
+    pub fn update(&mut self, id: u32, point: [f64; 2], radius: f64, out: &mut impl Extend<Net>) {
         let cell = self.grid.cell_of(point);
         if self.own != Some(cell) {
             if let Some(old) = self.own_topic(id) {
-                out.push(Net::Unserve(old));
+                out.extend([Net::Unserve(old)]);
             }
             self.own = Some(cell);
-            out.push(Net::Serve(Topic::Neighbourhood(cell, id)));
+            out.extend([Net::Serve(Topic::Neighbourhood(cell, id))]);
         }
         self.radius = radius;
         self.grid
@@ -86,11 +86,11 @@ impl Watch {
         }
         for c in &dropped[..n] {
             self.subscribed.remove(c);
-            out.push(Net::Unsubscribe(Pattern::Cell(*c)));
+            out.extend([Net::Unsubscribe(Pattern::Cell(*c))]);
         }
         for &c in &self.watched {
             if self.subscribed.insert(c) {
-                out.push(Net::Subscribe(Pattern::Cell(c)));
+                out.extend([Net::Subscribe(Pattern::Cell(c))]);
             }
         }
     }

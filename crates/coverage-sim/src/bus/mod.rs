@@ -15,12 +15,13 @@
 mod node;
 mod route;
 
-use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::sync::Arc;
 use std::time::Duration;
 
 use coverage_core::{QueryId, Time};
 use coverage_wire::{CellKey, Message, Pattern, Topic};
+use rustc_hash::FxHashMap;
 
 pub use node::{Central, Node, NodeKind, WorldSink};
 
@@ -84,6 +85,9 @@ impl Links for Instant {
 pub(crate) enum Inbound {
     Start,
     Message(Topic, Arc<Message>),
+    /// A neighbour's position, by value: the commonest message, sixteen
+    /// copies a tick for each robot, needs no shared allocation.
+    Position(Topic, coverage_wire::PositionMsg),
     Token(Topic, bool),
     Query(QueryId, Topic),
     Reply(QueryId, Arc<Message>),
@@ -149,14 +153,16 @@ struct OpenQuery {
     last_reply: Time,
 }
 
-/// The router's tables.
+/// The router's tables. Looked up on every put, so hashed with FxHash (no
+/// lookup's result depends on the hasher; every walk that decides an order
+/// is over a B-tree).
 #[derive(Debug, Default)]
 pub(crate) struct Tables {
-    subs: HashMap<Pattern, BTreeSet<NodeId>>,
+    subs: FxHashMap<Pattern, BTreeSet<NodeId>>,
     /// Exact topics served (queryables), with their node.
-    served: HashMap<Topic, NodeId>,
+    served: FxHashMap<Topic, NodeId>,
     /// Robots' keys served in each neighbourhood cell.
-    served_cells: HashMap<CellKey, BTreeSet<(u32, NodeId)>>,
+    served_cells: FxHashMap<CellKey, BTreeSet<(u32, NodeId)>>,
     token_watchers: BTreeMap<Pattern, BTreeSet<NodeId>>,
     tokens: BTreeMap<Topic, NodeId>,
     /// Bus query id → the asker's query.
@@ -170,11 +176,12 @@ pub struct Bus<L: Links = Instant> {
     pub(crate) tables: Tables,
     /// Events later than now.
     events: BinaryHeap<Event>,
-    /// Events due now, in the order they were made (a zero-latency bus
-    /// never touches the heap).
-    due: VecDeque<Event>,
-    /// Each node's inputs of the round under way (reused).
-    inboxes: Vec<Vec<Inbound>>,
+    /// Each node's inputs due now, with their senders, in the order they
+    /// were made: the next round's (a zero-latency bus never touches the
+    /// heap). Their memory is reused round after round.
+    inboxes: Vec<Vec<(NodeId, Inbound)>>,
+    /// The nodes with inputs due now, in the order their first came.
+    due: Vec<NodeId>,
     /// Each node's outputs of the round under way (reused).
     pub(crate) outboxes: Vec<Vec<node::Out>>,
     /// Each node's wake-up (one at most: a core's `WakeAt` replaces the
@@ -193,8 +200,6 @@ pub struct Bus<L: Links = Instant> {
     heard: BTreeMap<(NodeId, NodeId), Time>,
     /// Scratch for the subscribers of a put.
     scratch: Vec<NodeId>,
-    /// Scratch for a round's events.
-    batch: Vec<Event>,
 }
 
 impl<L: Links> std::fmt::Debug for Bus<L> {
@@ -214,8 +219,8 @@ impl<L: Links> Bus<L> {
             nodes: Vec::new(),
             tables: Tables::default(),
             events: BinaryHeap::new(),
-            due: VecDeque::new(),
             inboxes: Vec::new(),
+            due: Vec::new(),
             outboxes: Vec::new(),
             timers: BTreeSet::new(),
             wakes: BTreeMap::new(),
@@ -227,7 +232,6 @@ impl<L: Links> Bus<L> {
             tapped: None,
             heard: BTreeMap::new(),
             scratch: Vec::new(),
-            batch: Vec::new(),
         }
     }
 
@@ -369,88 +373,114 @@ impl<L: Links> Bus<L> {
     }
 
     fn schedule(&mut self, at: Time, from: NodeId, to: NodeId, what: Inbound) {
+        if at <= self.now {
+            self.due_now(from, to, what);
+            return;
+        }
         self.seq += 1;
-        let e = Event {
-            at: at.max(self.now),
+        self.events.push(Event {
+            at,
             seq: self.seq,
             from,
             to,
             what,
-        };
-        if e.at == self.now {
-            self.due.push_back(e);
-        } else {
-            self.events.push(e);
-        }
+        });
     }
 
-    /// Runs one round: every event due at the earliest pending time that
+    /// An input for the next round, straight into its node's inbox.
+    fn due_now(&mut self, from: NodeId, to: NodeId, what: Inbound) {
+        if to >= self.inboxes.len() {
+            self.inboxes.resize_with(to + 1, Vec::new);
+        }
+        let inbox = &mut self.inboxes[to];
+        if inbox.is_empty() {
+            self.due.push(to);
+        }
+        inbox.push((from, what));
+    }
+
+    /// Runs one round: every input due at the earliest pending time that
     /// was pending when the round began. Returns `false` if none was.
     pub fn step(&mut self) -> bool {
         let Some(at) = self.next_at() else {
             return false;
         };
         self.now = at;
-        let mut batch: Vec<Event> = std::mem::take(&mut self.batch);
-        batch.clear();
-        if !self.due.is_empty() {
-            // What came due while now was now: the heap holds nothing due.
-            batch.extend(self.due.drain(..));
-        } else if self.events.peek().is_some_and(|e| e.at == at) {
-            // Messages before timers due at the same time.
-            while self.events.peek().is_some_and(|e| e.at == at) {
-                if let Some(e) = self.events.pop() {
-                    batch.push(e);
+        if self.due.is_empty() {
+            if self.events.peek().is_some_and(|e| e.at == at) {
+                // Messages before timers due at the same time.
+                while self.events.peek().is_some_and(|e| e.at == at) {
+                    if let Some(e) = self.events.pop() {
+                        self.due_now(e.from, e.to, e.what);
+                    }
                 }
-            }
-        } else {
-            while let Some(&(t, id)) = self.timers.first().filter(|t| t.0 == at) {
-                self.timers.remove(&(t, id));
-                self.wakes.remove(&id);
-                self.seq += 1;
-                batch.push(Event {
-                    at,
-                    seq: self.seq,
-                    from: id,
-                    to: id,
-                    what: Inbound::Wake,
-                });
+            } else {
+                while let Some(&(t, id)) = self.timers.first().filter(|t| t.0 == at) {
+                    self.timers.remove(&(t, id));
+                    self.wakes.remove(&id);
+                    self.due_now(id, id, Inbound::Wake);
+                }
             }
         }
-        let mut inboxes = std::mem::take(&mut self.inboxes);
-        inboxes.resize_with(self.nodes.len(), Vec::new);
-        self.outboxes.resize_with(self.nodes.len(), Vec::new);
-        let mut busy: Vec<NodeId> = Vec::new();
-        for e in batch.drain(..) {
-            if self.paused.contains(&e.to) {
-                self.held.push(e);
-                continue;
-            }
-            let what = match e.what {
-                Inbound::Expire(q) => match self.tables.open.remove(&q) {
-                    Some(open) => Inbound::QueryDone(open.query),
-                    None => continue,
-                },
-                other => other,
-            };
-            if matches!(self.nodes.get(e.to), Some(Some(_))) {
-                if self.tapped.is_some() && matches!(what, Inbound::Message(..)) {
-                    self.heard.insert((e.to, e.from), at);
-                }
-                if inboxes[e.to].is_empty() {
-                    busy.push(e.to);
-                }
-                inboxes[e.to].push(what);
-            }
-        }
-        self.batch = batch;
+        let mut busy = std::mem::take(&mut self.due);
         busy.sort_unstable();
+        let mut inboxes = std::mem::take(&mut self.inboxes);
+        inboxes.resize_with(self.nodes.len().max(inboxes.len()), Vec::new);
+        self.outboxes.resize_with(inboxes.len(), Vec::new);
+        busy.retain(|&id| self.admit(id, &mut inboxes[id]));
         let outs = self.run_nodes(&busy, &mut inboxes);
         self.inboxes = inboxes;
+        busy.clear();
+        self.due = busy;
         for (id, out) in outs {
             self.route(id, out);
         }
         true
+    }
+
+    /// What of a node's inbox it gets this round: nothing if it is dead,
+    /// nothing yet if it is paused (held until resumed); a bus query's
+    /// timeout becomes its end if still open. Returns whether any is left.
+    fn admit(&mut self, id: NodeId, inbox: &mut Vec<(NodeId, Inbound)>) -> bool {
+        if self.paused.contains(&id) {
+            let at = self.now;
+            for (from, what) in inbox.drain(..) {
+                self.seq += 1;
+                let seq = self.seq;
+                self.held.push(Event {
+                    at,
+                    seq,
+                    from,
+                    to: id,
+                    what,
+                });
+            }
+            return false;
+        }
+        if !matches!(self.nodes.get(id), Some(Some(_))) {
+            inbox.clear();
+            return false;
+        }
+        let (open, heard) = (&mut self.tables.open, &mut self.heard);
+        let tapped = self.tapped.is_some();
+        let at = self.now;
+        inbox.retain_mut(|(from, what)| match what {
+            Inbound::Expire(q) => match open.remove(q) {
+                Some(o) => {
+                    *what = Inbound::QueryDone(o.query);
+                    true
+                }
+                None => false,
+            },
+            Inbound::Message(..) | Inbound::Position(..) => {
+                if tapped {
+                    heard.insert((id, *from), at);
+                }
+                true
+            }
+            _ => true,
+        });
+        !inbox.is_empty()
     }
 
     /// Runs rounds until nothing is pending or `until` passes; returns the

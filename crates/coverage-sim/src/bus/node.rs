@@ -120,19 +120,32 @@ impl Node {
     }
 
     /// Handles every input of a round, in order.
-    pub(crate) fn process(&mut self, now: Time, inbox: &mut Vec<Inbound>, routed: &mut Vec<Out>) {
+    pub(crate) fn process(
+        &mut self,
+        now: Time,
+        inbox: &mut Vec<(super::NodeId, Inbound)>,
+        routed: &mut Vec<Out>,
+    ) {
         let mut robot_out = std::mem::take(&mut self.robot_out);
         let mut world_out = std::mem::take(&mut self.world_out);
-        for what in inbox.drain(..) {
+        for (_, what) in inbox.drain(..) {
             if self.finished {
                 break;
             }
+            let position;
             let input = match &what {
                 Inbound::Start => Input::Start,
                 Inbound::Message(topic, m) => Input::Message {
                     topic: *topic,
                     message: m,
                 },
+                Inbound::Position(topic, p) => {
+                    position = Message::Position(*p);
+                    Input::Message {
+                        topic: *topic,
+                        message: &position,
+                    }
+                }
                 Inbound::Token(topic, alive) => Input::Token {
                     topic: *topic,
                     alive: *alive,

@@ -5,20 +5,20 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use coverage_core::{Net, QueryId, Time};
-use coverage_wire::{Pattern, Topic};
+use coverage_wire::{Message, Pattern, Topic};
 
 use super::node::{Node, Out};
 use super::{Bus, Inbound, Links, NodeId, OpenQuery, PARALLEL_NODES};
 
 /// A busy node of a round, with its inbox and its output buffer.
-type Work = (NodeId, Box<Node>, Vec<Inbound>, Vec<Out>);
+type Work = (NodeId, Box<Node>, Vec<(NodeId, Inbound)>, Vec<Out>);
 
 impl<L: Links> Bus<L> {
     /// Each node handles its inputs; in parallel when many have work.
     pub(super) fn run_nodes(
         &mut self,
         busy: &[NodeId],
-        inboxes: &mut [Vec<Inbound>],
+        inboxes: &mut [Vec<(NodeId, Inbound)>],
     ) -> Vec<(NodeId, Vec<Out>)> {
         let now = self.now;
         // Each busy node with its inbox and an output buffer (both lent and
@@ -66,13 +66,23 @@ impl<L: Links> Bus<L> {
         let now = self.now;
         match n {
             Net::Put(topic, message) => {
-                let message = Arc::new(message);
+                // A position goes by value (the commonest message: about
+                // twenty copies a tick for each robot); anything else is
+                // shared.
+                let payload = match message {
+                    Message::Position(p) => Err(p),
+                    other => Ok(Arc::new(other)),
+                };
                 if let Some(t) = &mut self.tapped {
+                    let message = match &payload {
+                        Ok(m) => m.clone(),
+                        Err(p) => Arc::new(Message::Position(*p)),
+                    };
                     t.push(super::Tapped {
                         at: now,
                         from,
                         topic,
-                        message: message.clone(),
+                        message,
                     });
                 }
                 let mut to_all = std::mem::take(&mut self.scratch);
@@ -82,7 +92,10 @@ impl<L: Links> Bus<L> {
                         continue; // puts are never delivered back
                     }
                     for d in self.links.deliver(now, from, to).latencies() {
-                        let m = Inbound::Message(topic, message.clone());
+                        let m = match &payload {
+                            Ok(m) => Inbound::Message(topic, m.clone()),
+                            Err(p) => Inbound::Position(topic, *p),
+                        };
                         self.schedule(now + d, from, to, m);
                     }
                 }
