@@ -40,8 +40,13 @@ services:
     volumes:
       - ${SWARM_CONFIGS:-./configs}:/configs:ro
       - ${SWARM_RUNS:-./runs}:/runs
+    # The view is published on the host's loopback only (VIEW_BIND widens
+    # it); edits need the operator token (COVERAGE_VIEW_TOKEN, else a fresh
+    # one printed in the world's `view:` line). See DEPLOY.md.
     ports:
-      - "${VIEW_PORT:-8080}:8080"
+      - "${VIEW_BIND:-127.0.0.1}:${VIEW_PORT:-8080}:8080"
+    environment:
+      - COVERAGE_VIEW_TOKEN=${COVERAGE_VIEW_TOKEN:-}
     command:
       - sim-world
       - --scenario=/configs/${SCENARIO:-paper.toml}

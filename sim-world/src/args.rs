@@ -62,6 +62,17 @@ pub struct WorldArgs {
     /// `view: http://...` on stdout.
     #[arg(long, value_name = "HOST:PORT", value_parser = flags::host_port)]
     pub view: Option<String>,
+    /// The operator's token: only a page opened with it may edit the
+    /// density (16 to 256 letters, digits or `-_.~`). Default: the
+    /// environment's `COVERAGE_VIEW_TOKEN`, else a fresh random one per
+    /// run. The printed URL carries it (`...?token=...`); the environment
+    /// keeps it out of the process list.
+    #[arg(long, value_name = "TOKEN", value_parser = coverage_view::access::parse_token)]
+    pub view_token: Option<String>,
+    /// An origin besides the view's own whose pages may use it
+    /// (`http://host:port`, e.g. a proxy's; repeatable).
+    #[arg(long = "view-origin", value_name = "ORIGIN", value_parser = coverage_view::access::parse_origin)]
+    pub view_origins: Vec<String>,
     /// Record the run to this MCAP file (default: `run.mcap` in `--out`).
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
     pub record: Option<PathBuf>,

@@ -38,9 +38,15 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
                 arena_y: setup.scenario.arena.y,
                 mode: "live".into(),
             };
-            let link =
-                crate::view::start(addr, &session, &keys, info, setup.scenario.density.clone())
-                    .await?;
+            let link = crate::view::start(
+                addr,
+                &session,
+                &keys,
+                info,
+                setup.scenario.density.clone(),
+                setup.access.clone(),
+            )
+            .await?;
             {
                 use std::io::Write;
                 let mut out = std::io::stdout();

@@ -13,6 +13,8 @@ pub(crate) struct Setup {
     pub scenario: Scenario,
     pub args: WorldArgs,
     pub config: coverage_zenoh::zenoh::Config,
+    /// Who may use the live view, if it is served.
+    pub access: coverage_view::Access,
 }
 
 impl Setup {
@@ -39,10 +41,16 @@ impl Setup {
             ));
         }
         let config = args.zenoh.to_config("router")?;
+        let access = if args.view.is_some() {
+            view_access(args)?
+        } else {
+            coverage_view::Access::default()
+        };
         Ok(Self {
             scenario,
             args: args.clone(),
             config,
+            access,
         })
     }
 
@@ -63,4 +71,22 @@ impl Setup {
             memo: None,
         }
     }
+}
+
+/// The view's access: the token from `--view-token`, else the environment,
+/// else a fresh one; and the extra origins.
+fn view_access(args: &WorldArgs) -> Result<coverage_view::Access, String> {
+    let env = coverage_view::TOKEN_ENV;
+    let token = match (&args.view_token, std::env::var(env)) {
+        (Some(t), _) => t.clone(),
+        (None, Ok(t)) if !t.is_empty() => {
+            coverage_view::check_token(&t).map_err(|e| format!("{env}: {e}"))?;
+            t
+        }
+        _ => coverage_view::generate_token()?,
+    };
+    Ok(coverage_view::Access {
+        token: Some(token),
+        origins: args.view_origins.clone(),
+    })
 }

@@ -22,9 +22,10 @@ pub(crate) async fn start(
     keys: &Keys,
     info: ViewInfo,
     density: Density,
+    access: coverage_view::Access,
 ) -> Result<ViewLink, ProcessError> {
     let (edits_tx, mut edits_rx) = unbounded_channel();
-    let view = View::bind(addr, info, density.clone(), Some(edits_tx))
+    let view = View::bind(addr, info, density.clone(), Some(edits_tx), access)
         .await
         .map_err(|e| ProcessError::BadInput(format!("--view {addr}: {e}")))?;
     let traffic = Traffic::default();

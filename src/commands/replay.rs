@@ -225,9 +225,15 @@ fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliErro
             arena_y: scenario.arena.y,
             mode: "replay".into(),
         };
-        let view = coverage_view::View::bind(&addr, info, rec.density.clone(), None)
-            .await
-            .map_err(|e| CliError::input(e.to_string()))?;
+        let view = coverage_view::View::bind(
+            &addr,
+            info,
+            rec.density.clone(),
+            None,
+            coverage_view::Access::default(),
+        )
+        .await
+        .map_err(|e| CliError::input(e.to_string()))?;
         crate::say_line!("view: {}", view.url());
         crate::say_line!(
             "replaying {} ticks of {} at {}× (Ctrl-C stops)",

@@ -60,6 +60,15 @@ pub struct Args {
     /// Serve no live view.
     #[arg(long)]
     pub no_view: bool,
+    /// The operator's token a page needs to edit the density (16 to 256
+    /// letters, digits or `-_.~`). Default: `COVERAGE_VIEW_TOKEN`, else a
+    /// fresh random one; the printed URL carries it.
+    #[arg(long, value_name = "TOKEN", value_parser = coverage_view::access::parse_token)]
+    pub view_token: Option<String>,
+    /// An origin besides the view's own whose pages may use it
+    /// (`http://host:port`; repeatable).
+    #[arg(long = "view-origin", value_name = "ORIGIN", value_parser = coverage_view::access::parse_origin)]
+    pub view_origins: Vec<String>,
     /// Lockstep: run no faster than X times real time (default: 1 while the
     /// view is served, as fast as possible otherwise). Results do not
     /// depend on it. 0 or 0.001 to 1000.
@@ -270,6 +279,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if let Some(addr) = &view {
         world.arg("--view").arg(addr);
         world.arg("--view-linger").arg(args.view_linger.to_string());
+        // By the environment: a token on a command line is in `ps`.
+        if let Some(t) = &args.view_token {
+            world.env(coverage_view::TOKEN_ENV, t);
+        }
+        for o in &args.view_origins {
+            world.arg("--view-origin").arg(o);
+        }
     }
     if let Some(pace) = args.pace.or(view.as_ref().map(|_| 1.0)) {
         world.arg("--pace").arg(pace.to_string());

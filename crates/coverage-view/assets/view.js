@@ -11,7 +11,7 @@ const REWEIGHT = 1.25;     // factor per wheel notch
 const state = {
   info: null, density: null, frame: null, frames: 0, trails: new Map(),
   history: [], connected: false, edits: 0, acks: 0, errors: [], drag: null,
-  lastMessage: "",
+  lastMessage: "", editable: false,
 };
 window.coverageView = state;
 
@@ -25,7 +25,11 @@ let socket = null;
 
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
-  socket = new WebSocket(`${proto}://${location.host}/ws`);
+  // The operator's token comes with the URL the run printed; without it
+  // the view is read-only.
+  const token = new URLSearchParams(location.search).get("token");
+  const query = token ? `?token=${encodeURIComponent(token)}` : "";
+  socket = new WebSocket(`${proto}://${location.host}/ws${query}`);
   socket.onopen = () => { state.connected = true; showConn(); };
   socket.onclose = () => { state.connected = false; showConn(); setTimeout(connect, 1000); };
   socket.onmessage = (ev) => receive(JSON.parse(ev.data));
@@ -42,6 +46,10 @@ function receive(m) {
     case "hello":
       state.info = m.info;
       state.history = m.history;
+      state.editable = !!m.editable;
+      if (!state.editable && m.info.mode !== "replay") {
+        say("read-only: open the URL the run printed (with its token) to edit");
+      }
       $("title").textContent = `coverage swarm · ${m.info.name}`;
       fitCanvas();
       showConn();
@@ -239,6 +247,10 @@ $("transition").oninput = () => { $("transition-value").textContent = transition
 
 function sendEdit(bumps, what) {
   if (!socket || socket.readyState !== WebSocket.OPEN || !state.density) return;
+  if (!state.editable) {
+    say("read-only: open the URL the run printed (with its token) to edit");
+    return;
+  }
   state.edits += 1;
   socket.send(JSON.stringify({ type: "edit", based_on: state.density.version, transition: transition(), bumps }));
   say(`${what}: sent`);

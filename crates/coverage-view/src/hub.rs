@@ -131,12 +131,15 @@ impl Hub {
     }
 
     /// The `hello` message: run info and the charts' history.
-    pub fn hello_json(&self) -> String {
+    /// The first message to a page; `editor`: it presented the operator
+    /// token (and the view takes edits), so it may edit.
+    pub fn hello_json(&self, editor: bool) -> String {
         let s = self.lock();
         serde_json::json!({
             "type": "hello",
             "info": self.info,
             "history": s.history,
+            "editable": editor && self.edits.is_some(),
         })
         .to_string()
     }
@@ -219,7 +222,7 @@ impl Hub {
     }
 
     /// Handles a text message from the page; returns the reply.
-    pub fn from_page(&self, text: &str) -> String {
+    pub fn from_page(&self, text: &str, editor: bool) -> String {
         let reply = |ok: bool, message: String| {
             serde_json::json!({"type": if ok { "ack" } else { "error" }, "message": message})
                 .to_string()
@@ -232,6 +235,13 @@ impl Hub {
         let Some(edits) = &self.edits else {
             return reply(false, "this view is a replay: it takes no edits".into());
         };
+        if !editor {
+            return reply(
+                false,
+                "read-only: open the view with the URL the run printed (with its token) to edit"
+                    .into(),
+            );
+        }
         match check_edit(&edit, &self.info) {
             Err(e) => reply(false, e),
             Ok(()) => {

@@ -11,6 +11,7 @@
 //! edits it hands out. `sim-world` feeds it from a Zenoh subscriber of the
 //! world's frames, `swarm replay` from a recording.
 
+pub mod access;
 mod hub;
 mod server;
 
@@ -20,7 +21,12 @@ use coverage_density::Density;
 use coverage_wire::{EditMsg, ViewMsg};
 use tokio::sync::mpsc;
 
+pub use access::{check_token, generate_token, Access};
 pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
+
+/// The environment variable that gives the view's operator token (as
+/// `--view-token` does).
+pub const TOKEN_ENV: &str = "COVERAGE_VIEW_TOKEN";
 
 /// The address users get when they ask for the view without one.
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
@@ -47,7 +53,8 @@ pub struct View {
 
 impl View {
     /// Binds `addr` and serves on the current Tokio runtime. `edits`
-    /// receives the operator's edits (`None`: a read-only replay).
+    /// receives the operator's edits (`None`: a read-only replay), taken
+    /// only from pages that present `access`'s token.
     ///
     /// # Errors
     /// [`ViewError::Address`] if `addr` cannot be bound.
@@ -56,6 +63,7 @@ impl View {
         info: ViewInfo,
         density: Density,
         edits: Option<mpsc::UnboundedSender<EditMsg>>,
+        access: Access,
     ) -> Result<Self, ViewError> {
         let bad = |message: String| ViewError::Address {
             addr: addr.to_owned(),
@@ -70,13 +78,23 @@ impl View {
         } else {
             local.ip().to_string()
         };
-        let url = format!("http://{host}:{}/", local.port());
+        let host = if host.contains(':') {
+            format!("[{host}]")
+        } else {
+            host
+        };
+        // The operator's URL carries the token, as Jupyter's does.
+        let url = match (&access.token, &edits) {
+            (Some(t), Some(_)) => format!("http://{host}:{}/?token={t}", local.port()),
+            _ => format!("http://{host}:{}/", local.port()),
+        };
         let hub = Hub::new(info, density, edits);
-        tokio::spawn(server::serve(listener, hub.clone()));
+        tokio::spawn(server::serve(listener, hub.clone(), Arc::new(access)));
         Ok(Self { hub, url })
     }
 
-    /// Where to point a browser.
+    /// Where to point a browser (with the operator's token, if edits are
+    /// taken).
     pub fn url(&self) -> &str {
         &self.url
     }

@@ -12,6 +12,7 @@ use tokio_tungstenite::tungstenite::protocol::Role;
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::WebSocketStream;
 
+use crate::access::{query_value, Access};
 use crate::hub::Hub;
 
 /// The page and its script, shipped in the binary.
@@ -25,15 +26,15 @@ const FRAME_INTERVAL: Duration = Duration::from_millis(50);
 const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// Accepts connections until the listener fails.
-pub(crate) async fn serve(listener: TcpListener, hub: Arc<Hub>) {
+pub(crate) async fn serve(listener: TcpListener, hub: Arc<Hub>, access: Arc<Access>) {
     loop {
         let Ok((stream, _)) = listener.accept().await else {
             tokio::time::sleep(Duration::from_millis(50)).await;
             continue;
         };
-        let hub = hub.clone();
+        let (hub, access) = (hub.clone(), access.clone());
         tokio::spawn(async move {
-            let _ = connection(stream, hub).await;
+            let _ = connection(stream, hub, &access).await;
         });
     }
 }
@@ -42,6 +43,8 @@ struct Request {
     method: String,
     path: String,
     websocket_key: Option<String>,
+    host: Option<String>,
+    origin: Option<String>,
 }
 
 async fn read_head(stream: &mut TcpStream) -> Result<Request, String> {
@@ -57,15 +60,18 @@ async fn read_head(stream: &mut TcpStream) -> Result<Request, String> {
         let mut req = httparse::Request::new(&mut headers);
         match req.parse(&buf) {
             Ok(httparse::Status::Complete(_)) => {
-                let key = req
-                    .headers
-                    .iter()
-                    .find(|h| h.name.eq_ignore_ascii_case("sec-websocket-key"))
-                    .map(|h| String::from_utf8_lossy(h.value).into_owned());
+                let header = |name: &str| {
+                    req.headers
+                        .iter()
+                        .find(|h| h.name.eq_ignore_ascii_case(name))
+                        .map(|h| String::from_utf8_lossy(h.value).into_owned())
+                };
                 return Ok(Request {
                     method: req.method.unwrap_or("GET").to_owned(),
                     path: req.path.unwrap_or("/").to_owned(),
-                    websocket_key: key,
+                    websocket_key: header("sec-websocket-key"),
+                    host: header("host"),
+                    origin: header("origin"),
                 });
             }
             Ok(httparse::Status::Partial) if buf.len() < MAX_HEAD => {}
@@ -90,7 +96,7 @@ async fn respond(
     stream.shutdown().await
 }
 
-async fn connection(mut stream: TcpStream, hub: Arc<Hub>) -> std::io::Result<()> {
+async fn connection(mut stream: TcpStream, hub: Arc<Hub>, access: &Access) -> std::io::Result<()> {
     let req = match tokio::time::timeout(HEAD_TIMEOUT, read_head(&mut stream)).await {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
@@ -106,6 +112,19 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>) -> std::io::Result<()>
         Err(_) => return Ok(()),
     };
     let path = req.path.split('?').next().unwrap_or("/");
+    let forbidden = |why: &'static str| (why, "403 Forbidden");
+    let refused = if !access.host_allowed(req.host.as_deref()) {
+        Some(forbidden("forbidden: the Host is not this view's\n"))
+    } else if path == "/ws"
+        && !access.origin_allowed(req.origin.as_deref(), req.host.as_deref().unwrap_or(""))
+    {
+        Some(forbidden("forbidden: a page of another origin\n"))
+    } else {
+        None
+    };
+    if let Some((why, status)) = refused {
+        return respond(&mut stream, status, "text/plain", why.as_bytes()).await;
+    }
     if req.method != "GET" {
         return respond(
             &mut stream,
@@ -123,7 +142,8 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>) -> std::io::Result<()>
             );
             stream.write_all(head.as_bytes()).await?;
             let ws = WebSocketStream::from_raw_socket(stream, Role::Server, None).await;
-            stream_to_page(ws, hub).await;
+            let editor = access.may_edit(query_value(&req.path, "token"));
+            stream_to_page(ws, hub, editor).await;
             Ok(())
         }
         ("/" | "/index.html", _) => {
@@ -153,10 +173,15 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>) -> std::io::Result<()>
 }
 
 /// Sends `hello`, then the density whenever its version changes and the
-/// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits.
-async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>) {
+/// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits
+/// (taken only from an `editor`, a page that presented the token).
+async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, editor: bool) {
     let mut changes = hub.subscribe();
-    if ws.send(Message::text(hub.hello_json())).await.is_err() {
+    if ws
+        .send(Message::text(hub.hello_json(editor)))
+        .await
+        .is_err()
+    {
         return;
     }
     let mut sent_density: Option<u32> = None;
@@ -193,7 +218,7 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>) {
             }
             incoming = ws.next() => match incoming {
                 Some(Ok(Message::Text(text))) => {
-                    let reply = hub.from_page(&text);
+                    let reply = hub.from_page(&text, editor);
                     if ws.send(Message::text(reply)).await.is_err() {
                         return;
                     }

@@ -37,7 +37,7 @@ fn frame(tick: u64) -> ViewMsg {
 }
 
 fn reply(hub: &Hub, text: &str) -> Value {
-    serde_json::from_str(&hub.from_page(text)).unwrap()
+    serde_json::from_str(&hub.from_page(text, true)).unwrap()
 }
 
 #[test]
@@ -128,7 +128,7 @@ fn the_charts_history_stays_bounded() {
     for k in 0..(3 * HISTORY_POINTS as u64) {
         hub.frame(frame(k));
     }
-    let v: Value = serde_json::from_str(&hub.hello_json()).unwrap();
+    let v: Value = serde_json::from_str(&hub.hello_json(false)).unwrap();
     let n = v["history"].as_array().unwrap().len();
     assert!(
         n < HISTORY_POINTS && n > HISTORY_POINTS / 4,
@@ -162,4 +162,25 @@ fn a_replay_shows_the_version_in_force_at_the_frame_a_live_view_the_newest() {
     let live = Hub::new(info("live"), d, Some(tx));
     live.frame(frame(3));
     assert_eq!(version(&live), (1, 1), "live: edits build on the newest");
+}
+
+#[test]
+fn a_page_without_the_token_is_read_only() {
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let hub = Hub::new(info("live"), Density::paper(), Some(tx));
+    let edit = r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.5,0.5],"width":0.1,"weight":{"mean":200}}]}"#;
+    let v: Value = serde_json::from_str(&hub.from_page(edit, false)).unwrap();
+    assert_eq!(v["type"], "error");
+    assert!(v["message"].as_str().unwrap().contains("read-only"), "{v}");
+    assert!(
+        rx.try_recv().is_err(),
+        "a read-only page's edit was forwarded"
+    );
+    let hello = |editor| -> Value { serde_json::from_str(&hub.hello_json(editor)).unwrap() };
+    assert_eq!(hello(false)["editable"], false);
+    assert_eq!(hello(true)["editable"], true);
+    // A replay takes no edits, token or not.
+    let replay = Hub::new(info("replay"), Density::paper(), None);
+    let v: Value = serde_json::from_str(&replay.hello_json(true)).unwrap();
+    assert_eq!(v["editable"], false);
 }
