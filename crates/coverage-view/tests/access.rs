@@ -92,10 +92,9 @@ async fn only_the_views_own_pages_connect_and_only_the_token_edits() {
     assert!(rebound.contains("403"), "{rebound}");
 
     // A foreign page is refused before the handshake completes.
-    let err = socket(&addr, "http://evil.example", &format!("?token={token}"))
-        .await
-        .err()
-        .expect("a foreign origin got a WebSocket");
+    let Err(err) = socket(&addr, "http://evil.example", &format!("?token={token}")).await else {
+        panic!("a foreign origin got a WebSocket");
+    };
     assert!(err.contains("403"), "{err}");
 
     // The view's own page without the token: read-only.
