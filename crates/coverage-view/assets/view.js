@@ -248,7 +248,11 @@ $("transition").oninput = () => { $("transition-value").textContent = transition
 function sendEdit(bumps, what) {
   if (!socket || socket.readyState !== WebSocket.OPEN || !state.density) return;
   if (!state.editable) {
-    say("read-only: open the URL the run printed (with its token) to edit");
+    const why = state.info && state.info.mode === "replay"
+      ? "this view is a replay: it takes no edits"
+      : "read-only: open the URL the run printed (with its token) to edit";
+    state.errors.push(why);
+    say(why);
     return;
   }
   state.edits += 1;
