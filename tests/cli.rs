@@ -372,3 +372,43 @@ fn a_zenoh_thread_layout_zenoh_cannot_read_is_refused_with_status_2() {
         assert!(!err.contains("panicked"), "{bin}: {err}");
     }
 }
+
+#[test]
+fn a_view_token_too_short_or_unsafe_is_refused_with_status_2_before_anything_starts() {
+    let dir = tmp("bad-view-token");
+    let paper = root().join("configs/paper.toml");
+    let world = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_sim-world"));
+        c.arg("--scenario")
+            .arg(&paper)
+            .args(["--view", "127.0.0.1:0", "--out"])
+            .arg(dir.join("w"));
+        c
+    };
+    // From the environment: the variable is named, the token not echoed.
+    let out = world()
+        .env("COVERAGE_VIEW_TOKEN", "tooshort")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("COVERAGE_VIEW_TOKEN")
+            && err.contains("16 to 256")
+            && !err.contains("tooshort"),
+        "{err}"
+    );
+    // From the flags, for the world and for swarm run.
+    let mut flag = world();
+    flag.args(["--view-token", "not a safe token at all"]);
+    let mut run = swarm();
+    run.args(["run", "--view-origin", "ftp://x", "--scenario"])
+        .arg(&paper);
+    for (mut c, what) in [(flag, "--view-token"), (run, "--view-origin")] {
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{what}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(what), "{what}: {err}");
+    }
+    assert!(!dir.join("w").exists());
+}
