@@ -112,18 +112,17 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, access: &Access) -> st
         Err(_) => return Ok(()),
     };
     let path = req.path.split('?').next().unwrap_or("/");
-    let forbidden = |why: &'static str| (why, "403 Forbidden");
     let refused = if !access.host_allowed(req.host.as_deref()) {
-        Some(forbidden("forbidden: the Host is not this view's\n"))
+        Some("forbidden: the Host is not this view's\n")
     } else if path == "/ws"
         && !access.origin_allowed(req.origin.as_deref(), req.host.as_deref().unwrap_or(""))
     {
-        Some(forbidden("forbidden: a page of another origin\n"))
+        Some("forbidden: a page of another origin\n")
     } else {
         None
     };
-    if let Some((why, status)) = refused {
-        return respond(&mut stream, status, "text/plain", why.as_bytes()).await;
+    if let Some(why) = refused {
+        return respond(&mut stream, "403 Forbidden", "text/plain", why.as_bytes()).await;
     }
     if req.method != "GET" {
         return respond(

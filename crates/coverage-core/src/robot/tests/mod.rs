@@ -46,6 +46,14 @@ fn running(s: &coverage_scenario::Scenario, id: u32) -> RobotNode {
     r
 }
 
+/// Robot 1 of the three-robot Lloyd scenario, running, with the lockstep
+/// counts of tick 0 (one robot in each cell).
+fn lockstep_robot() -> RobotNode {
+    let mut r = running(&scenario(1.0, "lloyd"), 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    r
+}
+
 fn msg(r: &mut RobotNode, ms: u64, topic: Topic, m: &Message) -> Vec<RobotOutput> {
     r.handle_vec(at(ms), Input::Message { topic, message: m })
 }

@@ -41,9 +41,7 @@ fn lockstep_counts_may_come_after_the_pose_and_the_positions() {
 
 #[test]
 fn lockstep_queries_cells_still_short_and_goes_on_uncertified_after_the_timeout() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     let mut out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     assert_eq!(wake(&out), Some(Time::ZERO + RECHECK));
@@ -96,9 +94,7 @@ fn lockstep_queries_cells_still_short_and_goes_on_uncertified_after_the_timeout(
 
 #[test]
 fn a_fetched_position_completes_the_tick() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     let out = r.handle_vec(Time::ZERO + RECHECK, Input::Wake);
@@ -171,9 +167,7 @@ fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
 
 #[test]
 fn the_first_certified_cell_narrows_the_watch_at_once() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     assert!(command(&hear(&mut r, 0, 2, 0)).unwrap().certified);

@@ -5,9 +5,7 @@ use super::*;
 #[test]
 fn a_robot_that_hears_nothing_from_the_world_for_a_second_commands_no_motion_and_says_hello_again()
 {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     assert!(command(&hear(&mut r, 0, 2, 0)).is_some());
@@ -37,9 +35,7 @@ fn a_robot_that_hears_nothing_from_the_world_for_a_second_commands_no_motion_and
 #[test]
 fn a_lockstep_robot_waiting_for_its_neighbours_does_not_give_the_world_up() {
     // The world waits for it, and nothing moves meanwhile.
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
@@ -79,9 +75,7 @@ fn update(version: u32) -> Message {
 
 #[test]
 fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_it() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 1));
     let query = nets(&out)
         .into_iter()
@@ -112,9 +106,7 @@ fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_
 
 #[test]
 fn a_robot_that_cannot_get_the_density_version_commands_no_motion() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 1));
     let query = nets(&out)
         .into_iter()
