@@ -1,7 +1,8 @@
 //! A memo of cell integrals for cores that share one process.
 
-use std::collections::BTreeMap;
 use std::sync::RwLock;
+
+use rayon::prelude::*;
 
 use coverage_geometry::Cell;
 use coverage_integrals::CellIntegrals;
@@ -22,11 +23,18 @@ pub struct IntegralsMemo {
     slots: RwLock<Slots>,
 }
 
+/// From this many cells on, [`IntegralsMemo::record`] copies them on
+/// rayon's pool (the copy is the world's, on the one thread between ticks).
+pub const PARALLEL_RECORD: usize = 48;
+
 #[derive(Debug, Default)]
 struct Slots {
     t: u64,
     version: u32,
-    by_id: BTreeMap<u32, (Cell, CellIntegrals)>,
+    /// The cells and their integrals, in the order recorded.
+    slots: Vec<(Cell, CellIntegrals)>,
+    /// `(id, slot)`, ascending by id.
+    by_id: Vec<(u32, usize)>,
 }
 
 /// Whether two cells are the same bits.
@@ -60,22 +68,40 @@ impl IntegralsMemo {
         let Ok(mut s) = self.slots.write() else {
             return;
         };
+        let s = &mut *s;
         s.t = t.to_bits();
         s.version = version;
-        if s.by_id.len() > cells.len() {
-            let keep: std::collections::BTreeSet<u32> = cells.iter().map(|c| c.id).collect();
-            s.by_id.retain(|id, _| keep.contains(id));
+        let n = cells.len().min(integrals.len());
+        s.slots.truncate(n);
+        while s.slots.len() < n {
+            let i = s.slots.len();
+            s.slots.push((cells[i].clone(), integrals[i].clone()));
         }
-        for (cell, g) in cells.iter().zip(integrals) {
-            match s.by_id.get_mut(&cell.id) {
-                Some((c, i)) => {
-                    c.clone_from(cell);
-                    i.clone_from(g);
-                }
-                None => {
-                    s.by_id.insert(cell.id, (cell.clone(), g.clone()));
-                }
-            }
+        let copy =
+            |((c, g), (cell, gi)): ((&mut Cell, &mut CellIntegrals), (&Cell, &CellIntegrals))| {
+                c.clone_from(cell);
+                g.clone_from(gi);
+            };
+        let pairs = cells.iter().zip(integrals);
+        if n >= PARALLEL_RECORD {
+            s.slots
+                .par_iter_mut()
+                .map(|(c, g)| (c, g))
+                .zip(cells.par_iter().zip(integrals.par_iter()))
+                .for_each(copy);
+        } else {
+            s.slots
+                .iter_mut()
+                .map(|(c, g)| (c, g))
+                .zip(pairs)
+                .for_each(copy);
+        }
+        let same_ids = s.by_id.len() == n && s.by_id.iter().all(|&(id, i)| cells[i].id == id);
+        if !same_ids {
+            s.by_id.clear();
+            s.by_id
+                .extend(cells[..n].iter().enumerate().map(|(i, c)| (c.id, i)));
+            s.by_id.sort_unstable();
         }
     }
 
@@ -88,7 +114,12 @@ impl IntegralsMemo {
         if s.t != t.to_bits() || s.version != version {
             return false;
         }
-        match s.by_id.get(&cell.id) {
+        let slot = s
+            .by_id
+            .binary_search_by_key(&cell.id, |e| e.0)
+            .ok()
+            .and_then(|k| s.slots.get(s.by_id[k].1));
+        match slot {
             Some((c, g)) if same(c, cell) => {
                 out.clone_from(g);
                 true

@@ -116,11 +116,21 @@ pub fn simulate(
     options: &SimOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> SimRun {
+    simulate_on(Bus::new(Instant), scenario, law, options, progress)
+}
+
+/// [`simulate`] on a given (empty) bus.
+fn simulate_on(
+    mut bus: Bus<Instant>,
+    scenario: &Scenario,
+    law: LawParams,
+    options: &SimOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> SimRun {
     let mut scenario = scenario.clone();
     scenario.law = law;
     let steps = scenario.steps();
     let log = Arc::new(Mutex::new(RunLog::new(&scenario, options)));
-    let mut bus = Bus::new(Instant);
     // The world integrates every cell once a tick; each robot takes its own
     // from the memo instead of integrating it again (the same bits).
     let memo = Some(Arc::new(IntegralsMemo::new()));
@@ -179,5 +189,41 @@ pub fn simulate(
         final_poses: log.last_poses().to_vec(),
         statuses: log.statuses(),
         log,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Delivering a round's inputs on rayon's pool (every round, with a
+    /// threshold of 1) gives the very run of delivering them one by one.
+    #[test]
+    fn parallel_delivery_changes_nothing() {
+        let text = include_str!("../../../configs/paper.toml");
+        let mut s = Scenario::from_toml(text, "paper.toml").expect("paper.toml");
+        s.robots.initial = (0..40)
+            .map(|k| {
+                let (x, y) = ((k * 37) % 40, (k * 11) % 40);
+                [
+                    -1.5 + 3.0 * x as f64 / 40.0,
+                    -0.95 + 1.9 * y as f64 / 40.0,
+                    0.2 * k as f64,
+                ]
+            })
+            .collect();
+        s.time.duration = 1.0;
+        let law = LawParams::paper(LawKind::MinEnergy);
+        let opts = SimOptions {
+            record_trajectory: true,
+            ..SimOptions::default()
+        };
+        let run = |from: usize| {
+            let bus = Bus::new(Instant).parallel_deliveries(from);
+            simulate_on(bus, &s, law, &opts, &mut |_, _| {})
+        };
+        let serial = run(usize::MAX);
+        assert_eq!(serial.rows.len(), s.steps() + 1);
+        assert_eq!(run(1), serial);
     }
 }

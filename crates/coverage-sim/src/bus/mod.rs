@@ -13,9 +13,12 @@
 //! so a run is bit-identical whatever the number of threads.
 
 mod node;
+mod queues;
 mod route;
 
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+
+use queues::{NodeSet, Timers};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -31,6 +34,11 @@ pub type NodeId = usize;
 /// Below this many nodes with work in a round, the round runs on one
 /// thread: handing a few robots to a thread pool costs more than their step.
 pub const PARALLEL_NODES: usize = 48;
+
+/// From this many inputs due at once (a tick's positions: about twenty per
+/// robot), they are put into their inboxes on rayon's pool, each thread
+/// filling the inboxes of its own range of nodes.
+pub const PARALLEL_DELIVERIES: usize = 4096;
 
 /// What the network does to one delivery.
 pub trait Links: Send {
@@ -85,9 +93,11 @@ impl Links for Instant {
 pub(crate) enum Inbound {
     Start,
     Message(Topic, Arc<Message>),
-    /// A neighbour's position, by value: the commonest message, sixteen
-    /// copies a tick for each robot, needs no shared allocation.
+    /// A neighbour's position, by value: the commonest message, about
+    /// twenty copies a tick for each robot, needs no shared allocation.
     Position(Topic, coverage_wire::PositionMsg),
+    /// A robot's pose, by value: one per robot per tick, each to one robot.
+    Pose(Topic, coverage_wire::PoseMsg),
     Token(Topic, bool),
     Query(QueryId, Topic),
     Reply(QueryId, Arc<Message>),
@@ -158,7 +168,7 @@ struct OpenQuery {
 /// is over a B-tree).
 #[derive(Debug, Default)]
 pub(crate) struct Tables {
-    subs: FxHashMap<Pattern, BTreeSet<NodeId>>,
+    subs: FxHashMap<Pattern, NodeSet>,
     /// Exact topics served (queryables), with their node.
     served: FxHashMap<Topic, NodeId>,
     /// Robots' keys served in each neighbourhood cell.
@@ -186,8 +196,7 @@ pub struct Bus<L: Links = Instant> {
     pub(crate) outboxes: Vec<Vec<node::Out>>,
     /// Each node's wake-up (one at most: a core's `WakeAt` replaces the
     /// last), ordered by time.
-    timers: BTreeSet<(Time, NodeId)>,
-    wakes: BTreeMap<NodeId, Time>,
+    timers: Timers,
     seq: u64,
     now: Time,
     links: L,
@@ -200,6 +209,12 @@ pub struct Bus<L: Links = Instant> {
     heard: BTreeMap<(NodeId, NodeId), Time>,
     /// Scratch for the subscribers of a put.
     scratch: Vec<NodeId>,
+    /// While routing a round: what is due now, `(to, from, input)`, in the
+    /// order it was made.
+    deferred: Vec<(NodeId, NodeId, Inbound)>,
+    deferring: bool,
+    /// From how many inputs due at once they are delivered in parallel.
+    parallel_deliveries: usize,
 }
 
 impl<L: Links> std::fmt::Debug for Bus<L> {
@@ -222,8 +237,7 @@ impl<L: Links> Bus<L> {
             inboxes: Vec::new(),
             due: Vec::new(),
             outboxes: Vec::new(),
-            timers: BTreeSet::new(),
-            wakes: BTreeMap::new(),
+            timers: Timers::default(),
             seq: 0,
             now: Time::ZERO,
             links,
@@ -232,7 +246,18 @@ impl<L: Links> Bus<L> {
             tapped: None,
             heard: BTreeMap::new(),
             scratch: Vec::new(),
+            deferred: Vec::new(),
+            deferring: false,
+            parallel_deliveries: PARALLEL_DELIVERIES,
         }
+    }
+
+    /// Delivers what is due at once on rayon's pool from `count` inputs on
+    /// (default [`PARALLEL_DELIVERIES`]; `usize::MAX`: never). The inboxes
+    /// get the same inputs in the same order either way.
+    pub fn parallel_deliveries(mut self, count: usize) -> Self {
+        self.parallel_deliveries = count;
+        self
     }
 
     /// Keeps every put and when each node last heard each sender, for
@@ -353,7 +378,7 @@ impl<L: Links> Bus<L> {
             return Some(self.now);
         }
         let e = self.events.peek().map(|e| e.at);
-        let t = self.timers.first().map(|t| t.0);
+        let t = self.timers.first();
         match (e, t) {
             (Some(e), Some(t)) => Some(e.min(t)),
             (e, t) => e.or(t),
@@ -362,14 +387,12 @@ impl<L: Links> Bus<L> {
 
     /// Sets a node's one timer (`NEVER`: none).
     pub(crate) fn set_timer(&mut self, id: NodeId, at: Time) {
-        if let Some(old) = self.wakes.remove(&id) {
-            self.timers.remove(&(old, id));
-        }
-        if at != Time::NEVER {
-            let at = at.max(self.now);
-            self.timers.insert((at, id));
-            self.wakes.insert(id, at);
-        }
+        let at = if at == Time::NEVER {
+            at
+        } else {
+            at.max(self.now)
+        };
+        self.timers.set(id, at);
     }
 
     fn schedule(&mut self, at: Time, from: NodeId, to: NodeId, what: Inbound) {
@@ -387,8 +410,13 @@ impl<L: Links> Bus<L> {
         });
     }
 
-    /// An input for the next round, straight into its node's inbox.
+    /// An input for the next round, into its node's inbox (or, while a
+    /// round's outputs are routed, into the list of what is due).
     fn due_now(&mut self, from: NodeId, to: NodeId, what: Inbound) {
+        if self.deferring {
+            self.deferred.push((to, from, what));
+            return;
+        }
         if to >= self.inboxes.len() {
             self.inboxes.resize_with(to + 1, Vec::new);
         }
@@ -415,9 +443,7 @@ impl<L: Links> Bus<L> {
                     }
                 }
             } else {
-                while let Some(&(t, id)) = self.timers.first().filter(|t| t.0 == at) {
-                    self.timers.remove(&(t, id));
-                    self.wakes.remove(&id);
+                while let Some(id) = self.timers.pop_due(at) {
                     self.due_now(id, id, Inbound::Wake);
                 }
             }
@@ -432,9 +458,14 @@ impl<L: Links> Bus<L> {
         self.inboxes = inboxes;
         busy.clear();
         self.due = busy;
+        // What is due now waits in one list while the round's outputs are
+        // routed in node order, then goes to the inboxes at once.
+        self.deferring = true;
         for (id, out) in outs {
             self.route(id, out);
         }
+        self.deferring = false;
+        self.deliver_deferred();
         true
     }
 
@@ -472,7 +503,7 @@ impl<L: Links> Bus<L> {
                 }
                 None => false,
             },
-            Inbound::Message(..) | Inbound::Position(..) => {
+            Inbound::Message(..) | Inbound::Position(..) | Inbound::Pose(..) => {
                 if tapped {
                     heard.insert((id, *from), at);
                 }

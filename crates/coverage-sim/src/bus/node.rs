@@ -132,7 +132,7 @@ impl Node {
             if self.finished {
                 break;
             }
-            let position;
+            let owned;
             let input = match &what {
                 Inbound::Start => Input::Start,
                 Inbound::Message(topic, m) => Input::Message {
@@ -140,10 +140,17 @@ impl Node {
                     message: m,
                 },
                 Inbound::Position(topic, p) => {
-                    position = Message::Position(*p);
+                    owned = Message::Position(*p);
                     Input::Message {
                         topic: *topic,
-                        message: &position,
+                        message: &owned,
+                    }
+                }
+                Inbound::Pose(topic, p) => {
+                    owned = Message::Pose(*p);
+                    Input::Message {
+                        topic: *topic,
+                        message: &owned,
                     }
                 }
                 Inbound::Token(topic, alive) => Input::Token {

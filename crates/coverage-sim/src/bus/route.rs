@@ -5,10 +5,43 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use coverage_core::{Net, QueryId, Time};
-use coverage_wire::{Message, Pattern, Topic};
+use coverage_wire::{Message, Pattern, PoseMsg, PositionMsg, Topic};
 
 use super::node::{Node, Out};
 use super::{Bus, Inbound, Links, NodeId, OpenQuery, PARALLEL_NODES};
+
+/// What a put carries to each subscriber.
+enum Payload {
+    Shared(Arc<Message>),
+    Position(PositionMsg),
+    Pose(PoseMsg),
+}
+
+impl Payload {
+    fn of(message: Message) -> Self {
+        match message {
+            Message::Position(p) => Payload::Position(p),
+            Message::Pose(p) => Payload::Pose(p),
+            other => Payload::Shared(Arc::new(other)),
+        }
+    }
+
+    fn inbound(&self, topic: Topic) -> Inbound {
+        match self {
+            Payload::Shared(m) => Inbound::Message(topic, m.clone()),
+            Payload::Position(p) => Inbound::Position(topic, *p),
+            Payload::Pose(p) => Inbound::Pose(topic, *p),
+        }
+    }
+
+    fn shared(&self) -> Arc<Message> {
+        match self {
+            Payload::Shared(m) => m.clone(),
+            Payload::Position(p) => Arc::new(Message::Position(*p)),
+            Payload::Pose(p) => Arc::new(Message::Pose(*p)),
+        }
+    }
+}
 
 /// A busy node of a round, with its inbox and its output buffer.
 type Work = (NodeId, Box<Node>, Vec<(NodeId, Inbound)>, Vec<Out>);
@@ -49,6 +82,51 @@ impl<L: Links> Bus<L> {
             .collect()
     }
 
+    /// Puts what the round's routing made due now into the inboxes: each
+    /// inbox gets its inputs in the order they were made, however the
+    /// nodes are split among threads.
+    pub(super) fn deliver_deferred(&mut self) {
+        let mut deferred = std::mem::take(&mut self.deferred);
+        if deferred.len() < self.parallel_deliveries.max(1) {
+            for (to, from, what) in deferred.drain(..) {
+                self.due_now(from, to, what);
+            }
+            self.deferred = deferred;
+            return;
+        }
+        let last = deferred.iter().map(|d| d.0).max().unwrap_or(0);
+        if last >= self.inboxes.len() {
+            self.inboxes.resize_with(last + 1, Vec::new);
+        }
+        let parts = 2 * rayon::current_num_threads().max(1);
+        let chunk = self.inboxes.len().div_ceil(parts).max(1);
+        let list = &deferred;
+        let due: Vec<Vec<NodeId>> = self
+            .inboxes
+            .par_chunks_mut(chunk)
+            .enumerate()
+            .map(|(c, boxes)| {
+                let lo = c * chunk;
+                let mut due = Vec::new();
+                for (to, from, what) in list {
+                    let Some(inbox) = to.checked_sub(lo).and_then(|i| boxes.get_mut(i)) else {
+                        continue;
+                    };
+                    if inbox.is_empty() {
+                        due.push(*to);
+                    }
+                    inbox.push((*from, what.clone()));
+                }
+                due
+            })
+            .collect();
+        for d in due {
+            self.due.extend(d);
+        }
+        deferred.clear();
+        self.deferred = deferred;
+    }
+
     /// Carries out one node's outputs, in order (and keeps the buffer).
     pub(super) fn route(&mut self, from: NodeId, mut outs: Vec<Out>) {
         for o in outs.drain(..) {
@@ -66,23 +144,16 @@ impl<L: Links> Bus<L> {
         let now = self.now;
         match n {
             Net::Put(topic, message) => {
-                // A position goes by value (the commonest message: about
-                // twenty copies a tick for each robot); anything else is
-                // shared.
-                let payload = match message {
-                    Message::Position(p) => Err(p),
-                    other => Ok(Arc::new(other)),
-                };
+                // A position or a pose goes by value (the commonest
+                // messages: about twenty positions a tick for each robot,
+                // and its pose); anything else is shared.
+                let payload = Payload::of(message);
                 if let Some(t) = &mut self.tapped {
-                    let message = match &payload {
-                        Ok(m) => m.clone(),
-                        Err(p) => Arc::new(Message::Position(*p)),
-                    };
                     t.push(super::Tapped {
                         at: now,
                         from,
                         topic,
-                        message,
+                        message: payload.shared(),
                     });
                 }
                 let mut to_all = std::mem::take(&mut self.scratch);
@@ -92,11 +163,7 @@ impl<L: Links> Bus<L> {
                         continue; // puts are never delivered back
                     }
                     for d in self.links.deliver(now, from, to).latencies() {
-                        let m = match &payload {
-                            Ok(m) => Inbound::Message(topic, m.clone()),
-                            Err(p) => Inbound::Position(topic, *p),
-                        };
-                        self.schedule(now + d, from, to, m);
+                        self.schedule(now + d, from, to, payload.inbound(topic));
                     }
                 }
                 self.scratch = to_all;
@@ -274,9 +341,9 @@ impl<L: Links> Bus<L> {
         let exact = self.tables.subs.get(&Pattern::Exact(*topic));
         let family = topic.family().and_then(|p| self.tables.subs.get(&p));
         match (exact, family) {
-            (Some(s), None) | (None, Some(s)) => out.extend(s.iter().copied()),
+            (Some(s), None) | (None, Some(s)) => out.extend_from_slice(s.as_slice()),
             (Some(a), Some(b)) => {
-                out.extend(a.iter().chain(b.iter()).copied());
+                out.extend(a.as_slice().iter().chain(b.as_slice()).copied());
                 out.sort_unstable();
                 out.dedup();
             }
