@@ -3,7 +3,7 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use coverage_density::{Bump, Density};
+use coverage_density::{Bump, Density, DensityFrame};
 use coverage_wire::{EditMsg, ViewMsg, MAX_BUMPS};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
@@ -36,6 +36,10 @@ struct State {
     history: Vec<[f64; 3]>,
     stride: usize,
     seen: usize,
+    /// The `frame` message of the latest frame, built once for every page.
+    frame_text: Option<(u64, String)>,
+    /// The `density` message of the current density, built once.
+    density_text: Option<(u32, String)>,
 }
 
 /// Shared by the server's connections and the process that feeds it.
@@ -43,6 +47,9 @@ struct State {
 pub struct Hub {
     info: ViewInfo,
     state: Mutex<State>,
+    /// Held while a message is built outside the state's lock, so that
+    /// pages asking at once build it once.
+    building: Mutex<()>,
     changed: watch::Sender<u64>,
     edits: Option<mpsc::UnboundedSender<EditMsg>>,
 }
@@ -85,7 +92,10 @@ impl Hub {
                 history: Vec::new(),
                 stride: 1,
                 seen: 0,
+                frame_text: None,
+                density_text: None,
             }),
+            building: Mutex::new(()),
             changed,
             edits,
         })
@@ -110,13 +120,18 @@ impl Hub {
         }
         s.seen += 1;
         s.frame = Some(frame);
+        s.frame_text = None;
         drop(s);
         self.changed.send_modify(|n| *n += 1);
     }
 
     /// The density with every update known so far.
     pub fn density(&self, density: Density) {
-        self.lock().density = density;
+        let mut s = self.lock();
+        s.density = density;
+        s.density_text = None;
+        s.frame_text = None;
+        drop(s);
         self.changed.send_modify(|n| *n += 1);
     }
 
@@ -169,10 +184,15 @@ impl Hub {
     /// (an edit builds on it even before it starts); in a replay, the
     /// version in force at the frame shown.
     pub fn density_json(&self) -> (u32, String) {
-        let s = self.lock();
-        let d = &s.density;
+        let mut s = self.lock();
         let at = self.density_time(&s);
-        let version = d.version_at(at);
+        let version = s.density.version_at(at);
+        if let Some((v, text)) = &s.density_text {
+            if *v == version {
+                return (version, text.clone());
+            }
+        }
+        let d = &s.density;
         let text = serde_json::json!({
             "type": "density",
             "version": version,
@@ -181,15 +201,29 @@ impl Hub {
             "updates": d.updates,
         })
         .to_string();
+        s.density_text = Some((version, text.clone()));
         (version, text)
     }
 
     /// The `frame` message for the latest frame, with the density sampled
     /// on the arena at the frame's time; `None` before the first frame.
+    ///
+    /// Built once per frame for every page: the heat map outside the
+    /// state's lock, so the process feeding the hub never waits for it.
     pub fn frame_json(&self) -> Option<(u64, String)> {
-        let s = self.lock();
-        let f = s.frame.as_ref()?;
-        let heat = heat_map(&s.density, &self.info, f.time);
+        let _building = self.building.lock().unwrap_or_else(|e| e.into_inner());
+        let (frame, density) = {
+            let s = self.lock();
+            let f = s.frame.as_ref()?;
+            if let Some((tick, text)) = &s.frame_text {
+                if *tick == f.tick {
+                    return Some((*tick, text.clone()));
+                }
+            }
+            (f.clone(), s.density.at(f.time))
+        };
+        let heat = heat_map(&density, &self.info);
+        let f = &frame;
         let text = serde_json::json!({
             "type": "frame",
             "tick": f.tick,
@@ -203,6 +237,10 @@ impl Hub {
             "heat": heat,
         })
         .to_string();
+        let mut s = self.lock();
+        if s.frame.as_ref().is_some_and(|now| now.tick == f.tick) {
+            s.frame_text = Some((f.tick, text.clone()));
+        }
         Some((f.tick, text))
     }
 
@@ -217,6 +255,19 @@ impl Hub {
             "robots": f.map_or(0, |f| f.robots.len()),
             "density_version": s.density.latest_version(),
             "robot_density_versions": f.map(|f| f.robots.iter().map(|r| r.density_version).collect::<Vec<_>>()),
+        })
+        .to_string()
+    }
+
+    /// The reply to a page that sent a message sooner than `interval` after
+    /// its last one (the message is not read).
+    pub fn too_soon(&self, interval: std::time::Duration) -> String {
+        serde_json::json!({
+            "type": "error",
+            "message": format!(
+                "too many edits: at most one every {} ms; this one was not sent",
+                interval.as_millis()
+            ),
         })
         .to_string()
     }
@@ -300,8 +351,9 @@ fn check_edit(edit: &PageEdit, info: &ViewInfo) -> Result<(), String> {
     Ok(())
 }
 
-/// `phi` on a grid over the arena at `t`, scaled to 0–255 by its maximum.
-fn heat_map(density: &Density, info: &ViewInfo, t: f64) -> serde_json::Value {
+/// `phi` on a grid over the arena (the density at one time), scaled to
+/// 0–255 by its maximum.
+fn heat_map(frame: &DensityFrame, info: &ViewInfo) -> serde_json::Value {
     let (w, h) = (
         info.arena_x[1] - info.arena_x[0],
         info.arena_y[1] - info.arena_y[0],
@@ -309,7 +361,6 @@ fn heat_map(density: &Density, info: &ViewInfo, t: f64) -> serde_json::Value {
     let step = w.max(h) / HEAT_SAMPLES as f64;
     let nx = ((w / step).round() as usize).max(1);
     let ny = ((h / step).round() as usize).max(1);
-    let frame = density.at(t);
     let mut values = Vec::with_capacity(nx * ny);
     for iy in 0..ny {
         for ix in 0..nx {

@@ -23,6 +23,7 @@ use tokio::sync::mpsc;
 
 pub use access::{check_token, generate_token, Access};
 pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
+pub use server::{EDIT_INTERVAL, MAX_CONNECTIONS, MAX_PAGE_MESSAGE, SEND_TIMEOUT};
 
 /// The environment variable that gives the view's operator token (as
 /// `--view-token` does).
@@ -49,12 +50,17 @@ pub enum ViewError {
 pub struct View {
     hub: Arc<Hub>,
     url: String,
+    /// Stops the server's thread when the last clone goes.
+    _stop: Arc<server::Stop>,
 }
 
 impl View {
-    /// Binds `addr` and serves on the current Tokio runtime. `edits`
-    /// receives the operator's edits (`None`: a read-only replay), taken
-    /// only from pages that present `access`'s token.
+    /// Binds `addr` and serves it on a thread of its own (with its own
+    /// single-threaded Tokio runtime), so that pages take no time from the
+    /// caller's loop; the server stops when the last clone of the `View`
+    /// is dropped. `edits` receives the operator's edits (`None`: a
+    /// read-only replay), taken only from pages that present `access`'s
+    /// token.
     ///
     /// # Errors
     /// [`ViewError::Address`] if `addr` cannot be bound.
@@ -69,9 +75,7 @@ impl View {
             addr: addr.to_owned(),
             message,
         };
-        let listener = tokio::net::TcpListener::bind(addr)
-            .await
-            .map_err(|e| bad(e.to_string()))?;
+        let listener = server::listen(addr).await.map_err(|e| bad(e.to_string()))?;
         let local = listener.local_addr().map_err(|e| bad(e.to_string()))?;
         let host = if local.ip().is_unspecified() {
             "127.0.0.1".to_owned()
@@ -89,8 +93,13 @@ impl View {
             _ => format!("http://{host}:{}/", local.port()),
         };
         let hub = Hub::new(info, density, edits);
-        tokio::spawn(server::serve(listener, hub.clone(), Arc::new(access)));
-        Ok(Self { hub, url })
+        let stop = server::spawn(listener, hub.clone(), Arc::new(access))
+            .map_err(|e| bad(e.to_string()))?;
+        Ok(Self {
+            hub,
+            url,
+            _stop: Arc::new(stop),
+        })
     }
 
     /// Where to point a browser (with the operator's token, if edits are

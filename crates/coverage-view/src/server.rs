@@ -8,7 +8,7 @@ use futures_util::{SinkExt, StreamExt};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio_tungstenite::tungstenite::handshake::derive_accept_key;
-use tokio_tungstenite::tungstenite::protocol::Role;
+use tokio_tungstenite::tungstenite::protocol::{Role, WebSocketConfig};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::WebSocketStream;
 
@@ -24,17 +24,108 @@ const MAX_HEAD: usize = 16 * 1024;
 const FRAME_INTERVAL: Duration = Duration::from_millis(50);
 /// A client that sends no complete request head in this time is dropped.
 const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
+/// Connections served at once (pages, requests, handshakes); more are
+/// answered 503 and closed.
+pub const MAX_CONNECTIONS: usize = 256;
+/// A page that takes no frame for this long (it does not read) is dropped.
+pub const SEND_TIMEOUT: Duration = Duration::from_secs(5);
+/// The kernel's send buffer of each connection: what a page that does not
+/// read can hold up.
+const SEND_BUFFER: u32 = 256 * 1024;
+/// The largest message a page may send (an edit of `MAX_BUMPS` bumps is
+/// about 10 KB of JSON).
+pub const MAX_PAGE_MESSAGE: usize = 64 * 1024;
+/// What the WebSocket layer may buffer for one page beyond the kernel's.
+const MAX_WRITE_BUFFER: usize = 8 * 1024 * 1024;
+/// Shortest interval between two edits taken from one page.
+pub const EDIT_INTERVAL: Duration = Duration::from_millis(500);
 
-/// Accepts connections until the listener fails.
-pub(crate) async fn serve(listener: TcpListener, hub: Arc<Hub>, access: Arc<Access>) {
+/// Binds `addr` with a small send buffer (inherited by every connection).
+pub(crate) async fn listen(addr: &str) -> std::io::Result<std::net::TcpListener> {
+    let mut last = None;
+    for a in tokio::net::lookup_host(addr).await? {
+        let socket = if a.is_ipv4() {
+            tokio::net::TcpSocket::new_v4()?
+        } else {
+            tokio::net::TcpSocket::new_v6()?
+        };
+        socket.set_reuseaddr(true)?;
+        socket.set_send_buffer_size(SEND_BUFFER)?;
+        if let Err(e) = socket.bind(a) {
+            last = Some(e);
+            continue;
+        }
+        return socket.listen(1024)?.into_std();
+    }
+    Err(last.unwrap_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "no address to bind")
+    }))
+}
+
+/// Stops the server's thread when dropped.
+#[derive(Debug)]
+pub(crate) struct Stop(Option<tokio::sync::oneshot::Sender<()>>);
+
+impl Drop for Stop {
+    fn drop(&mut self) {
+        if let Some(tx) = self.0.take() {
+            let _ = tx.send(());
+        }
+    }
+}
+
+/// Serves `listener` on a thread of its own, with its own runtime.
+pub(crate) fn spawn(
+    listener: std::net::TcpListener,
+    hub: Arc<Hub>,
+    access: Arc<Access>,
+) -> std::io::Result<Stop> {
+    listener.set_nonblocking(true)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    std::thread::Builder::new()
+        .name("coverage-view".into())
+        .spawn(move || {
+            runtime.block_on(async move {
+                let Ok(listener) = TcpListener::from_std(listener) else {
+                    return;
+                };
+                tokio::select! {
+                    () = serve(listener, hub, access) => {}
+                    _ = rx => {}
+                }
+            });
+        })?;
+    Ok(Stop(Some(tx)))
+}
+
+/// Accepts connections until the listener fails, at most
+/// [`MAX_CONNECTIONS`] at once.
+async fn serve(listener: TcpListener, hub: Arc<Hub>, access: Arc<Access>) {
+    let slots = Arc::new(tokio::sync::Semaphore::new(MAX_CONNECTIONS));
     loop {
-        let Ok((stream, _)) = listener.accept().await else {
+        let Ok((mut stream, _)) = listener.accept().await else {
             tokio::time::sleep(Duration::from_millis(50)).await;
+            continue;
+        };
+        let Ok(slot) = slots.clone().try_acquire_owned() else {
+            tokio::spawn(async move {
+                let busy = respond(
+                    &mut stream,
+                    "503 Service Unavailable",
+                    "text/plain",
+                    b"busy: too many connections to this view\n",
+                );
+                let _ = tokio::time::timeout(Duration::from_secs(1), busy).await;
+            });
             continue;
         };
         let (hub, access) = (hub.clone(), access.clone());
         tokio::spawn(async move {
             let _ = connection(stream, hub, &access).await;
+            drop(slot);
         });
     }
 }
@@ -140,7 +231,13 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, access: &Access) -> st
                 derive_accept_key(key.trim().as_bytes())
             );
             stream.write_all(head.as_bytes()).await?;
-            let ws = WebSocketStream::from_raw_socket(stream, Role::Server, None).await;
+            let config = WebSocketConfig {
+                max_message_size: Some(MAX_PAGE_MESSAGE),
+                max_frame_size: Some(MAX_PAGE_MESSAGE),
+                max_write_buffer_size: MAX_WRITE_BUFFER,
+                ..WebSocketConfig::default()
+            };
+            let ws = WebSocketStream::from_raw_socket(stream, Role::Server, Some(config)).await;
             let editor = access.may_edit(query_value(&req.path, "token"));
             stream_to_page(ws, hub, editor).await;
             Ok(())
@@ -171,25 +268,33 @@ async fn connection(mut stream: TcpStream, hub: Arc<Hub>, access: &Access) -> st
     }
 }
 
+/// Sends one message; `false` if the page is gone or took longer than
+/// [`SEND_TIMEOUT`] (it is then dropped).
+async fn send(ws: &mut WebSocketStream<TcpStream>, text: String) -> bool {
+    matches!(
+        tokio::time::timeout(SEND_TIMEOUT, ws.send(Message::text(text))).await,
+        Ok(Ok(()))
+    )
+}
+
 /// Sends `hello`, then the density whenever its version changes and the
 /// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits
-/// (taken only from an `editor`, a page that presented the token).
+/// (taken only from an `editor`, a page that presented the token, and at
+/// most one every [`EDIT_INTERVAL`]). A page that does not read is dropped
+/// after [`SEND_TIMEOUT`].
 async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, editor: bool) {
     let mut changes = hub.subscribe();
-    if ws
-        .send(Message::text(hub.hello_json(editor)))
-        .await
-        .is_err()
-    {
+    if !send(&mut ws, hub.hello_json(editor)).await {
         return;
     }
     let mut sent_density: Option<u32> = None;
     let mut sent_tick: Option<u64> = None;
     let mut last_send = tokio::time::Instant::now() - FRAME_INTERVAL;
+    let mut last_edit: Option<tokio::time::Instant> = None;
     loop {
         if sent_density != Some(hub.density_version()) {
             let (version, density) = hub.density_json();
-            if ws.send(Message::text(density)).await.is_err() {
+            if !send(&mut ws, density).await {
                 return;
             }
             sent_density = Some(version);
@@ -199,9 +304,9 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, edito
             let wait =
                 (last_send + FRAME_INTERVAL).saturating_duration_since(tokio::time::Instant::now());
             tokio::time::sleep(wait).await;
-            // The newest frame, built (with its heat map) only now.
+            // The newest frame (built once for every page).
             if let Some((tick, frame)) = hub.frame_json() {
-                if ws.send(Message::text(frame)).await.is_err() {
+                if !send(&mut ws, frame).await {
                     return;
                 }
                 sent_tick = Some(tick);
@@ -217,8 +322,15 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, edito
             }
             incoming = ws.next() => match incoming {
                 Some(Ok(Message::Text(text))) => {
-                    let reply = hub.from_page(&text, editor);
-                    if ws.send(Message::text(reply)).await.is_err() {
+                    let now = tokio::time::Instant::now();
+                    let early = last_edit.is_some_and(|t| now < t + EDIT_INTERVAL);
+                    let reply = if early {
+                        hub.too_soon(EDIT_INTERVAL)
+                    } else {
+                        last_edit = Some(now);
+                        hub.from_page(&text, editor)
+                    };
+                    if !send(&mut ws, reply).await {
                         return;
                     }
                 }

@@ -184,3 +184,21 @@ fn a_page_without_the_token_is_read_only() {
     let v: Value = serde_json::from_str(&replay.hello_json(true)).unwrap();
     assert_eq!(v["editable"], false);
 }
+
+/// A frame's message is built once and given to every page, until a new
+/// frame or a new density makes it stale.
+#[test]
+fn a_frame_is_built_once_and_rebuilt_when_the_density_changes() {
+    let hub = Hub::new(info("live"), Density::paper(), None);
+    hub.frame(frame(3));
+    let (_, first) = hub.frame_json().unwrap();
+    assert_eq!(hub.frame_json().unwrap().1, first);
+    let mut flat = Density::paper();
+    flat.bumps.clear();
+    hub.density(flat);
+    let (tick, flat_text) = hub.frame_json().unwrap();
+    assert_eq!(tick, 3);
+    assert_ne!(flat_text, first, "a density change left the old heat map");
+    hub.frame(frame(4));
+    assert_eq!(hub.frame_json().unwrap().0, 4);
+}
