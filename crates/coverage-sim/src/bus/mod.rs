@@ -210,8 +210,10 @@ pub struct Bus<L: Links = Instant> {
     /// Scratch for the subscribers of a put.
     scratch: Vec<NodeId>,
     /// While routing a round: what is due now, `(to, from, input)`, in the
-    /// order it was made.
-    deferred: Vec<(NodeId, NodeId, Inbound)>,
+    /// order it was made, in one bucket per range of `part_size` receivers
+    /// (so each bucket fills its own inboxes, in parallel).
+    deferred: Vec<Vec<(NodeId, NodeId, Inbound)>>,
+    part_size: usize,
     deferring: bool,
     /// From how many inputs due at once they are delivered in parallel.
     parallel_deliveries: usize,
@@ -247,6 +249,7 @@ impl<L: Links> Bus<L> {
             heard: BTreeMap::new(),
             scratch: Vec::new(),
             deferred: Vec::new(),
+            part_size: 1,
             deferring: false,
             parallel_deliveries: PARALLEL_DELIVERIES,
         }
@@ -414,7 +417,8 @@ impl<L: Links> Bus<L> {
     /// round's outputs are routed, into the list of what is due).
     fn due_now(&mut self, from: NodeId, to: NodeId, what: Inbound) {
         if self.deferring {
-            self.deferred.push((to, from, what));
+            let part = (to / self.part_size).min(self.deferred.len() - 1);
+            self.deferred[part].push((to, from, what));
             return;
         }
         if to >= self.inboxes.len() {
@@ -460,7 +464,7 @@ impl<L: Links> Bus<L> {
         self.due = busy;
         // What is due now waits in one list while the round's outputs are
         // routed in node order, then goes to the inboxes at once.
-        self.deferring = true;
+        self.begin_deferring();
         for (id, out) in outs {
             self.route(id, out);
         }

@@ -82,40 +82,48 @@ impl<L: Links> Bus<L> {
             .collect()
     }
 
+    /// Starts a round's routing: what becomes due now waits in buckets,
+    /// one per range of receivers, two ranges per thread.
+    pub(super) fn begin_deferring(&mut self) {
+        let parts = 2 * rayon::current_num_threads().max(1);
+        self.part_size = self.nodes.len().div_ceil(parts).max(1);
+        self.deferred.resize_with(parts, Vec::new);
+        self.deferring = true;
+    }
+
     /// Puts what the round's routing made due now into the inboxes: each
-    /// inbox gets its inputs in the order they were made, however the
-    /// nodes are split among threads.
+    /// inbox gets its inputs in the order they were made (they are all in
+    /// one bucket), whether the buckets are emptied one after another or on
+    /// rayon's pool.
     pub(super) fn deliver_deferred(&mut self) {
-        let mut deferred = std::mem::take(&mut self.deferred);
-        if deferred.len() < self.parallel_deliveries.max(1) {
-            for (to, from, what) in deferred.drain(..) {
+        let mut buckets = std::mem::take(&mut self.deferred);
+        let total: usize = buckets.iter().map(Vec::len).sum();
+        let size = self.part_size;
+        let span = size * buckets.len();
+        let last = buckets.iter().flatten().map(|d| d.0).max().unwrap_or(0);
+        if total < self.parallel_deliveries.max(1) || last >= span {
+            for (to, from, what) in buckets.iter_mut().flat_map(|b| b.drain(..)) {
                 self.due_now(from, to, what);
             }
-            self.deferred = deferred;
+            self.deferred = buckets;
             return;
         }
-        let last = deferred.iter().map(|d| d.0).max().unwrap_or(0);
-        if last >= self.inboxes.len() {
-            self.inboxes.resize_with(last + 1, Vec::new);
+        if self.inboxes.len() < span {
+            self.inboxes.resize_with(span, Vec::new);
         }
-        let parts = 2 * rayon::current_num_threads().max(1);
-        let chunk = self.inboxes.len().div_ceil(parts).max(1);
-        let list = &deferred;
-        let due: Vec<Vec<NodeId>> = self
-            .inboxes
-            .par_chunks_mut(chunk)
+        let due: Vec<Vec<NodeId>> = self.inboxes[..span]
+            .par_chunks_mut(size)
+            .zip(buckets.par_iter_mut())
             .enumerate()
-            .map(|(c, boxes)| {
-                let lo = c * chunk;
+            .map(|(c, (boxes, bucket))| {
+                let lo = c * size;
                 let mut due = Vec::new();
-                for (to, from, what) in list {
-                    let Some(inbox) = to.checked_sub(lo).and_then(|i| boxes.get_mut(i)) else {
-                        continue;
-                    };
+                for (to, from, what) in bucket.drain(..) {
+                    let inbox = &mut boxes[to - lo];
                     if inbox.is_empty() {
-                        due.push(*to);
+                        due.push(to);
                     }
-                    inbox.push((*from, what.clone()));
+                    inbox.push((from, what));
                 }
                 due
             })
@@ -123,8 +131,7 @@ impl<L: Links> Bus<L> {
         for d in due {
             self.due.extend(d);
         }
-        deferred.clear();
-        self.deferred = deferred;
+        self.deferred = buckets;
     }
 
     /// Carries out one node's outputs, in order (and keeps the buffer).
