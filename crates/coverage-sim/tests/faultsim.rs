@@ -23,6 +23,22 @@ fn seeded_fault_schedules_hold_every_invariant() {
     }
 }
 
+/// The four of the first 10 000 seeds that once broke an invariant, each
+/// for its own reason: a robot fetching a density update refused its
+/// neighbours' positions and sent none of its own (6571, 9576); a robot
+/// did not wait for a neighbour back from an outage, whose positions came
+/// after it computed (6946); a robot restarted while a forged pose was
+/// about took it and stayed wedged, and its old command kept a lost robot
+/// listed (6869).
+#[test]
+fn the_seeds_that_once_broke_an_invariant_hold_it() {
+    let s = faults();
+    for seed in [6571, 6869, 6946, 9576] {
+        let r = run_seed(&s, seed);
+        assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
+    }
+}
+
 #[test]
 fn a_seed_replays_exactly() {
     let s = faults();

@@ -413,7 +413,14 @@ impl Robot {
     /// Whether a neighbour's message of tick `sent` may change anything
     /// (counted when not).
     fn take_neighbour(&self, cx: &mut Ctx<'_>, sent: u64) -> bool {
-        match plausible::neighbour_tick(self.tick(), sent) {
+        // While it fetches a density update, the robot is at the tick of
+        // the pose it holds back: its neighbours' positions of that tick
+        // are kept for when it computes, not refused as from the future.
+        let syncing = match &self.stage {
+            Stage::Syncing(p) => Some(p.tick),
+            _ => None,
+        };
+        match plausible::neighbour_tick(self.tick().max(syncing), sent) {
             Ok(()) => true,
             Err(why) => {
                 cx.reject(why);
@@ -453,6 +460,7 @@ impl Robot {
             self.stage_wake = None;
             self.positions.clear();
             self.ws.clear();
+            self.latest = None;
             self.density.clone_from(&self.scenario_density);
             self.hello_wake = Some(cx.now + HELLO_PERIOD);
         }
@@ -464,6 +472,11 @@ impl Robot {
             _ => None,
         };
         let own = self.tick().max(waiting);
+        // No genuine pose lies beyond the run's last tick.
+        if p.tick > self.steps {
+            cx.reject(Rejection::FutureTick);
+            return;
+        }
         match plausible::pose_tick(own, p.tick, self.max_pose_jump) {
             PoseTick::Next if own.is_none() && !self.confirmed(p.tick) => {
                 cx.reject(Rejection::FutureTick);
@@ -472,6 +485,20 @@ impl Robot {
             PoseTick::Next => {}
             PoseTick::Old => {
                 self.last_world = cx.now; // a duplicate: the world is there
+                return;
+            }
+            PoseTick::Implausible(Rejection::StaleTick)
+                if self.pose.is_some() && cx.now.since(self.last_world) >= WORLD_TIMEOUT =>
+            {
+                // The world has sent only poses far behind the robot's own
+                // tick for a second: its tick is the wrong one (a forged
+                // pose it took, or a world that started again). It starts
+                // over from this pose, as after losing the world.
+                cx.reject(Rejection::StaleTick);
+                self.world_lost(cx);
+                if self.pose.is_none() {
+                    self.on_pose(cx, p);
+                }
                 return;
             }
             PoseTick::Implausible(why) => {
@@ -485,6 +512,12 @@ impl Robot {
         if p.density_version > self.density.latest_version() {
             self.stage = Stage::Syncing(*p);
             self.stage_wake = None;
+            // Its neighbours need its position whatever the density: sent
+            // now, they compute their cells with it while it fetches.
+            let point = Pose::from_array(p.pose).controlled_point(&self.dynamics);
+            let site = self.brain.project(point);
+            self.update_watch(cx, [site.x, site.y], self.watch.radius);
+            self.publish_position(cx, p.tick, point);
             if !self
                 .queries
                 .values()
@@ -501,6 +534,19 @@ impl Robot {
             return;
         }
         self.accept_pose(cx, *p);
+    }
+
+    /// Puts the robot's position of `tick` on its cell's key (the watch
+    /// already moved to where it stands), and keeps it for queries.
+    fn publish_position(&mut self, cx: &mut Ctx<'_>, tick: u64, point: Vec2) {
+        let msg = PositionMsg::new(self.id, tick, [point.x, point.y]);
+        if self.latest == Some(msg) {
+            return; // sent while it fetched the density
+        }
+        self.latest = Some(msg);
+        if let Some(own) = self.watch.own_topic(self.id) {
+            cx.net(Net::Put(own, Message::Position(msg)));
+        }
     }
 
     pub(super) fn accept_pose(&mut self, cx: &mut Ctx<'_>, p: PoseMsg) {
@@ -533,11 +579,21 @@ impl Robot {
             self.count_heard(m);
         }
         self.positions = positions;
-        let msg = PositionMsg::new(self.id, p.tick, [point.x, point.y]);
-        self.latest = Some(msg);
-        if let Some(own) = self.watch.own_topic(self.id) {
-            cx.net(Net::Put(own, Message::Position(msg)));
+        if let Timing::Realtime(rt) = &mut self.timing {
+            // Everyone heard for the tick before, even after this robot
+            // computed it: a neighbour back from an outage, whose first
+            // positions come late, is waited for from then on (taken at
+            // compute time, it was left out tick after tick).
+            let previous = p.tick.saturating_sub(1);
+            rt.heard_last.clear();
+            rt.heard_last.extend(
+                self.positions
+                    .values()
+                    .filter(|m| m.tick >= previous)
+                    .map(|m| m.id),
+            );
         }
+        self.publish_position(cx, p.tick, point);
         self.stage = Stage::Gathering(p.tick);
         self.stage_wake = None;
         match &self.timing {

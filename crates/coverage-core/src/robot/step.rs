@@ -145,15 +145,6 @@ impl Robot {
             self.brain
                 .integrate(&self.density, self.density_time(p.time));
         }
-        if let Timing::Realtime(rt) = &mut self.timing {
-            rt.heard_last.clear();
-            rt.heard_last.extend(
-                self.positions
-                    .values()
-                    .filter(|m| m.tick == tick)
-                    .map(|m| m.id),
-            );
-        }
         self.neighbours = self.brain.cell().neighbors();
         let neighbours = &self.neighbours;
         self.from_delaunay = self

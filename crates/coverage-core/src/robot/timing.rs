@@ -29,7 +29,8 @@ pub struct Lockstep {
 pub struct Realtime {
     /// Consecutive ticks whose cell came out uncertified.
     pub short_ticks: u32,
-    /// The robots heard last tick.
+    /// The robots heard for the tick before the current one (by the time
+    /// the current pose came), waited for before the deadline.
     pub heard_last: Vec<u32>,
 }
 

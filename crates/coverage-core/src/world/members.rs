@@ -119,6 +119,9 @@ impl WorldCore {
                     self.answers -= 1;
                 }
             }
+            // Back, it starts afresh: its old command (and the neighbours
+            // it listed) must not stand for the new one.
+            self.commands.remove(&id);
             self.failures.push(Failure {
                 id,
                 killed_at: self.run_time,

@@ -133,10 +133,60 @@ fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it()
         Input::Wake,
     );
     assert_eq!(r.tick(), None);
-    msg(&mut r, later + 3000, Topic::Pose(0), &pose(5000, 0, 0));
+    msg(&mut r, later + 3000, Topic::Pose(0), &pose(90, 0, 0));
     assert_eq!(r.tick(), None);
-    msg(&mut r, later + 3033, Topic::Pose(0), &pose(5001, 0, 0));
-    assert_eq!(r.tick(), Some(5001));
+    msg(&mut r, later + 3033, Topic::Pose(0), &pose(91, 0, 0));
+    assert_eq!(r.tick(), Some(91));
+}
+
+#[test]
+fn a_pose_beyond_the_runs_last_tick_is_refused() {
+    let s = scenario(10.0, "lloyd"); // 100 ticks
+    let mut r = running(&s, 0);
+    for forged in [u64::MAX, u64::MAX - 3, 101] {
+        msg(&mut r, 1, Topic::Pose(0), &pose(forged, 0, 0));
+        assert_eq!(r.tick(), None, "took a pose of tick {forged}");
+    }
+    assert_eq!(r.rejected().get(&Rejection::FutureTick), Some(&3));
+    msg(&mut r, 2, Topic::Pose(0), &pose(0, 0, 0));
+    assert_eq!(r.tick(), Some(0));
+}
+
+/// A robot that starts while a forged pose is about takes it (it has no
+/// tick of its own to judge it by) and then refuses the world's genuine
+/// poses as far behind: once that has lasted a second it starts over from
+/// the world's pose instead of staying wedged for the rest of the run.
+#[test]
+fn a_robot_wedged_on_a_forged_tick_starts_over_from_the_worlds_poses() {
+    let s = scenario(10.0, "lloyd"); // 100 ticks
+    let mut r = running(&s, 0);
+    msg(&mut r, 0, Topic::Pose(0), &pose(95, 0, 0));
+    assert_eq!(r.tick(), Some(95), "a fresh robot takes its first pose");
+    let mut k = 10;
+    let mut ms = 100;
+    while ms < 1000 {
+        msg(&mut r, ms, Topic::Pose(0), &pose(k, 0, 0));
+        assert_eq!(
+            r.tick(),
+            Some(95),
+            "took a genuine pose before a second passed"
+        );
+        k += 1;
+        ms += 100;
+    }
+    assert!(
+        r.rejected()
+            .get(&Rejection::StaleTick)
+            .copied()
+            .unwrap_or(0)
+            >= 9
+    );
+    msg(&mut r, 1000, Topic::Pose(0), &pose(k, 0, 0));
+    assert_eq!(
+        r.tick(),
+        Some(k),
+        "still wedged after a second of the world's poses"
+    );
 }
 
 #[test]

@@ -88,17 +88,21 @@ fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_
             _ => None,
         })
         .expect("it asks the world");
-    assert!(
-        puts(&nets(&out)).is_empty(),
-        "no position before the density"
-    );
+    // Its position goes out at once: its neighbours' cells need it
+    // whatever the density.
+    assert!(puts(&nets(&out))
+        .iter()
+        .any(|(_, m)| matches!(m, Message::Position(_))));
     let u = update(1);
     r.handle_vec(at(1), Input::Reply { query, message: &u });
     let out = r.handle_vec(at(1), Input::QueryDone { query });
     assert_eq!(r.density_version(), 1);
-    assert!(puts(&nets(&out))
-        .iter()
-        .any(|(_, m)| matches!(m, Message::Position(_))));
+    assert!(
+        !puts(&nets(&out))
+            .iter()
+            .any(|(_, m)| matches!(m, Message::Position(_))),
+        "the same position sent twice"
+    );
     hear(&mut r, 2, 0, 0);
     let c = command(&hear(&mut r, 2, 2, 0)).unwrap();
     assert_eq!(c.status, 0);
