@@ -12,10 +12,12 @@
 //! bumps cross-fade smoothly into new ones, with `∂phi/∂t` still exact.
 
 mod frame;
+mod history;
 mod spec;
 mod update;
 
 pub use frame::{BumpFrame, DensityFrame};
+pub use history::{MAX_UPDATES, MAX_UPDATE_BUMPS};
 pub use spec::{Bump, Density, DensityError, Orbit, Weight};
 pub use update::DensityUpdate;
 

@@ -144,6 +144,19 @@ pub enum DensityError {
         /// What was given.
         got: f64,
     },
+    /// The updates would exceed what a run keeps.
+    #[error(
+        "density.update: {updates} updates with {bumps} bumps in all; a run keeps at most \
+         {max_updates} updates and {max_bumps} bumps over all its updates",
+        max_updates = crate::MAX_UPDATES,
+        max_bumps = crate::MAX_UPDATE_BUMPS
+    )]
+    History {
+        /// How many updates there would be.
+        updates: usize,
+        /// How many bumps over all of them.
+        bumps: usize,
+    },
 }
 
 /// Checks one bump: `Err((field, expected, got))`.
@@ -251,11 +264,18 @@ impl Density {
         for index in 0..self.updates.len() {
             self.check_update(index)?;
         }
+        let bumps: usize = self.updates.iter().map(|u| u.bumps.len()).sum();
+        if self.updates.len() > crate::MAX_UPDATES || bumps > crate::MAX_UPDATE_BUMPS {
+            return Err(DensityError::History {
+                updates: self.updates.len(),
+                bumps,
+            });
+        }
         Ok(())
     }
 
     /// Checks update `index` against the one before it.
-    fn check_update(&self, index: usize) -> Result<(), DensityError> {
+    pub(crate) fn check_update(&self, index: usize) -> Result<(), DensityError> {
         let u = &self.updates[index];
         let bad = |field: String, expected: String, got: f64| DensityError::Update {
             index,
@@ -300,8 +320,17 @@ impl Density {
     /// updates already there.
     ///
     /// # Errors
-    /// The first invalid field; the density is left unchanged.
+    /// The first invalid field, or a history that would exceed
+    /// [`crate::MAX_UPDATES`] or [`crate::MAX_UPDATE_BUMPS`]; the density
+    /// is left unchanged.
     pub fn push_update(&mut self, update: DensityUpdate) -> Result<(), DensityError> {
+        if !self.has_room_for(update.bumps.len()) {
+            let bumps = self.updates.iter().map(|u| u.bumps.len()).sum::<usize>();
+            return Err(DensityError::History {
+                updates: self.updates.len() + 1,
+                bumps: bumps.saturating_add(update.bumps.len()),
+            });
+        }
         self.updates.push(update);
         let checked = self.check_update(self.updates.len() - 1);
         if checked.is_err() {

@@ -180,9 +180,11 @@ impl Hub {
     }
 
     /// The `density` message: the version and its target bumps (what an
-    /// operator edits), and every update. Live, that is the newest version
-    /// (an edit builds on it even before it starts); in a replay, the
-    /// version in force at the frame shown.
+    /// operator edits), and the updates still needed from the frame shown
+    /// on (the last one over and those after it: the state, not the whole
+    /// history). Live, that is the newest version (an edit builds on it
+    /// even before it starts); in a replay, the version in force at the
+    /// frame shown.
     pub fn density_json(&self) -> (u32, String) {
         let mut s = self.lock();
         let at = self.density_time(&s);
@@ -193,12 +195,13 @@ impl Hub {
             }
         }
         let d = &s.density;
+        let shown = s.frame.as_ref().map_or(0.0, |f| f.time);
         let text = serde_json::json!({
             "type": "density",
             "version": version,
             "base": d.base,
             "bumps": d.target_bumps(at),
-            "updates": d.updates,
+            "updates": d.needed_from(shown),
         })
         .to_string();
         s.density_text = Some((version, text.clone()));

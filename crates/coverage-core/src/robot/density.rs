@@ -29,8 +29,22 @@ impl Robot {
 
     /// The world's answer to the density query: take what is missing, in
     /// order, then the pose that was waiting for it.
+    ///
+    /// The world answers with the state, not the whole history (see
+    /// [`coverage_density::Density::needed_from`]): when its oldest update
+    /// is beyond the next version, the robot restarts its history from it.
     pub(super) fn synced(&mut self, cx: &mut Ctx<'_>, mut got: Vec<DensityMsg>) {
         got.sort_by_key(|d| d.version);
+        got.dedup_by_key(|d| d.version);
+        let next = self.density.latest_version().saturating_add(1);
+        if let Some(first) = got.first().filter(|d| d.version > next) {
+            if let Err(e) = self.density.restart_from(first.to_update()) {
+                cx.notice(RobotNotice::DensityRefused {
+                    version: first.version,
+                    reason: e.to_string(),
+                });
+            }
+        }
         for d in &got {
             self.on_density(cx, d);
         }

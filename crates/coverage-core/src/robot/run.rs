@@ -71,7 +71,6 @@ pub(crate) struct Robot {
     /// Where a robot with no pose of its own starts watching.
     pub arena_centre: Vec2,
     /// The time step (s).
-    #[cfg(feature = "planted-bugs")]
     pub dt: f64,
     /// The run's last tick: the one a genuine `Finished` clock names.
     pub steps: u64,
@@ -148,7 +147,6 @@ impl Robot {
             dynamics: scenario.dynamics,
             arena_diagonal: scenario.rect().diagonal(),
             arena_centre: scenario.rect().center(),
-            #[cfg(feature = "planted-bugs")]
             dt: scenario.time.dt,
             steps: scenario.steps() as u64,
             max_pose_jump: plausible::pose_jump_ticks(scenario.time.dt),
@@ -557,6 +555,11 @@ impl Robot {
         self.hello_wake = None;
         self.finish_heard = false;
         self.density_short = p.density_version > self.density.latest_version();
+        // Poses only move forward, so no later computation needs what was
+        // over by this one's time (taken no later than its tick's, whatever
+        // the message says): the history stays bounded.
+        self.density
+            .forget_before(p.time.min(p.tick as f64 * self.dt));
         let point = self.point().unwrap_or_else(Vec2::zeros);
         let site = self.brain.project(point);
         self.update_watch(cx, [site.x, site.y], self.watch.radius);

@@ -167,7 +167,10 @@ impl WorldCore {
                 }
             }
             Topic::Density => {
-                for u in &self.scenario.density.updates {
+                // The state, not the history: the last update over by the
+                // time last observed (never later than the asker's tick)
+                // and what follows it.
+                for u in self.scenario.density.needed_from(self.run_time) {
                     out.push(WorldOutput::Net(Net::Reply {
                         query,
                         topic: Topic::Density,

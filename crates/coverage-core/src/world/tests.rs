@@ -592,3 +592,61 @@ fn a_hello_pose_outside_the_arena_is_no_place_to_start_and_hellos_are_capped() {
         .unwrap_or(0);
     assert!(after >= before + 5, "the flood of hellos was kept");
 }
+
+#[test]
+fn an_edit_flood_keeps_the_history_and_the_scenario_bounded() {
+    use coverage_density::{MAX_UPDATES, MAX_UPDATE_BUMPS};
+    use coverage_wire::MAX_BUMPS;
+    // The largest edit there is, sent before every tick of 240 s: far more
+    // than the history takes.
+    let mut w = lockstep(scenario(240.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    for id in 0..3 {
+        arrive(&mut w, 1, id, None);
+    }
+    let big: Vec<Bump> = (0..MAX_BUMPS)
+        .map(|i| Bump {
+            center: [0.04 * i as f64, 0.5],
+            width: 0.3,
+            weight: Weight::constant(4.0),
+            orbit: None,
+        })
+        .collect();
+    let edit = Message::Edit(EditMsg::new(0, 0.1, &big));
+    let (mut refused, mut ms) = (0, 2);
+    for tick in 0..2400 {
+        msg(&mut w, ms, Topic::Edit, &edit);
+        for id in 0..3 {
+            answer(&mut w, ms, id, tick, [0.0, 0.0]);
+        }
+        let out = w.handle_vec(at(ms + 1), Input::Wake);
+        refused += out
+            .iter()
+            .filter(|o| matches!(o, WorldOutput::Notice(WorldNotice::EditRefused(_))))
+            .count();
+        ms += 2;
+    }
+    let kept = w.density().updates.len();
+    assert_eq!(kept, (MAX_UPDATE_BUMPS / MAX_BUMPS).min(MAX_UPDATES));
+    assert!(refused > 1000, "{refused} edits refused");
+    // What reproduces the run stays bounded too.
+    let toml = w.scenario().to_toml();
+    assert!(
+        toml.len() < 2 << 20,
+        "scenario.toml of {} bytes",
+        toml.len()
+    );
+    // A robot that asks now gets the state, not the history.
+    let out = w.handle_vec(
+        at(ms),
+        Input::Query {
+            query: QueryId(9),
+            topic: Topic::Density,
+        },
+    );
+    let replies = world_nets(&out)
+        .into_iter()
+        .filter(|n| matches!(n, Net::Reply { .. }))
+        .count();
+    assert_eq!(replies, 1);
+}

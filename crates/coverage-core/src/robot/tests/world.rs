@@ -141,3 +141,74 @@ fn density_updates_are_taken_only_in_version_order() {
     msg(&mut r, 0, Topic::Density, &update(1));
     assert_eq!(r.density_version(), 1, "a repeat changes nothing");
 }
+
+fn update_at(version: u32, start: f64, duration: f64) -> Message {
+    let Message::Density(mut d) = update(version) else {
+        unreachable!()
+    };
+    d.start = start;
+    d.duration = duration;
+    Message::Density(d)
+}
+
+#[test]
+fn a_robot_answered_with_the_state_not_the_history_restarts_its_own_from_it() {
+    // The world folded versions 1 to 3 away: it answers with 4 (over) and 5.
+    let mut r = lockstep_robot();
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 5));
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::Query { query, .. } => Some(*query),
+            _ => None,
+        })
+        .expect("it asks the world");
+    for m in [update_at(5, 0.0, 0.1), update_at(4, 0.0, 0.0)] {
+        r.handle_vec(at(1), Input::Reply { query, message: &m });
+    }
+    // An update of no duration is invalid: the oldest must be a real one.
+    r.handle_vec(at(1), Input::QueryDone { query });
+    assert_eq!(
+        r.density_version(),
+        0,
+        "an invalid oldest update is refused"
+    );
+
+    let mut r = lockstep_robot();
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 5));
+    let query = nets(&out)
+        .into_iter()
+        .find_map(|n| match n {
+            Net::Query { query, .. } => Some(*query),
+            _ => None,
+        })
+        .unwrap();
+    for m in [update_at(5, 0.02, 0.1), update_at(4, 0.0, 0.01)] {
+        r.handle_vec(at(1), Input::Reply { query, message: &m });
+    }
+    r.handle_vec(at(1), Input::QueryDone { query });
+    assert_eq!(r.density_version(), 5);
+    hear(&mut r, 2, 0, 0);
+    let c = command(&hear(&mut r, 2, 2, 0)).unwrap();
+    assert_eq!(c.status, 0, "it computes with the version the pose names");
+}
+
+#[test]
+fn a_robot_keeps_only_the_updates_a_later_tick_needs() {
+    let s = scenario(5.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    for v in 1..=10u32 {
+        let start = f64::from(v) * 0.1;
+        msg(&mut r, 0, Topic::Density, &update_at(v, start, 0.05));
+    }
+    assert_eq!(r.density_version(), 10);
+    let kept = |r: &RobotNode| r.robot().map(|r| r.density.updates.len());
+    assert_eq!(kept(&r), Some(10));
+    // At 0.72 s versions 1–6 are over and 7 is under way: 6 is the state.
+    msg(&mut r, 720, Topic::Pose(1), &pose(7, 1, 7));
+    assert_eq!(kept(&r), Some(5), "6, 7, 8, 9 and 10 are kept");
+    msg(&mut r, 2000, Topic::Pose(1), &pose(20, 1, 10));
+    assert_eq!(kept(&r), Some(1));
+    assert_eq!(r.density_version(), 10);
+}
