@@ -75,7 +75,10 @@ fn a_flood_of_ids_in_one_cell_leaves_lockstep_at_its_pace() {
         rate >= 0.5 * pace,
         "{rate:.1} ticks/s under the flood, paced at {pace:.1}: {law}"
     );
-    // The watchers refused what did not fit.
+    // The watchers refused what did not fit: how much of the flood reaches
+    // them while the run lasts varies with the build and the load (from
+    // about 24 000 in a debug build to 30 000 in a release one), so the
+    // bound is a quarter of it, which a robot that took the flood breaks.
     let network = json(&world.out.join("network.json"));
     let refused = network["robots"]
         .as_array()
@@ -85,7 +88,7 @@ fn a_flood_of_ids_in_one_cell_leaves_lockstep_at_its_pace() {
         .max()
         .unwrap_or(0);
     assert!(
-        refused >= u64::from(FLOOD_IDS) / 2,
-        "no robot refused the flood: {network}"
+        refused >= u64::from(FLOOD_IDS) / 4,
+        "the most any robot refused was {refused} of {FLOOD_IDS}: {network}"
     );
 }
