@@ -262,13 +262,13 @@ impl Hub {
         .to_string()
     }
 
-    /// The reply to a page that sent a message sooner than `interval` after
-    /// its last one (the message is not read).
-    pub fn too_soon(&self, interval: std::time::Duration) -> String {
+    /// The reply to a page that spent its edit budget (`burst` at once,
+    /// then one every `interval`); the message is not read.
+    pub fn too_soon(&self, burst: u32, interval: std::time::Duration) -> String {
         serde_json::json!({
             "type": "error",
             "message": format!(
-                "too many edits: at most one every {} ms; this one was not sent",
+                "too many edits: {burst} at once, then one every {} ms; this one was not sent",
                 interval.as_millis()
             ),
         })

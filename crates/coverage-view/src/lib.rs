@@ -12,6 +12,7 @@
 //! world's frames, `swarm replay` from a recording.
 
 pub mod access;
+mod budget;
 mod hub;
 mod server;
 
@@ -22,8 +23,9 @@ use coverage_wire::{EditMsg, ViewMsg};
 use tokio::sync::mpsc;
 
 pub use access::{check_token, generate_token, Access};
+pub use budget::{EDIT_BURST, EDIT_INTERVAL};
 pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
-pub use server::{EDIT_INTERVAL, MAX_CONNECTIONS, MAX_PAGE_MESSAGE, SEND_TIMEOUT};
+pub use server::{MAX_CONNECTIONS, MAX_PAGE_MESSAGE, SEND_TIMEOUT};
 
 /// The environment variable that gives the view's operator token (as
 /// `--view-token` does).

@@ -13,6 +13,7 @@ use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::WebSocketStream;
 
 use crate::access::{query_value, Access};
+use crate::budget::{EditBudget, EDIT_BURST, EDIT_INTERVAL};
 use crate::hub::Hub;
 
 /// The page and its script, shipped in the binary.
@@ -37,8 +38,6 @@ const SEND_BUFFER: u32 = 256 * 1024;
 pub const MAX_PAGE_MESSAGE: usize = 64 * 1024;
 /// What the WebSocket layer may buffer for one page beyond the kernel's.
 const MAX_WRITE_BUFFER: usize = 8 * 1024 * 1024;
-/// Shortest interval between two edits taken from one page.
-pub const EDIT_INTERVAL: Duration = Duration::from_millis(500);
 
 /// Binds `addr` with a small send buffer (inherited by every connection).
 pub(crate) async fn listen(addr: &str) -> std::io::Result<std::net::TcpListener> {
@@ -279,8 +278,9 @@ async fn send(ws: &mut WebSocketStream<TcpStream>, text: String) -> bool {
 
 /// Sends `hello`, then the density whenever its version changes and the
 /// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits
-/// (taken only from an `editor`, a page that presented the token, and at
-/// most one every [`EDIT_INTERVAL`]). A page that does not read is dropped
+/// (taken only from an `editor`, a page that presented the token, and
+/// within its budget: [`EDIT_BURST`] at once, then one every
+/// [`EDIT_INTERVAL`]). A page that does not read is dropped
 /// after [`SEND_TIMEOUT`].
 async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, editor: bool) {
     let mut changes = hub.subscribe();
@@ -290,7 +290,7 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, edito
     let mut sent_density: Option<u32> = None;
     let mut sent_tick: Option<u64> = None;
     let mut last_send = tokio::time::Instant::now() - FRAME_INTERVAL;
-    let mut last_edit: Option<tokio::time::Instant> = None;
+    let mut budget = EditBudget::new(std::time::Instant::now());
     loop {
         if sent_density != Some(hub.density_version()) {
             let (version, density) = hub.density_json();
@@ -322,13 +322,10 @@ async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, edito
             }
             incoming = ws.next() => match incoming {
                 Some(Ok(Message::Text(text))) => {
-                    let now = tokio::time::Instant::now();
-                    let early = last_edit.is_some_and(|t| now < t + EDIT_INTERVAL);
-                    let reply = if early {
-                        hub.too_soon(EDIT_INTERVAL)
-                    } else {
-                        last_edit = Some(now);
+                    let reply = if budget.take(std::time::Instant::now()) {
                         hub.from_page(&text, editor)
+                    } else {
+                        hub.too_soon(EDIT_BURST, EDIT_INTERVAL)
                     };
                     if !send(&mut ws, reply).await {
                         return;

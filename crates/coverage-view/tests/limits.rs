@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use coverage_density::Density;
 use coverage_view::{
-    generate_token, Access, View, ViewInfo, EDIT_INTERVAL, MAX_CONNECTIONS, MAX_PAGE_MESSAGE,
+    generate_token, Access, View, ViewInfo, EDIT_BURST, EDIT_INTERVAL, MAX_CONNECTIONS,
+    MAX_PAGE_MESSAGE,
 };
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
@@ -85,19 +86,26 @@ async fn next_json(ws: &mut Ws, kind: &str) -> Option<Value> {
 }
 
 #[tokio::test]
-async fn a_page_gets_one_edit_per_interval_and_no_oversized_message() {
+async fn a_page_gets_a_burst_of_edits_then_one_per_interval_and_no_oversized_message() {
     let (_view, addr, token, mut rx) = live().await;
     let mut page = operator(&addr, &token).await;
+    // A burst passes (an operator's quick clicks) ...
+    for _ in 0..EDIT_BURST {
+        page.send(Message::text(EDIT)).await.unwrap();
+        assert!(next_json(&mut page, "ack").await.is_some());
+        assert!(rx.recv().await.is_some());
+    }
+    // ... and the next edit at once does not.
     page.send(Message::text(EDIT)).await.unwrap();
-    page.send(Message::text(EDIT)).await.unwrap();
-    assert!(next_json(&mut page, "ack").await.is_some());
     let v = next_json(&mut page, "error").await.unwrap();
     assert!(
         v["message"].as_str().unwrap().contains("too many edits"),
         "{v}"
     );
-    assert!(rx.recv().await.is_some());
-    assert!(rx.try_recv().is_err(), "the second edit reached the world");
+    assert!(
+        rx.try_recv().is_err(),
+        "an edit beyond the burst reached the world"
+    );
     // After the interval, the page may edit again.
     tokio::time::sleep(EDIT_INTERVAL + Duration::from_millis(100)).await;
     page.send(Message::text(EDIT)).await.unwrap();
