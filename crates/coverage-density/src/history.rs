@@ -23,22 +23,11 @@ pub const MAX_UPDATES: usize = 1024;
 pub const MAX_UPDATE_BUMPS: usize = 8192;
 
 impl Density {
-    /// Whether `u`'s cross-fade is over at `t`, by the very expressions
-    /// [`Density::at`] evaluates (so "over at `t`" implies "over at every
-    /// later time", division being monotone).
-    fn over_at(u: &DensityUpdate, t: f64) -> bool {
-        u.start <= t && (t - u.start) / u.duration >= 1.0
-    }
-
     /// Index of the first update a time ≥ `t` needs: the last one over at
     /// `t` (0 if none is).
     fn first_needed(&self, t: f64) -> usize {
         // Updates do not overlap, so those over at `t` come first.
-        let over = self
-            .updates
-            .iter()
-            .take_while(|u| Self::over_at(u, t))
-            .count();
+        let over = self.updates.iter().take_while(|u| u.is_over_at(t)).count();
         over.saturating_sub(1)
     }
 
@@ -59,7 +48,7 @@ impl Density {
     pub fn forget_before(&mut self, t: f64) -> usize {
         let drop = self.first_needed(t);
         self.updates.drain(..drop);
-        if let Some(first) = self.updates.first().filter(|u| Self::over_at(u, t)) {
+        if let Some(first) = self.updates.first().filter(|u| u.is_over_at(t)) {
             self.bumps.clone_from(&first.bumps);
         }
         drop

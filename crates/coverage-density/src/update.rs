@@ -40,6 +40,13 @@ impl DensityUpdate {
     pub fn end(&self) -> f64 {
         self.start + self.duration
     }
+
+    /// Whether the cross-fade is over at `t`, by the very expressions
+    /// [`crate::Density::at`] evaluates (so over at `t` means over at every
+    /// later time, division being monotone).
+    pub fn is_over_at(&self, t: f64) -> bool {
+        self.start <= t && (t - self.start) / self.duration >= 1.0
+    }
 }
 
 /// The quintic smoothstep and its derivative with respect to `s`.

@@ -29,11 +29,13 @@ fn seeded_fault_schedules_hold_every_invariant() {
 /// did not wait for a neighbour back from an outage, whose positions came
 /// after it computed (6946); a robot restarted while a forged pose was
 /// about took it and stayed wedged, and its old command kept a lost robot
-/// listed (6869).
+/// listed (6869). And three that a robot's restart from a folded density
+/// history broke, when a dropped reply left it with an update still under
+/// way as its oldest (6258, 7519, 7542).
 #[test]
 fn the_seeds_that_once_broke_an_invariant_hold_it() {
     let s = faults();
-    for seed in [6571, 6869, 6946, 9576] {
+    for seed in [6258, 6571, 6869, 6946, 7519, 7542, 9576] {
         let r = run_seed(&s, seed);
         assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
     }

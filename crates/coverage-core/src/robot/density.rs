@@ -31,16 +31,28 @@ impl Robot {
     /// order, then the pose that was waiting for it.
     ///
     /// The world answers with the state, not the whole history (see
-    /// [`coverage_density::Density::needed_from`]): when its oldest update
-    /// is beyond the next version, the robot restarts its history from it.
+    /// [`coverage_density::Density::needed_from`]): its oldest update is the
+    /// last one over by then. When that is beyond the next version and over
+    /// at the waiting pose's time, the robot restarts its history from it.
+    /// An oldest update that is not over there means a reply went missing:
+    /// the robot stays short of the version, and asks again at its next pose.
     pub(super) fn synced(&mut self, cx: &mut Ctx<'_>, mut got: Vec<DensityMsg>) {
         got.sort_by_key(|d| d.version);
         got.dedup_by_key(|d| d.version);
         let next = self.density.latest_version().saturating_add(1);
-        if let Some(first) = got.first().filter(|d| d.version > next) {
-            if let Err(e) = self.density.restart_from(first.to_update()) {
+        let waiting = match &self.stage {
+            Stage::Syncing(p) => Some(p.time.min(p.tick as f64 * self.dt)),
+            _ => None,
+        };
+        let state = got.first().zip(waiting).and_then(|(d, t)| {
+            let u = d.to_update();
+            (d.version > next && u.is_over_at(t)).then_some(u)
+        });
+        if let Some(first) = state {
+            let version = first.version;
+            if let Err(e) = self.density.restart_from(first) {
                 cx.notice(RobotNotice::DensityRefused {
-                    version: first.version,
+                    version,
                     reason: e.to_string(),
                 });
             }

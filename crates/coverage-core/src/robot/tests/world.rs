@@ -151,11 +151,12 @@ fn update_at(version: u32, start: f64, duration: f64) -> Message {
     Message::Density(d)
 }
 
-#[test]
-fn a_robot_answered_with_the_state_not_the_history_restarts_its_own_from_it() {
-    // The world folded versions 1 to 3 away: it answers with 4 (over) and 5.
-    let mut r = lockstep_robot();
-    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 5));
+/// A lockstep robot at tick 3 whose pose names version 5, with the world's
+/// answer to its density query.
+fn synced_at_tick_3(answer: &[Message]) -> (RobotNode, Option<coverage_wire::CommandMsg>) {
+    let mut r = running(&scenario(1.0, "lloyd"), 1);
+    msg(&mut r, 0, Topic::Clock, &clock(3, true, vec![1, 1, 1]));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(3, 1, 5));
     let query = nets(&out)
         .into_iter()
         .find_map(|n| match n {
@@ -163,34 +164,40 @@ fn a_robot_answered_with_the_state_not_the_history_restarts_its_own_from_it() {
             _ => None,
         })
         .expect("it asks the world");
-    for m in [update_at(5, 0.0, 0.1), update_at(4, 0.0, 0.0)] {
-        r.handle_vec(at(1), Input::Reply { query, message: &m });
+    for m in answer {
+        r.handle_vec(at(1), Input::Reply { query, message: m });
     }
-    // An update of no duration is invalid: the oldest must be a real one.
     r.handle_vec(at(1), Input::QueryDone { query });
-    assert_eq!(
-        r.density_version(),
-        0,
-        "an invalid oldest update is refused"
-    );
+    hear(&mut r, 2, 0, 3);
+    let c = command(&hear(&mut r, 2, 2, 3));
+    (r, c)
+}
 
-    let mut r = lockstep_robot();
-    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 5));
-    let query = nets(&out)
-        .into_iter()
-        .find_map(|n| match n {
-            Net::Query { query, .. } => Some(*query),
-            _ => None,
-        })
-        .unwrap();
-    for m in [update_at(5, 0.02, 0.1), update_at(4, 0.0, 0.01)] {
-        r.handle_vec(at(1), Input::Reply { query, message: &m });
-    }
-    r.handle_vec(at(1), Input::QueryDone { query });
+#[test]
+fn a_robot_answered_with_the_state_not_the_history_restarts_its_own_from_it() {
+    // The world folded versions 1 to 3 away: it answers with 4, over at the
+    // pose's 0.3 s, and 5, under way.
+    let (r, c) = synced_at_tick_3(&[update_at(5, 0.1, 0.5), update_at(4, 0.0, 0.1)]);
     assert_eq!(r.density_version(), 5);
-    hear(&mut r, 2, 0, 0);
-    let c = command(&hear(&mut r, 2, 2, 0)).unwrap();
-    assert_eq!(c.status, 0, "it computes with the version the pose names");
+    assert_eq!(
+        c.unwrap().status,
+        0,
+        "it computes with the version the pose names"
+    );
+    // An invalid oldest update is refused.
+    let (r, c) = synced_at_tick_3(&[update_at(5, 0.1, 0.5), update_at(4, 0.0, 0.0)]);
+    assert_eq!(r.density_version(), 0);
+    assert_eq!(c.unwrap().status, STATUS_MISSING_DENSITY);
+}
+
+#[test]
+fn a_robot_whose_oldest_answer_is_not_over_does_not_restart_from_it() {
+    // Version 4 is still under way at the pose: the world would have sent
+    // the update before it too, so a reply went missing. Restarting from 4
+    // would compute with its bumps where the world blends 3 into 4.
+    let (r, c) = synced_at_tick_3(&[update_at(5, 0.6, 0.5), update_at(4, 0.25, 0.3)]);
+    assert_eq!(r.density_version(), 0);
+    assert_eq!(c.unwrap().status, STATUS_MISSING_DENSITY);
 }
 
 #[test]
