@@ -31,11 +31,13 @@ fn seeded_fault_schedules_hold_every_invariant() {
 /// about took it and stayed wedged, and its old command kept a lost robot
 /// listed (6869). And three that a robot's restart from a folded density
 /// history broke, when a dropped reply left it with an update still under
-/// way as its oldest (6258, 7519, 7542).
+/// way as its oldest (6258, 7519, 7542). And two where an uncertified
+/// robot moving away let go of a neighbour's cell before its watch grew,
+/// and computed a tick with that neighbour's old position (7283, 9706).
 #[test]
 fn the_seeds_that_once_broke_an_invariant_hold_it() {
     let s = faults();
-    for seed in [6258, 6571, 6869, 6946, 7519, 7542, 9576] {
+    for seed in [6258, 6571, 6869, 6946, 7283, 7519, 7542, 9576, 9706] {
         let r = run_seed(&s, seed);
         assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
     }

@@ -236,6 +236,18 @@ impl Robot {
         self.watch.update(self.id, point, radius, &mut cx.nets());
     }
 
+    /// How far the watch must reach from `site` to keep hearing the last
+    /// cell's Delaunay neighbours ([`super::tuning::KEEP_NEIGHBOURS`] times
+    /// the farthest, by its last position heard).
+    fn neighbour_reach(&self, site: Vec2) -> f64 {
+        self.neighbours
+            .iter()
+            .filter_map(|j| self.positions.get(j))
+            .map(|m| (Vec2::new(m.point[0], m.point[1]) - site).norm())
+            .fold(0.0, f64::max)
+            * super::tuning::KEEP_NEIGHBOURS
+    }
+
     pub fn point(&self) -> Option<Vec2> {
         self.pose
             .map(|(p, _)| Pose::from_array(p.pose).controlled_point(&self.dynamics))
@@ -562,7 +574,8 @@ impl Robot {
             .forget_before(p.time.min(p.tick as f64 * self.dt));
         let point = self.point().unwrap_or_else(Vec2::zeros);
         let site = self.brain.project(point);
-        self.update_watch(cx, [site.x, site.y], self.watch.radius);
+        let radius = self.watch.radius.max(self.neighbour_reach(site));
+        self.update_watch(cx, [site.x, site.y], radius);
         // Nothing older than the staleness window can count again.
         if !self.keeps_stale() {
             let oldest = p.tick.saturating_sub(STALE_TICKS);

@@ -49,3 +49,10 @@ pub const LOCKSTEP_GROWTH: f64 = 1.25;
 /// a swarm narrowed their watch on the same tick, each dropping dozens of
 /// cells, no tick was on time for several ticks.
 pub const UNSUBSCRIBE_PER_UPDATE: usize = 4;
+
+/// A robot moving its watch keeps its last cell's Delaunay neighbours in
+/// it, out to this many times their distance (they move too, within a
+/// tick). Fault seeds 7283 and 9706: an uncertified robot moving away let
+/// go of a neighbour's cell before its watch grew, and computed the next
+/// tick with that neighbour's old position.
+pub const KEEP_NEIGHBOURS: f64 = 1.1;
