@@ -176,3 +176,27 @@ fn the_first_certified_cell_narrows_the_watch_at_once() {
     let now = r.watch_radius().unwrap();
     assert!((now - SHRINK_TO * required).abs() < 1e-12, "{now}");
 }
+
+#[test]
+fn a_robot_moving_away_keeps_its_last_cells_neighbours_in_its_watch() {
+    // Certified at 1.5 m with neighbours at 0.5 m and 2.5 m, the watch
+    // narrows to 1.15 · √2 ≈ 1.63 m. A pose at 0.8 m puts neighbour 2 at
+    // 1.7 m: the watch keeps it, at 1.1 times that, rather than letting go
+    // of its cell before the next cell is computed.
+    let mut r = lockstep_robot();
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 0, 0, 0);
+    assert!(command(&hear(&mut r, 0, 2, 0)).unwrap().certified);
+    let narrowed = r.watch_radius().unwrap();
+    let moved = Message::Pose(PoseMsg::new(1, 0.1, [0.8, 0.5, 0.0], 0));
+    msg(&mut r, 100, Topic::Pose(1), &moved);
+    let point = r.robot().and_then(|r| r.point()).unwrap();
+    let reach = KEEP_NEIGHBOURS * (coverage_geometry::Vec2::new(X[2], 0.5) - point).norm();
+    let radius = r.watch_radius().unwrap();
+    assert!(reach > narrowed, "the test must move it beyond its watch");
+    assert!(
+        (radius - reach).abs() < 1e-12,
+        "{radius} for a reach of {reach}"
+    );
+    assert!(r.robot().unwrap().watch.block().contains(&cell_of(2)));
+}
