@@ -14,6 +14,7 @@ mod density;
 mod lockstep;
 mod output;
 pub mod plausible;
+mod pose;
 mod run;
 mod step;
 mod timing;
