@@ -14,6 +14,7 @@
 pub mod access;
 mod budget;
 mod hub;
+mod page;
 mod server;
 
 use std::sync::Arc;

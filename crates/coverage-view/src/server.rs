@@ -1,28 +1,35 @@
-//! A small HTTP/1.1 server: the page, its script, `state.json`, and the
-//! WebSocket at `/ws` that streams frames and takes edits.
+//! The view's HTTP side on axum (hyper underneath): the page, its script,
+//! `state.json`, and the WebSocket at `/ws` that streams frames and takes
+//! edits. This file owns the connection limits; [`crate::page`] what one
+//! page is sent.
 
 use std::sync::Arc;
 use std::time::Duration;
 
-use futures_util::{SinkExt, StreamExt};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use axum::extract::ws::WebSocketUpgrade;
+use axum::extract::{Request, State};
+use axum::http::header::{CACHE_CONTROL, CONTENT_TYPE, HOST, ORIGIN};
+use axum::http::{HeaderMap, HeaderValue, Method, StatusCode, Uri};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::{Extension, Router};
+use hyper_util::rt::{TokioIo, TokioTimer};
+use hyper_util::service::TowerToHyperService;
+use tokio::io::AsyncWriteExt;
 use tokio::net::{TcpListener, TcpStream};
-use tokio_tungstenite::tungstenite::handshake::derive_accept_key;
-use tokio_tungstenite::tungstenite::protocol::{Role, WebSocketConfig};
-use tokio_tungstenite::tungstenite::Message;
-use tokio_tungstenite::WebSocketStream;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use crate::access::{query_value, Access};
-use crate::budget::{EditBudget, EDIT_BURST, EDIT_INTERVAL};
 use crate::hub::Hub;
+use crate::page;
 
 /// The page and its script, shipped in the binary.
 const INDEX: &str = include_str!("../assets/index.html");
 const SCRIPT: &str = include_str!("../assets/view.js");
-/// Largest request head accepted.
+/// Largest request head accepted (hyper's read buffer; a larger head is
+/// answered 431).
 const MAX_HEAD: usize = 16 * 1024;
-/// Shortest interval between two frames sent to one page (at most 20/s).
-const FRAME_INTERVAL: Duration = Duration::from_millis(50);
 /// A client that sends no complete request head in this time is dropped.
 const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
 /// Connections served at once (pages, requests, handshakes); more are
@@ -92,7 +99,7 @@ pub(crate) fn spawn(
                     return;
                 };
                 tokio::select! {
-                    () = serve(listener, hub, access) => {}
+                    () = serve(listener, router(hub, access)) => {}
                     _ = rx => {}
                 }
             });
@@ -100,240 +107,168 @@ pub(crate) fn spawn(
     Ok(Stop(Some(tx)))
 }
 
+/// What the handlers share.
+#[derive(Clone)]
+struct App {
+    hub: Arc<Hub>,
+    access: Arc<Access>,
+}
+
+/// A connection's slot: held by whatever serves it, a page's WebSocket
+/// included (it outlives the HTTP exchange that upgraded it).
+#[derive(Clone)]
+struct Slot {
+    _permit: Arc<OwnedSemaphorePermit>,
+}
+
+/// The routes, behind the host, origin and method checks.
+fn router(hub: Arc<Hub>, access: Arc<Access>) -> Router {
+    let app = App { hub, access };
+    Router::new()
+        .route("/", get(index))
+        .route("/index.html", get(index))
+        .route("/view.js", get(script))
+        .route("/state.json", get(state))
+        .route("/ws", get(socket))
+        .fallback(not_found)
+        .layer(middleware::from_fn_with_state(app.clone(), guard))
+        .with_state(app)
+}
+
 /// Accepts connections until the listener fails, at most
-/// [`MAX_CONNECTIONS`] at once.
-async fn serve(listener: TcpListener, hub: Arc<Hub>, access: Arc<Access>) {
-    let slots = Arc::new(tokio::sync::Semaphore::new(MAX_CONNECTIONS));
+/// [`MAX_CONNECTIONS`] at once, each served by hyper (HTTP/1.1, one request
+/// per connection, a bounded head read in bounded time).
+async fn serve(listener: TcpListener, router: Router) {
+    let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
     loop {
-        let Ok((mut stream, _)) = listener.accept().await else {
+        let Ok((stream, _)) = listener.accept().await else {
             tokio::time::sleep(Duration::from_millis(50)).await;
             continue;
         };
-        let Ok(slot) = slots.clone().try_acquire_owned() else {
-            tokio::spawn(async move {
-                let busy = respond(
-                    &mut stream,
-                    "503 Service Unavailable",
-                    "text/plain",
-                    b"busy: too many connections to this view\n",
-                );
-                let _ = tokio::time::timeout(Duration::from_secs(1), busy).await;
-            });
+        let Ok(permit) = slots.clone().try_acquire_owned() else {
+            tokio::spawn(busy(stream));
             continue;
         };
-        let (hub, access) = (hub.clone(), access.clone());
-        tokio::spawn(async move {
-            let _ = connection(stream, hub, &access).await;
-            drop(slot);
-        });
+        tokio::spawn(connection(
+            stream,
+            router.clone(),
+            Slot {
+                _permit: Arc::new(permit),
+            },
+        ));
     }
 }
 
-struct Request {
-    method: String,
-    path: String,
-    websocket_key: Option<String>,
-    host: Option<String>,
-    origin: Option<String>,
-}
-
-async fn read_head(stream: &mut TcpStream) -> Result<Request, String> {
-    let mut buf = Vec::with_capacity(1024);
-    let mut chunk = [0u8; 1024];
-    loop {
-        let n = stream.read(&mut chunk).await.map_err(|e| e.to_string())?;
-        if n == 0 {
-            return Err("closed".into());
-        }
-        buf.extend_from_slice(&chunk[..n]);
-        let mut headers = [httparse::EMPTY_HEADER; 48];
-        let mut req = httparse::Request::new(&mut headers);
-        match req.parse(&buf) {
-            Ok(httparse::Status::Complete(_)) => {
-                let header = |name: &str| {
-                    req.headers
-                        .iter()
-                        .find(|h| h.name.eq_ignore_ascii_case(name))
-                        .map(|h| String::from_utf8_lossy(h.value).into_owned())
-                };
-                return Ok(Request {
-                    method: req.method.unwrap_or("GET").to_owned(),
-                    path: req.path.unwrap_or("/").to_owned(),
-                    websocket_key: header("sec-websocket-key"),
-                    host: header("host"),
-                    origin: header("origin"),
-                });
-            }
-            Ok(httparse::Status::Partial) if buf.len() < MAX_HEAD => {}
-            Ok(httparse::Status::Partial) => return Err("request head too large".into()),
-            Err(e) => return Err(e.to_string()),
-        }
-    }
-}
-
-async fn respond(
-    stream: &mut TcpStream,
-    status: &str,
-    kind: &str,
-    body: &[u8],
-) -> std::io::Result<()> {
-    let head = format!(
-        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+/// Tells a connection beyond the cap that the view is busy.
+async fn busy(mut stream: TcpStream) {
+    let body = "busy: too many connections to this view\n";
+    let reply = format!(
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
         body.len()
     );
-    stream.write_all(head.as_bytes()).await?;
-    stream.write_all(body).await?;
-    stream.shutdown().await
-}
-
-async fn connection(mut stream: TcpStream, hub: Arc<Hub>, access: &Access) -> std::io::Result<()> {
-    let req = match tokio::time::timeout(HEAD_TIMEOUT, read_head(&mut stream)).await {
-        Ok(Ok(r)) => r,
-        Ok(Err(e)) => {
-            let body = format!("bad request: {e}\n");
-            return respond(
-                &mut stream,
-                "400 Bad Request",
-                "text/plain",
-                body.as_bytes(),
-            )
-            .await;
-        }
-        Err(_) => return Ok(()),
+    let write = async {
+        stream.write_all(reply.as_bytes()).await?;
+        stream.shutdown().await
     };
-    let path = req.path.split('?').next().unwrap_or("/");
-    let refused = if !access.host_allowed(req.host.as_deref()) {
-        Some("forbidden: the Host is not this view's\n")
-    } else if path == "/ws"
-        && !access.origin_allowed(req.origin.as_deref(), req.host.as_deref().unwrap_or(""))
-    {
-        Some("forbidden: a page of another origin\n")
-    } else {
-        None
-    };
-    if let Some(why) = refused {
-        return respond(&mut stream, "403 Forbidden", "text/plain", why.as_bytes()).await;
-    }
-    if req.method != "GET" {
-        return respond(
-            &mut stream,
-            "405 Method Not Allowed",
-            "text/plain",
-            b"only GET\n",
-        )
-        .await;
-    }
-    match (path, req.websocket_key) {
-        ("/ws", Some(key)) => {
-            let head = format!(
-                "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: {}\r\n\r\n",
-                derive_accept_key(key.trim().as_bytes())
-            );
-            stream.write_all(head.as_bytes()).await?;
-            let config = WebSocketConfig {
-                max_message_size: Some(MAX_PAGE_MESSAGE),
-                max_frame_size: Some(MAX_PAGE_MESSAGE),
-                max_write_buffer_size: MAX_WRITE_BUFFER,
-                ..WebSocketConfig::default()
-            };
-            let ws = WebSocketStream::from_raw_socket(stream, Role::Server, Some(config)).await;
-            let editor = access.may_edit(query_value(&req.path, "token"));
-            stream_to_page(ws, hub, editor).await;
-            Ok(())
-        }
-        ("/" | "/index.html", _) => {
-            respond(
-                &mut stream,
-                "200 OK",
-                "text/html; charset=utf-8",
-                INDEX.as_bytes(),
-            )
-            .await
-        }
-        ("/view.js", _) => {
-            respond(
-                &mut stream,
-                "200 OK",
-                "text/javascript; charset=utf-8",
-                SCRIPT.as_bytes(),
-            )
-            .await
-        }
-        ("/state.json", _) => {
-            let body = hub.state_json();
-            respond(&mut stream, "200 OK", "application/json", body.as_bytes()).await
-        }
-        _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n").await,
-    }
+    let _ = tokio::time::timeout(Duration::from_secs(1), write).await;
 }
 
-/// Sends one message; `false` if the page is gone or took longer than
-/// [`SEND_TIMEOUT`] (it is then dropped).
-async fn send(ws: &mut WebSocketStream<TcpStream>, text: String) -> bool {
-    matches!(
-        tokio::time::timeout(SEND_TIMEOUT, ws.send(Message::text(text))).await,
-        Ok(Ok(()))
-    )
-}
-
-/// Sends `hello`, then the density whenever its version changes and the
-/// latest frame at most every [`FRAME_INTERVAL`]; answers the page's edits
-/// (taken only from an `editor`, a page that presented the token, and
-/// within its budget: [`EDIT_BURST`] at once, then one every
-/// [`EDIT_INTERVAL`]). A page that does not read is dropped
-/// after [`SEND_TIMEOUT`].
-async fn stream_to_page(mut ws: WebSocketStream<TcpStream>, hub: Arc<Hub>, editor: bool) {
-    let mut changes = hub.subscribe();
-    if !send(&mut ws, hub.hello_json(editor)).await {
+async fn connection(stream: TcpStream, router: Router, slot: Slot) {
+    // A client that connects and sends nothing is dropped as one that
+    // sends its head too slowly (hyper times the head once it begins).
+    let mut first = [0u8; 1];
+    if !matches!(
+        tokio::time::timeout(HEAD_TIMEOUT, stream.peek(&mut first)).await,
+        Ok(Ok(1..))
+    ) {
         return;
     }
-    let mut sent_density: Option<u32> = None;
-    let mut sent_tick: Option<u64> = None;
-    let mut last_send = tokio::time::Instant::now() - FRAME_INTERVAL;
-    let mut budget = EditBudget::new(std::time::Instant::now());
-    loop {
-        if sent_density != Some(hub.density_version()) {
-            let (version, density) = hub.density_json();
-            if !send(&mut ws, density).await {
-                return;
-            }
-            sent_density = Some(version);
-        }
-        let latest = hub.latest_tick();
-        if latest.is_some() && latest != sent_tick {
-            let wait =
-                (last_send + FRAME_INTERVAL).saturating_duration_since(tokio::time::Instant::now());
-            tokio::time::sleep(wait).await;
-            // The newest frame (built once for every page).
-            if let Some((tick, frame)) = hub.frame_json() {
-                if !send(&mut ws, frame).await {
-                    return;
-                }
-                sent_tick = Some(tick);
-                last_send = tokio::time::Instant::now();
-            }
-            continue;
-        }
-        tokio::select! {
-            changed = changes.changed() => {
-                if changed.is_err() {
-                    return;
-                }
-            }
-            incoming = ws.next() => match incoming {
-                Some(Ok(Message::Text(text))) => {
-                    let reply = if budget.take(std::time::Instant::now()) {
-                        hub.from_page(&text, editor)
-                    } else {
-                        hub.too_soon(EDIT_BURST, EDIT_INTERVAL)
-                    };
-                    if !send(&mut ws, reply).await {
-                        return;
-                    }
-                }
-                Some(Ok(Message::Close(_))) | None | Some(Err(_)) => return,
-                Some(Ok(_)) => {}
-            },
-        }
+    let service = TowerToHyperService::new(router.layer(Extension(slot)));
+    let served = hyper::server::conn::http1::Builder::new()
+        .timer(TokioTimer::new())
+        .header_read_timeout(HEAD_TIMEOUT)
+        .max_buf_size(MAX_HEAD)
+        .keep_alive(false)
+        .serve_connection(TokioIo::new(stream), service)
+        .with_upgrades();
+    let _ = served.await;
+}
+
+/// Every request: its `Host` must be the view's (no DNS rebinding), a
+/// WebSocket's `Origin` the view's own page (no cross-site hijacking), and
+/// the method GET. Nothing the view serves may be cached.
+async fn guard(State(app): State<App>, req: Request, next: Next) -> Response {
+    let refusal = refusal(&app.access, &req);
+    let mut response = match refusal {
+        Some((status, why)) => (status, why).into_response(),
+        None => next.run(req).await,
+    };
+    response
+        .headers_mut()
+        .insert(CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    response
+}
+
+/// Why a request is refused, if it is.
+fn refusal(access: &Access, req: &Request) -> Option<(StatusCode, &'static str)> {
+    let header = |name| req.headers().get(name).and_then(|v| v.to_str().ok());
+    let host = header(HOST);
+    if !access.host_allowed(host) {
+        Some((
+            StatusCode::FORBIDDEN,
+            "forbidden: the Host is not this view's\n",
+        ))
+    } else if req.uri().path() == "/ws"
+        && !access.origin_allowed(header(ORIGIN), host.unwrap_or(""))
+    {
+        Some((
+            StatusCode::FORBIDDEN,
+            "forbidden: a page of another origin\n",
+        ))
+    } else if req.method() != Method::GET && req.method() != Method::HEAD {
+        Some((StatusCode::METHOD_NOT_ALLOWED, "only GET\n"))
+    } else {
+        None
     }
+}
+
+fn typed(kind: &'static str, body: impl IntoResponse) -> Response {
+    let mut headers = HeaderMap::new();
+    headers.insert(CONTENT_TYPE, HeaderValue::from_static(kind));
+    (headers, body).into_response()
+}
+
+async fn index() -> Response {
+    typed("text/html; charset=utf-8", INDEX)
+}
+
+async fn script() -> Response {
+    typed("text/javascript; charset=utf-8", SCRIPT)
+}
+
+async fn state(State(app): State<App>) -> Response {
+    typed("application/json", app.hub.state_json())
+}
+
+async fn not_found() -> Response {
+    (StatusCode::NOT_FOUND, "not found\n").into_response()
+}
+
+/// The WebSocket: an editor is a page that presented the operator's token.
+async fn socket(
+    State(app): State<App>,
+    Extension(slot): Extension<Slot>,
+    uri: Uri,
+    upgrade: WebSocketUpgrade,
+) -> Response {
+    let given = uri.path_and_query().map_or("", |p| p.as_str());
+    let editor = app.access.may_edit(query_value(given, "token"));
+    upgrade
+        .max_message_size(MAX_PAGE_MESSAGE)
+        .max_frame_size(MAX_PAGE_MESSAGE)
+        .max_write_buffer_size(MAX_WRITE_BUFFER)
+        .on_upgrade(move |ws| async move {
+            page::stream(ws, app.hub, editor).await;
+            drop(slot);
+        })
 }
