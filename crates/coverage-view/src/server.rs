@@ -45,6 +45,10 @@ const SEND_BUFFER: u32 = 256 * 1024;
 pub const MAX_PAGE_MESSAGE: usize = 64 * 1024;
 /// What the WebSocket layer may buffer for one page beyond the kernel's.
 const MAX_WRITE_BUFFER: usize = 8 * 1024 * 1024;
+/// A page's read buffer to begin with (it grows to a message of up to
+/// [`MAX_PAGE_MESSAGE`] if one comes): pages send little, and the library's
+/// default, 128 KB per page, made 200 idle pages cost 27 MB more.
+const READ_BUFFER: usize = 4 * 1024;
 
 /// Binds `addr` with a small send buffer (inherited by every connection).
 pub(crate) async fn listen(addr: &str) -> std::io::Result<std::net::TcpListener> {
@@ -264,6 +268,8 @@ async fn socket(
     let given = uri.path_and_query().map_or("", |p| p.as_str());
     let editor = app.access.may_edit(query_value(given, "token"));
     upgrade
+        .read_buffer_size(READ_BUFFER)
+        .write_buffer_size(0) // each frame goes out whole, at once
         .max_message_size(MAX_PAGE_MESSAGE)
         .max_frame_size(MAX_PAGE_MESSAGE)
         .max_write_buffer_size(MAX_WRITE_BUFFER)
