@@ -99,6 +99,22 @@ fn forged_ticks_and_an_early_finish_leave_a_lockstep_run_equal_to_compare() {
         rejected["future_tick"].as_u64().unwrap_or(0) >= 6,
         "the world refused no forged command: {network}"
     );
+    // Each robot says what it refused, by reason: the forged positions
+    // and poses of far-future ticks reached every one of them.
+    for r in network["robots"].as_array().unwrap() {
+        let why = &r["rejections"];
+        assert!(
+            why["future_tick"].as_u64().unwrap_or(0) > 0,
+            "a robot refused no future tick: {r}"
+        );
+        let by_reason: u64 = why
+            .as_object()
+            .unwrap()
+            .values()
+            .filter_map(|v| v.as_u64())
+            .sum();
+        assert!(by_reason <= r["rejected_payloads"].as_u64().unwrap(), "{r}");
+    }
     let ours = std::fs::read_to_string(world.out.join("poses.csv")).unwrap();
     let theirs = std::fs::read_to_string(compare_poses(&dir, &path, "min_energy")).unwrap();
     assert!(ours == theirs, "poses.csv differs from swarm compare's");

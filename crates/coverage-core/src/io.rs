@@ -147,6 +147,26 @@ impl Rejection {
         Rejection::TooMany,
     ];
 
+    /// Where this reason is counted in a [`coverage_wire::Rejections`].
+    pub fn count_in(self, counts: &mut coverage_wire::Rejections) -> &mut u64 {
+        match self {
+            Rejection::WrongKey => &mut counts.wrong_key,
+            Rejection::FutureTick => &mut counts.future_tick,
+            Rejection::StaleTick => &mut counts.stale_tick,
+            Rejection::EarlyFinish => &mut counts.early_finish,
+            Rejection::TooMany => &mut counts.too_many_senders,
+        }
+    }
+
+    /// Counts by reason, as a command carries them.
+    pub fn tally(counts: &std::collections::BTreeMap<Rejection, u64>) -> coverage_wire::Rejections {
+        let mut out = coverage_wire::Rejections::default();
+        for (why, n) in counts {
+            *why.count_in(&mut out) += n;
+        }
+        out
+    }
+
     /// The reason's name in `network.json`.
     pub fn name(&self) -> &'static str {
         match self {

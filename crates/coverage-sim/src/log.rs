@@ -68,6 +68,7 @@ struct Net {
     bytes_in: u64,
     bytes_out: u64,
     rejected: u64,
+    rejections: coverage_wire::Rejections,
     compute_us: Vec<u32>,
     missing: u64,
 }
@@ -82,6 +83,8 @@ pub struct NetRobot {
     bytes_in: u64,
     bytes_out: u64,
     rejected_payloads: u64,
+    /// Of those, the ones that decoded but were implausible, by reason.
+    rejections: coverage_wire::Rejections,
     mean_delaunay_degree: f64,
     compute_us_p50: u32,
     compute_us_p99: u32,
@@ -294,6 +297,7 @@ impl RunLog {
         n.bytes_in = c.stats.bytes_in;
         n.bytes_out = c.stats.bytes_out;
         n.rejected = c.stats.rejected;
+        n.rejections = c.stats.rejections;
         n.compute_us.push(c.compute_us);
         self.statuses.add_code(c.status);
     }
@@ -501,6 +505,7 @@ impl RunLog {
                     bytes_in: n.bytes_in,
                     bytes_out: n.bytes_out,
                     rejected_payloads: n.rejected,
+                    rejections: n.rejections,
                     mean_delaunay_degree: n.degree_sum as f64 / ticks,
                     compute_us_p50: percentile(&c, 0.5).unwrap_or(0),
                     compute_us_p99: percentile(&c, 0.99).unwrap_or(0),

@@ -21,7 +21,7 @@ pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS, MAX_TRANSITION};
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
     decode, encode, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
-    PoseMsg, PositionMsg, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
+    PoseMsg, PositionMsg, Rejections, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
 };
 pub use topic::{Pattern, Topic};
 pub use view::{ViewMsg, ViewRobot};

@@ -7,8 +7,9 @@ use crate::view::ViewMsg;
 
 /// Bumped on every incompatible change of a message (2: commands carry the
 /// density version they were computed with; 3: lockstep has no
-/// acknowledgements, the counts come with the poses' clock).
-pub const PROTOCOL_VERSION: u16 = 3;
+/// acknowledgements, the counts come with the poses' clock; 4: commands
+/// carry the robot's refusals by reason).
+pub const PROTOCOL_VERSION: u16 = 4;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -117,8 +118,43 @@ pub struct NetStats {
     pub bytes_in: u64,
     /// Bytes sent.
     pub bytes_out: u64,
-    /// Payloads rejected by the decoder.
+    /// Payloads rejected: by the decoder, and after decoding (all of
+    /// [`NetStats::rejections`]).
     pub rejected: u64,
+    /// Messages refused after decoding, by reason.
+    pub rejections: Rejections,
+}
+
+/// A receiver's messages refused after decoding, by reason (cumulative),
+/// named as in `network.json`: the reasons of `coverage_core::Rejection`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Rejections {
+    /// Its kind or sender does not fit the key it came on.
+    pub wrong_key: u64,
+    /// A tick further ahead than any genuine one.
+    pub future_tick: u64,
+    /// A tick further behind than any that still counts.
+    pub stale_tick: u64,
+    /// A `Finished` clock that was not plausible yet.
+    pub early_finish: u64,
+    /// A new sender past the most a robot keeps.
+    pub too_many_senders: u64,
+}
+
+impl Rejections {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        [
+            self.wrong_key,
+            self.future_tick,
+            self.stale_tick,
+            self.early_finish,
+            self.too_many_senders,
+        ]
+        .iter()
+        .fold(0u64, |a, b| a.saturating_add(*b))
+    }
 }
 
 /// Robot → world: the command and what the world needs for its metrics.
@@ -420,7 +456,15 @@ impl NetStats {
             bytes_in,
             bytes_out,
             rejected,
+            rejections: Rejections::default(),
         }
+    }
+
+    /// These counters with the refusals by reason.
+    #[must_use]
+    pub fn with_rejections(mut self, rejections: Rejections) -> Self {
+        self.rejections = rejections;
+        self
     }
 }
 

@@ -153,6 +153,10 @@ impl Ctx<'_> {
     pub fn rejected_total(&self) -> u64 {
         self.rejected.values().sum()
     }
+
+    pub fn rejections(&self) -> coverage_wire::Rejections {
+        Rejection::tally(self.rejected)
+    }
 }
 
 /// The robot's outputs, taking network actions.

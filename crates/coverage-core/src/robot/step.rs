@@ -231,7 +231,8 @@ impl Robot {
             0,
             0,
             cx.rejected_total(),
-        );
+        )
+        .with_rejections(cx.rejections());
         let compute_us = cx.now.since(arrived).as_micros().min(u32::MAX as u128) as u32;
         CommandMsg::new(
             self.id,

@@ -235,3 +235,28 @@ fn counts_of_a_far_future_tick_are_ignored() {
     );
     assert!(command(&hear(&mut r, 5, 2, 0)).is_some());
 }
+
+#[test]
+fn a_robots_command_carries_what_it_refused_by_reason() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 1, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 2, Topic::Pose(1), &pose(0, 1, 0));
+    // Two forged future ticks, one far-past clock, one message on a key
+    // that is not its sender's.
+    hear(&mut r, 3, 0, u64::MAX);
+    hear(&mut r, 3, 2, 1000);
+    let (_, wrong) = position(2, 0);
+    msg(&mut r, 3, Topic::Neighbourhood(cell_of(0), 0), &wrong);
+    hear(&mut r, 4, 0, 0);
+    let c = command(&hear(&mut r, 5, 2, 0)).expect("everyone heard: the command");
+    let why = c.stats.rejections;
+    assert_eq!(why.future_tick, 2, "{why:?}");
+    assert_eq!(why.wrong_key, 1, "{why:?}");
+    assert_eq!(why.total(), c.stats.rejected, "{why:?}");
+    assert_eq!(
+        why,
+        Rejection::tally(r.rejected()),
+        "the command carries the robot's own counts"
+    );
+}
