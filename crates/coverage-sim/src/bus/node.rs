@@ -57,8 +57,10 @@ impl std::fmt::Debug for Node {
     }
 }
 
-/// A node's output, as the bus routes it.
+/// A node's output, as the bus routes it. Carried by value: most are
+/// positions, and boxing each `Net` would allocate for every one.
 #[derive(Debug)]
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum Out {
     Net(Net),
     /// The node's one timer (`NEVER`: none).
