@@ -143,4 +143,13 @@ fn forged_ticks_leave_a_real_time_run_on_time() {
     let late = law["late_ticks"].as_u64().unwrap_or(u64::MAX);
     let steps = scenario.steps() as u64;
     assert!(late * 20 <= steps, "{late} of {steps} ticks late: {law}");
+    // The late ticks are named, ascending, as many as were late (up to 32).
+    let named: Vec<u64> = law["late_ticks_first"]
+        .as_array()
+        .expect("a real-time run lists its late ticks")
+        .iter()
+        .map(|k| k.as_u64().unwrap())
+        .collect();
+    assert_eq!(named.len() as u64, late.min(32), "{law}");
+    assert!(named.windows(2).all(|w| w[0] < w[1]), "{law}");
 }

@@ -57,6 +57,9 @@ impl LogOptions {
     }
 }
 
+/// How many late ticks `metrics.json` lists by number (`late_ticks_first`).
+pub const LATE_TICKS_LISTED: usize = 32;
+
 /// One robot's network counters over the run.
 #[derive(Debug, Clone, Default)]
 struct Net {
@@ -122,6 +125,9 @@ pub struct RunLog {
     lockstep: bool,
     ticks: u64,
     late_ticks: u64,
+    /// The first [`LATE_TICKS_LISTED`] late ticks (real time): whether
+    /// lateness is the start's or the run's.
+    late_first: Vec<u64>,
     late_robot_ticks: u64,
     missing_ticks: u64,
     /// The largest relative gap between the arena's area and the sum of the
@@ -166,6 +172,7 @@ impl RunLog {
             lockstep: true,
             ticks: 0,
             late_ticks: 0,
+            late_first: Vec::new(),
             late_robot_ticks: 0,
             missing_ticks: 0,
             partition_error: 0.0,
@@ -276,6 +283,9 @@ impl RunLog {
             if s.late > 0 {
                 self.late_ticks += 1;
                 self.late_robot_ticks += s.late as u64;
+                if self.late_first.len() < LATE_TICKS_LISTED {
+                    self.late_first.push(s.k);
+                }
             }
             if let Some(l) = s.latency {
                 self.latencies_ms.push(l.as_secs_f64() * 1e3);
@@ -458,6 +468,12 @@ impl RunLog {
         lat.sort_by(f64::total_cmp);
         extra.insert("ticks".to_owned(), serde_json::json!(self.ticks));
         extra.insert("late_ticks".to_owned(), serde_json::json!(self.late_ticks));
+        if !self.lockstep {
+            extra.insert(
+                "late_ticks_first".to_owned(),
+                serde_json::json!(self.late_first),
+            );
+        }
         extra.insert(
             "late_robot_ticks".to_owned(),
             serde_json::json!(self.late_robot_ticks),
