@@ -64,6 +64,15 @@ async fn pages_are_served_uncached_and_what_is_not_a_get_for_the_view_is_refused
     let missing = answer(&addr, get("/nothing").as_bytes()).await;
     assert!(status_line(&missing).contains("404"), "{missing}");
 
+    // A HEAD is a GET without the body; `/ws` without the upgrade is no
+    // WebSocket.
+    let head = format!("HEAD / HTTP/1.1\r\nHost: {addr}\r\n\r\n");
+    let head = answer(&addr, head.as_bytes()).await;
+    assert!(status_line(&head).contains("200"), "{head}");
+    let plain = answer(&addr, get("/ws").as_bytes()).await;
+    let line = status_line(&plain);
+    assert!(line.contains(" 4"), "a plain GET of /ws: {plain}");
+
     let post = format!("POST /state.json HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 0\r\n\r\n");
     let post = answer(&addr, post.as_bytes()).await;
     assert!(status_line(&post).contains("405"), "{post}");
