@@ -138,15 +138,6 @@ pub enum Rejection {
 }
 
 impl Rejection {
-    /// Every reason, in order.
-    pub const ALL: [Rejection; 5] = [
-        Rejection::WrongKey,
-        Rejection::FutureTick,
-        Rejection::StaleTick,
-        Rejection::EarlyFinish,
-        Rejection::TooMany,
-    ];
-
     /// Where this reason is counted in a [`coverage_wire::Rejections`].
     pub fn count_in(self, counts: &mut coverage_wire::Rejections) -> &mut u64 {
         match self {
@@ -158,23 +149,14 @@ impl Rejection {
         }
     }
 
-    /// Counts by reason, as a command carries them.
+    /// Counts by reason, as a command and `network.json` carry them (the
+    /// reasons' names are the fields of [`coverage_wire::Rejections`]).
     pub fn tally(counts: &std::collections::BTreeMap<Rejection, u64>) -> coverage_wire::Rejections {
         let mut out = coverage_wire::Rejections::default();
         for (why, n) in counts {
-            *why.count_in(&mut out) += n;
+            let count = why.count_in(&mut out);
+            *count = count.saturating_add(*n);
         }
         out
-    }
-
-    /// The reason's name in `network.json`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Rejection::WrongKey => "wrong_key",
-            Rejection::FutureTick => "future_tick",
-            Rejection::StaleTick => "stale_tick",
-            Rejection::EarlyFinish => "early_finish",
-            Rejection::TooMany => "too_many_senders",
-        }
     }
 }

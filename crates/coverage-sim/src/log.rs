@@ -102,7 +102,7 @@ pub struct NetFile {
     position_msgs_per_tick_mean: f64,
     world_rejected_payloads: u64,
     /// Of those, the ones that decoded but were implausible, by reason.
-    world_rejections: BTreeMap<&'static str, u64>,
+    world_rejections: coverage_wire::Rejections,
     robots: Vec<NetRobot>,
 }
 
@@ -539,13 +539,11 @@ impl RunLog {
                 .sum::<f64>()
                 / k,
             world_rejected_payloads: world_rejected,
-            world_rejections: coverage_core::Rejection::ALL
-                .iter()
-                .map(|r| {
-                    let n = self.end.as_ref().and_then(|e| e.rejected.get(r));
-                    (r.name(), n.copied().unwrap_or(0))
-                })
-                .collect(),
+            world_rejections: self
+                .end
+                .as_ref()
+                .map(|e| coverage_core::Rejection::tally(&e.rejected))
+                .unwrap_or_default(),
             robots,
         }
     }

@@ -1,8 +1,11 @@
 //! The view's server refuses foreign hosts and foreign pages, and takes an
 //! edit only from a connection that presented the operator's token.
 
+mod common;
+
+use common::{host_port, info};
 use coverage_density::Density;
-use coverage_view::{generate_token, Access, View, ViewInfo};
+use coverage_view::{generate_token, Access, View};
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -10,15 +13,6 @@ use tokio::net::TcpStream;
 use tokio::sync::mpsc;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
-
-fn info() -> ViewInfo {
-    ViewInfo {
-        name: "paper".into(),
-        arena_x: [-1.6, 1.6],
-        arena_y: [-1.0, 1.0],
-        mode: "live".into(),
-    }
-}
 
 /// The status line of a plain GET with this `Host`.
 async fn status(addr: &str, host: &str) -> String {
@@ -66,7 +60,7 @@ async fn only_the_views_own_pages_connect_and_only_the_token_edits() {
     let (tx, mut rx) = mpsc::unbounded_channel();
     let view = View::bind(
         "127.0.0.1:0",
-        info(),
+        info("live"),
         Density::paper(),
         Some(tx),
         Access::with_token(token.clone()),
@@ -75,12 +69,7 @@ async fn only_the_views_own_pages_connect_and_only_the_token_edits() {
     .unwrap();
     let url = view.url().to_owned();
     assert!(url.ends_with(&format!("?token={token}")), "{url}");
-    let addr = url
-        .trim_start_matches("http://")
-        .split('/')
-        .next()
-        .unwrap()
-        .to_owned();
+    let addr = host_port(&view);
     let port = addr.rsplit(':').next().unwrap();
 
     // Hosts: the view's own, not a name rebound to it.

@@ -2,34 +2,26 @@
 //! oversized head, a method other than GET, and a client too slow to send
 //! its head (or that sends nothing) is dropped.
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use coverage_density::Density;
-use coverage_view::{Access, View, ViewInfo};
+use coverage_view::{Access, View};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
 
 async fn view() -> (View, String) {
-    let info = ViewInfo {
-        name: "paper".into(),
-        arena_x: [-1.6, 1.6],
-        arena_y: [-1.0, 1.0],
-        mode: "replay".into(),
-    };
     let view = View::bind(
         "127.0.0.1:0",
-        info,
+        common::info("replay"),
         Density::paper(),
         None,
         Access::default(),
     )
     .await
     .unwrap();
-    let addr = view
-        .url()
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_owned();
+    let addr = common::host_port(&view);
     (view, addr)
 }
 

@@ -1,20 +1,14 @@
 //! What the page may send and what it is sent: edits are checked before
 //! they reach the world, a replay takes none, frames carry the heat map.
 
+mod common;
+
+use common::info;
 use coverage_density::Density;
-use coverage_view::{Hub, ViewInfo, HISTORY_POINTS};
+use coverage_view::{Hub, HISTORY_POINTS};
 use coverage_wire::{ViewMsg, ViewRobot};
 use serde_json::Value;
 use tokio::sync::mpsc;
-
-fn info(mode: &str) -> ViewInfo {
-    ViewInfo {
-        name: "paper".into(),
-        arena_x: [-1.6, 1.6],
-        arena_y: [-1.0, 1.0],
-        mode: mode.into(),
-    }
-}
 
 fn frame(tick: u64) -> ViewMsg {
     ViewMsg::new(

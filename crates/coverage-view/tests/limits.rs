@@ -2,12 +2,14 @@
 //! message, a capped number of connections, and the server on a thread of
 //! its own (a caller's runtime that never yields does not stop it).
 
+mod common;
+
 use std::time::Duration;
 
+use common::{host_port, info};
 use coverage_density::Density;
 use coverage_view::{
-    generate_token, Access, View, ViewInfo, EDIT_BURST, EDIT_INTERVAL, MAX_CONNECTIONS,
-    MAX_PAGE_MESSAGE,
+    generate_token, Access, View, EDIT_BURST, EDIT_INTERVAL, MAX_CONNECTIONS, MAX_PAGE_MESSAGE,
 };
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
@@ -18,15 +20,6 @@ use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
 
 type Ws = tokio_tungstenite::WebSocketStream<TcpStream>;
-
-fn info() -> ViewInfo {
-    ViewInfo {
-        name: "paper".into(),
-        arena_x: [-1.6, 1.6],
-        arena_y: [-1.0, 1.0],
-        mode: "live".into(),
-    }
-}
 
 const EDIT: &str = r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.5,0.5],"width":0.1,"weight":{"mean":200}}]}"#;
 
@@ -42,20 +35,14 @@ async fn live() -> (
     let (tx, rx) = mpsc::unbounded_channel();
     let view = View::bind(
         "127.0.0.1:0",
-        info(),
+        info("live"),
         Density::paper(),
         Some(tx),
         Access::with_token(token.clone()),
     )
     .await
     .unwrap();
-    let addr = view
-        .url()
-        .trim_start_matches("http://")
-        .split('/')
-        .next()
-        .unwrap()
-        .to_owned();
+    let addr = host_port(&view);
     (view, addr, token, rx)
 }
 

@@ -165,12 +165,19 @@ fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     assert!((radius[2] - GROW * required).abs() < 1e-12, "{radius:?}");
 }
 
-#[test]
-fn the_first_certified_cell_narrows_the_watch_at_once() {
+/// The lockstep robot with its cell of tick 0 certified (it heard both
+/// neighbours).
+fn certified_at_tick_0() -> RobotNode {
     let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
     assert!(command(&hear(&mut r, 0, 2, 0)).unwrap().certified);
+    r
+}
+
+#[test]
+fn the_first_certified_cell_narrows_the_watch_at_once() {
+    let r = certified_at_tick_0();
     // Its cell [1, 2] × [0, 1] asks for 2 · √(0.5² + 0.5²).
     let required = 2.0 * 0.5f64.hypot(0.5);
     let now = r.watch_radius().unwrap();
@@ -183,10 +190,7 @@ fn a_robot_moving_away_keeps_its_last_cells_neighbours_in_its_watch() {
     // narrows to 1.15 · √2 ≈ 1.63 m. A pose at 0.8 m puts neighbour 2 at
     // 1.7 m: the watch keeps it, at 1.1 times that, rather than letting go
     // of its cell before the next cell is computed.
-    let mut r = lockstep_robot();
-    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
-    hear(&mut r, 0, 0, 0);
-    assert!(command(&hear(&mut r, 0, 2, 0)).unwrap().certified);
+    let mut r = certified_at_tick_0();
     let narrowed = r.watch_radius().unwrap();
     let moved = Message::Pose(PoseMsg::new(1, 0.1, [0.8, 0.5, 0.0], 0));
     msg(&mut r, 100, Topic::Pose(1), &moved);

@@ -191,9 +191,7 @@ fn a_robot_wedged_on_a_forged_tick_starts_over_from_the_worlds_poses() {
 
 #[test]
 fn a_forged_future_position_neither_shadows_the_genuine_one_nor_counts() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 1, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 2, Topic::Pose(1), &pose(0, 1, 0));
     for forged in [u64::MAX, u64::MAX - 3, 3] {
         assert!(command(&hear(&mut r, 3, 0, forged)).is_none());
@@ -238,12 +236,10 @@ fn counts_of_a_far_future_tick_are_ignored() {
 
 #[test]
 fn a_robots_command_carries_what_it_refused_by_reason() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 1, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    let mut r = lockstep_robot();
     msg(&mut r, 2, Topic::Pose(1), &pose(0, 1, 0));
-    // Two forged future ticks, one far-past clock, one message on a key
-    // that is not its sender's.
+    // Two forged future ticks and one message on a key that is not its
+    // sender's.
     hear(&mut r, 3, 0, u64::MAX);
     hear(&mut r, 3, 2, 1000);
     let (_, wrong) = position(2, 0);
