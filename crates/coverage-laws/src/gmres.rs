@@ -60,6 +60,19 @@ impl SparseMatrix {
         self.vals.len()
     }
 
+    /// `‖A‖∞`, the largest absolute row sum (of the entries compressed by
+    /// [`Self::finish`]).
+    pub fn norm_inf(&self) -> f64 {
+        (0..self.n)
+            .map(|r| {
+                self.vals[self.row_ptr[r]..self.row_ptr[r + 1]]
+                    .iter()
+                    .map(|v| v.abs())
+                    .sum::<f64>()
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// `y = A x`.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         for (r, yr) in y.iter_mut().enumerate().take(self.n) {
@@ -88,9 +101,17 @@ impl SparseMatrix {
 pub struct GmresOutcome {
     /// The relative residual `||b - Ax|| / ||b||` reached.
     pub relative_residual: f64,
+    /// The normwise backward error `||b - Ax|| / (||A|| ||x|| + ||b||)`
+    /// (infinity norm for `A`, Euclidean for vectors): the relative size of
+    /// the smallest change to `A` and `b` that makes `x` exact.
+    pub backward_error: f64,
     /// Matrix-vector products used.
     pub iterations: usize,
-    /// Whether the tolerance was reached.
+    /// Whether the tolerance was reached by the relative residual or by the
+    /// backward error. On an ill-conditioned system (`||x|| >> ||b||`)
+    /// rounding keeps the residual above `tolerance · ||b||` however long
+    /// GMRES runs, while the backward error says `x` is as good as double
+    /// precision allows.
     pub converged: bool,
 }
 
@@ -98,9 +119,24 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+/// `r = b - A x`; returns `||r||`.
+fn residual(a: &SparseMatrix, x: &[f64], b: &[f64], r: &mut [f64]) -> f64 {
+    a.mul(x, r);
+    for (ri, bi) in r.iter_mut().zip(b) {
+        *ri = bi - *ri;
+    }
+    norm(r)
+}
+
 /// Solves `A x = b` by GMRES restarted every `restart` steps, at most
 /// `max_restarts` times, from `x = 0`, with modified Gram–Schmidt and Givens
-/// rotations.
+/// rotations. It stops once the true residual, checked at every restart, is
+/// at most `tolerance · ||b||`, or after `max_restarts` cycles; it counts as
+/// converged if then the relative residual or the backward error (see
+/// [`GmresOutcome`]) is at most `tolerance`. Stopping on the residual alone
+/// keeps iterating where rounding still lets the residual fall, so the
+/// iterates (and every figure of Lee's law) do not depend on the backward
+/// error, which only judges the result.
 pub fn gmres(
     a: &SparseMatrix,
     b: &[f64],
@@ -116,28 +152,26 @@ pub fn gmres(
             x,
             GmresOutcome {
                 relative_residual: 0.0,
+                backward_error: 0.0,
                 iterations: 0,
                 converged: true,
             },
         );
     }
     let m = restart.clamp(1, n);
+    let a_norm = a.norm_inf();
     let mut iterations = 0;
     let mut r = vec![0.0; n];
-    let mut ax = vec![0.0; n];
-    let mut rel = 1.0;
+    let backward_error = |x: &[f64], rn: f64| rn / (a_norm * norm(x) + bnorm);
     for _ in 0..max_restarts.max(1) {
-        a.mul(&x, &mut ax);
-        for i in 0..n {
-            r[i] = b[i] - ax[i];
-        }
-        let beta = norm(&r);
-        rel = beta / bnorm;
+        let beta = residual(a, &x, b, &mut r);
+        let (rel, backward) = (beta / bnorm, backward_error(&x, beta));
         if rel <= tolerance {
             return (
                 x,
                 GmresOutcome {
                     relative_residual: rel,
+                    backward_error: backward,
                     iterations,
                     converged: true,
                 },
@@ -180,8 +214,7 @@ pub fn gmres(
             g[k + 1] = -sn[k] * g[k];
             g[k] *= cs[k];
             k_used = k + 1;
-            rel = g[k + 1].abs() / bnorm;
-            if rel <= tolerance || wn == 0.0 {
+            if g[k + 1].abs() / bnorm <= tolerance || wn == 0.0 {
                 break;
             }
             v.push(w.iter().map(|wi| wi / wn).collect());
@@ -201,17 +234,15 @@ pub fn gmres(
             }
         }
     }
-    a.mul(&x, &mut ax);
-    for i in 0..n {
-        r[i] = b[i] - ax[i];
-    }
-    rel = rel.min(norm(&r) / bnorm).max(norm(&r) / bnorm);
+    let rn = residual(a, &x, b, &mut r);
+    let (rel, backward) = (rn / bnorm, backward_error(&x, rn));
     (
         x,
         GmresOutcome {
             relative_residual: rel,
+            backward_error: backward,
             iterations,
-            converged: rel <= tolerance,
+            converged: rel <= tolerance || backward <= tolerance,
         },
     )
 }

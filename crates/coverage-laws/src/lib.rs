@@ -25,7 +25,7 @@ pub use class_k::ClassK;
 pub use closed_form::{min_energy_closed_form, ClosedForm};
 pub use controller::{Controller, LawOutput, LawStatus};
 pub use gmres::{gmres, GmresOutcome, SparseMatrix};
-pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome};
+pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome, LEE_SOLVE_TOLERANCE};
 pub use params::{LawError, LawKind, LawParams};
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{

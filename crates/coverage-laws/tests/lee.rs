@@ -3,7 +3,7 @@
 use coverage_density::Density;
 use coverage_geometry::{tessellate, CellBuilder, Rect, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::{lee_centralized, lee_neumann, lee_w};
+use coverage_laws::{lee_centralized, lee_neumann, lee_w, LEE_SOLVE_TOLERANCE};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -85,4 +85,36 @@ fn neumann_is_the_first_order_truncation_of_the_dense_inverse() {
     // A missing neighbour is reported.
     let (_, complete) = lee_neumann(&cells[1], 1.0, &ws[..1]);
     assert!(!complete);
+}
+
+/// Found by `sparse_equals_dense`: two sites 0.065 apart make `I - ∂G/∂x`
+/// ill-conditioned (`‖u‖` is about 600 for `‖w‖` of a few units), and
+/// rounding kept the relative residual near 5e-13 through all 20 restarts,
+/// which was reported as "not converged" although `u` was exact to 1e-12.
+/// The backward error says it converged.
+#[test]
+fn an_ill_conditioned_swarm_converges_by_backward_error() {
+    let sites = [
+        Vec2::new(-0.7218, 0.0177),
+        Vec2::new(-0.6851, 0.0718),
+        Vec2::new(-1.0394, -0.1028),
+        Vec2::new(-0.4721, 0.4033),
+        Vec2::new(1.2215, -0.7852),
+    ];
+    let cells = integrals(&sites, 7.2951);
+    let sparse = lee_centralized(&cells, 1.0);
+    let s = sparse.solve;
+    assert!(s.converged, "{s:?}");
+    assert!(
+        s.relative_residual > LEE_SOLVE_TOLERANCE,
+        "{s:?}: no longer the ill-conditioned case"
+    );
+    assert!(s.backward_error <= LEE_SOLVE_TOLERANCE, "{s:?}");
+    let dense = dense_solve(&cells, 1.0);
+    for (s, d) in sparse.u.iter().zip(&dense) {
+        assert!(
+            (s - d).norm() <= 1e-10 * d.norm().max(1.0),
+            "{s:?} vs {d:?}"
+        );
+    }
 }
