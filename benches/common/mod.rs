@@ -1,6 +1,9 @@
 //! The benchmark's neighbourhood, shared by `benches/step.rs` and
 //! `examples/step_cost.rs` (the instruction-count profile).
 
+#[allow(dead_code)]
+pub mod bumps;
+
 use coverage_geometry::Vec2;
 
 /// Robot 0 at the origin, six neighbours around it, and a ring farther out.

@@ -3,6 +3,7 @@
 use coverage_density::DensityFrame;
 use coverage_geometry::{Cell, EdgeLabel};
 
+use crate::cull::{cut_distances, segment_distance2, CellBox};
 use crate::erf::ErfRef;
 use crate::{GaussLegendre, Mat2, QuadratureSettings, Vec2};
 
@@ -77,36 +78,6 @@ impl CellIntegrals {
     }
 }
 
-/// A bump whose every contribution over the cell (to `phi` and `∂phi/∂t`,
-/// bounded through its value at the nearest point of the cell's bounding
-/// box) is below this fraction of the base density is left out.
-pub const NEGLIGIBLE_BUMP: f64 = 1e-17;
-
-fn bounding_box(vertices: &[Vec2]) -> (Vec2, Vec2) {
-    let mut lo = Vec2::repeat(f64::INFINITY);
-    let mut hi = Vec2::repeat(f64::NEG_INFINITY);
-    for v in vertices {
-        lo = lo.inf(v);
-        hi = hi.sup(v);
-    }
-    (lo, hi)
-}
-
-fn negligible(
-    b: &coverage_density::BumpFrame,
-    lo: Vec2,
-    hi: Vec2,
-    diameter: f64,
-    base: f64,
-) -> bool {
-    let nearest = Vec2::new(b.center.x.clamp(lo.x, hi.x), b.center.y.clamp(lo.y, hi.y));
-    let d2 = (nearest - b.center).norm_squared();
-    let far = d2.sqrt() + diameter;
-    let size =
-        (b.weight.abs() + b.weight_rate.abs()) * (1.0 + 2.0 * b.velocity.norm() * far / b.width);
-    size * (-d2 / b.width).exp() <= NEGLIGIBLE_BUMP * base
-}
-
 /// Per-bump constants of one cell computation.
 #[derive(Debug, Clone, Copy)]
 struct BumpTerms {
@@ -121,6 +92,9 @@ struct BumpTerms {
     x_ref: ErfRef,
     /// `c_x - x_i`.
     ax: f64,
+    /// A node whose antiderivative's segment is this far (squared) from the
+    /// centre leaves the bump out (see the `cull` module).
+    cut2: f64,
 }
 
 /// Moments of `phi` along one neighbour edge, in coordinates relative to `x_i`.
@@ -138,6 +112,8 @@ pub struct Integrator {
     settings: QuadratureSettings,
     rule: GaussLegendre,
     bumps: Vec<BumpTerms>,
+    cut2: Vec<f64>,
+    cull: bool,
     edges: Vec<EdgeMoments>,
 }
 
@@ -155,6 +131,8 @@ impl Integrator {
             rule: GaussLegendre::new(settings.nodes_per_segment.clamp(1, 64)),
             settings,
             bumps: Vec::new(),
+            cut2: Vec::new(),
+            cull: true,
             edges: Vec::new(),
         }
     }
@@ -162,6 +140,20 @@ impl Integrator {
     /// The settings in use.
     pub fn settings(&self) -> &QuadratureSettings {
         &self.settings
+    }
+
+    /// Integrates every bump, however far (culling is on by default; see
+    /// [`crate::CULL_TOLERANCE`]): what the culled integrals are checked
+    /// against.
+    pub fn without_culling(mut self) -> Self {
+        self.cull = false;
+        self
+    }
+
+    /// How many of the frame's bumps the last cell integrated (the others
+    /// were culled).
+    pub fn bumps_used(&self) -> usize {
+        self.bumps.len()
     }
 
     /// The integrals of `cell` under the density frozen in `frame`.
@@ -212,11 +204,16 @@ impl Integrator {
         out.has_tie = has_tie;
 
         self.bumps.clear();
-        let (lo, hi) = bounding_box(&cell.vertices);
-        let diameter = (hi - lo).norm();
+        let cell_box = CellBox::of(cell);
+        if self.cull {
+            cut_distances(&cell_box, frame, &mut self.cut2);
+        } else {
+            self.cut2.clear();
+            self.cut2.resize(frame.bumps.len(), f64::INFINITY);
+        }
         let mut min_width = f64::INFINITY;
-        for b in &frame.bumps {
-            if negligible(b, lo, hi, diameter, frame.base) {
+        for (b, &cut2) in frame.bumps.iter().zip(&self.cut2) {
+            if cell_box.distance2(b.center) >= cut2 {
                 continue;
             }
             min_width = min_width.min(b.width);
@@ -227,6 +224,7 @@ impl Integrator {
                 w: b.width,
                 sqrt_w,
                 half_sqrt_pi_w: 0.5 * (std::f64::consts::PI * b.width).sqrt(),
+                cut2,
                 weight: b.weight,
                 weight_rate: b.weight_rate,
                 x_ref: ErfRef::new((site.x - b.center.x) / sqrt_w),
@@ -280,6 +278,9 @@ impl Integrator {
                     h += base * (r.x * r.x * r.x / 3.0 + r.y * r.y * r.x) * fy;
                     let mut phi = base;
                     for b in &self.bumps {
+                        if segment_distance2(b.c, site.x, q.x, q.y) >= b.cut2 {
+                            continue;
+                        }
                         let xx = q.x - b.c.x;
                         let yy = q.y - b.c.y;
                         let ex = (-xx * xx / b.w).exp();

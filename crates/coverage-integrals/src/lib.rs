@@ -17,17 +17,23 @@
 //!   `nodes_per_segment` nodes. With the defaults (8 nodes, segments of
 //!   `sqrt(w)`) the relative error on the paper's density is below 1e-12 (see
 //!   the tests against the independent 2-D [`reference`] quadrature).
+//! * A bump far from a cell is left out when a bound on everything it would
+//!   add (to the values, their rates and the edge integrals) is below
+//!   [`CULL_TOLERANCE`] of the cell's own mass (see the `cull` module's
+//!   bound); the cost of a cell grows with the bumps near it, not with all.
 //!
 //! All quantities are computed in coordinates relative to the robot, which
 //! keeps cancellation small.
 
 mod cell_integrals;
+mod cull;
 mod erf;
 mod gauss;
 pub mod reference;
 mod settings;
 
 pub use cell_integrals::{CellIntegrals, Integrator};
+pub use cull::{CULL_RATE_SCALE, CULL_TOLERANCE};
 pub use gauss::GaussLegendre;
 pub use settings::{QuadratureError, QuadratureSettings};
 

@@ -1,0 +1,67 @@
+//! Integrates the 100 cells of the wide world (benches/common/bumps.rs)
+//! `N` times under `B` bumps, for instruction counting under callgrind:
+//!
+//! ```sh
+//! cargo run --release --example bump_cost -- B N [all]
+//! ```
+//!
+//! With `all`, every bump is integrated (no culling). It prints how many
+//! bumps a cell used on average. `scripts/bench-bumps` runs it under
+//! `valgrind --tool=callgrind` and reports instructions per cell.
+
+use std::hint::black_box;
+
+use coverage_integrals::Integrator;
+use coverage_laws::{LawKind, LawParams};
+use coverage_robot::RobotBrain;
+
+#[allow(dead_code)]
+#[path = "../benches/common/mod.rs"]
+mod common;
+use common::bumps::{known, world, T};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let parsed = (
+        args.get(1).and_then(|b| b.parse::<usize>().ok()),
+        args.get(2).and_then(|n| n.parse::<u64>().ok()),
+    );
+    let (Some(bumps), Some(n)) = parsed else {
+        eprintln!("usage: bump_cost BUMPS N [all]");
+        std::process::exit(2);
+    };
+    let all = args.get(3).is_some_and(|a| a == "all");
+    let (scenario, robots) = world(bumps);
+    let (radius, known) = known(&robots);
+    let cells: Vec<_> = robots
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut brain = RobotBrain::new(i as u32, &scenario, LawParams::paper(LawKind::Lloyd));
+            brain
+                .locate(*p, &known[i], radius)
+                .expect("a finite position in the arena");
+            brain.cell().clone()
+        })
+        .collect();
+    let frame = scenario.density.at(T);
+    let mut integ = if all {
+        Integrator::default().without_culling()
+    } else {
+        Integrator::default()
+    };
+    let mut used = 0;
+    for c in &cells {
+        integ.integrate(c, &frame);
+        used += integ.bumps_used();
+    }
+    for _ in 0..n {
+        for c in &cells {
+            black_box(integ.integrate(black_box(c), &frame));
+        }
+    }
+    println!(
+        "{bumps} bumps: a cell uses {:.2} on average",
+        used as f64 / cells.len() as f64
+    );
+}
