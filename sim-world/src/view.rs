@@ -7,7 +7,6 @@ use coverage_view::{View, ViewInfo};
 use coverage_wire::{Keys, Message};
 use coverage_zenoh::zenoh::Session;
 use coverage_zenoh::{subscribe, ProcessError, Traffic};
-use tokio::sync::mpsc::unbounded_channel;
 
 /// The view's Zenoh side; dropping it stops the feeding.
 pub(crate) struct ViewLink {
@@ -24,7 +23,7 @@ pub(crate) async fn start(
     density: Density,
     access: coverage_view::Access,
 ) -> Result<ViewLink, ProcessError> {
-    let (edits_tx, mut edits_rx) = unbounded_channel();
+    let (edits_tx, mut edits_rx) = coverage_view::edit_channel();
     let view = View::bind(addr, info, density.clone(), Some(edits_tx), access)
         .await
         .map_err(|e| ProcessError::BadInput(format!("--view {addr}: {e}")))?;

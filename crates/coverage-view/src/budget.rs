@@ -10,6 +10,12 @@ pub const EDIT_BURST: u32 = 5;
 /// rate a flood is held to.
 pub const EDIT_INTERVAL: Duration = Duration::from_millis(500);
 
+/// Edits handed out and not yet taken by the world's side: the bound of the
+/// channel [`crate::edit_channel`] makes. Every page's budget together is
+/// far below it in normal use (the world side forwards an edit in
+/// microseconds); it holds memory bounded if that side stalls.
+pub const EDIT_QUEUE: usize = 64;
+
 /// One page's edit budget.
 #[derive(Debug, Clone)]
 pub(crate) struct EditBudget {

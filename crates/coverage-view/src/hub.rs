@@ -51,7 +51,7 @@ pub struct Hub {
     /// pages asking at once build it once.
     building: Mutex<()>,
     changed: watch::Sender<u64>,
-    edits: Option<mpsc::UnboundedSender<EditMsg>>,
+    edits: Option<mpsc::Sender<EditMsg>>,
 }
 
 /// One bump as the page sends it.
@@ -77,11 +77,12 @@ enum FromPage {
 
 impl Hub {
     /// A hub for a run; `edits` receives the operator's edits (none for a
-    /// replay).
+    /// replay). It is bounded (see [`crate::EDIT_QUEUE`]): an edit that finds it
+    /// full is refused with a reply that says so, never queued without end.
     pub fn new(
         info: ViewInfo,
         density: Density,
-        edits: Option<mpsc::UnboundedSender<EditMsg>>,
+        edits: Option<mpsc::Sender<EditMsg>>,
     ) -> Arc<Self> {
         let (changed, _) = watch::channel(0);
         Arc::new(Self {
@@ -303,12 +304,21 @@ impl Hub {
                     .transition
                     .clamp(TRANSITION_RANGE.0, TRANSITION_RANGE.1);
                 let msg = EditMsg::new(edit.based_on, transition, &edit.bumps);
-                match edits.send(msg) {
+                match edits.try_send(msg) {
                     Ok(()) => reply(
                         true,
                         format!("edit of {} bumps sent to the world", edit.bumps.len()),
                     ),
-                    Err(_) => reply(false, "the run is over: edit not sent".into()),
+                    Err(mpsc::error::TrySendError::Full(_)) => reply(
+                        false,
+                        format!(
+                            "the world has not taken the last {} edits yet: this one was not sent",
+                            edits.max_capacity()
+                        ),
+                    ),
+                    Err(mpsc::error::TrySendError::Closed(_)) => {
+                        reply(false, "the run is over: edit not sent".into())
+                    }
                 }
             }
         }

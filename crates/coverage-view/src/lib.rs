@@ -24,13 +24,19 @@ use coverage_wire::{EditMsg, ViewMsg};
 use tokio::sync::mpsc;
 
 pub use access::{check_token, generate_token, Access};
-pub use budget::{EDIT_BURST, EDIT_INTERVAL};
+pub use budget::{EDIT_BURST, EDIT_INTERVAL, EDIT_QUEUE};
 pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
 pub use server::{MAX_CONNECTIONS, MAX_PAGE_MESSAGE, SEND_TIMEOUT};
 
 /// The environment variable that gives the view's operator token (as
 /// `--view-token` does).
 pub const TOKEN_ENV: &str = "COVERAGE_VIEW_TOKEN";
+
+/// The channel the view hands the operator's edits out on, bounded by
+/// [`EDIT_QUEUE`].
+pub fn edit_channel() -> (mpsc::Sender<EditMsg>, mpsc::Receiver<EditMsg>) {
+    mpsc::channel(EDIT_QUEUE)
+}
 
 /// The address users get when they ask for the view without one.
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
@@ -63,7 +69,8 @@ impl View {
     /// caller's loop; the server stops when the last clone of the `View`
     /// is dropped. `edits` receives the operator's edits (`None`: a
     /// read-only replay), taken only from pages that present `access`'s
-    /// token.
+    /// token; make it with [`edit_channel`] (or any bounded channel: an
+    /// edit that finds it full is refused, and the page told).
     ///
     /// # Errors
     /// [`ViewError::Address`] if `addr` cannot be bound.
@@ -71,7 +78,7 @@ impl View {
         addr: &str,
         info: ViewInfo,
         density: Density,
-        edits: Option<mpsc::UnboundedSender<EditMsg>>,
+        edits: Option<mpsc::Sender<EditMsg>>,
         access: Access,
     ) -> Result<Self, ViewError> {
         let bad = |message: String| ViewError::Address {

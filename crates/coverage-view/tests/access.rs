@@ -10,7 +10,6 @@ use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
-use tokio::sync::mpsc;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
 
@@ -57,7 +56,7 @@ const EDIT: &str = r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.5,0.5],"
 #[tokio::test]
 async fn only_the_views_own_pages_connect_and_only_the_token_edits() {
     let token = generate_token().unwrap();
-    let (tx, mut rx) = mpsc::unbounded_channel();
+    let (tx, mut rx) = coverage_view::edit_channel();
     let view = View::bind(
         "127.0.0.1:0",
         info("live"),

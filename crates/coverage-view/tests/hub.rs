@@ -5,10 +5,9 @@ mod common;
 
 use common::info;
 use coverage_density::Density;
-use coverage_view::{Hub, HISTORY_POINTS};
+use coverage_view::{Hub, EDIT_QUEUE, HISTORY_POINTS};
 use coverage_wire::{ViewMsg, ViewRobot};
 use serde_json::Value;
-use tokio::sync::mpsc;
 
 fn frame(tick: u64) -> ViewMsg {
     ViewMsg::new(
@@ -36,7 +35,7 @@ fn reply(hub: &Hub, text: &str) -> Value {
 
 #[test]
 fn edits_are_checked_before_they_are_forwarded() {
-    let (tx, mut rx) = mpsc::unbounded_channel();
+    let (tx, mut rx) = coverage_view::edit_channel();
     let hub = Hub::new(info("live"), Density::paper(), Some(tx));
     let good = r#"{"type":"edit","based_on":0,"transition":99,"bumps":[{"center":[0.5,0.5],"width":0.1,"weight":{"mean":200}}]}"#;
     assert_eq!(reply(&hub, good)["type"], "ack");
@@ -72,6 +71,50 @@ fn edits_are_checked_before_they_are_forwarded() {
         .unwrap()
         .contains("at most 64"));
     assert!(rx.try_recv().is_err(), "no bad edit was forwarded");
+}
+
+/// The channel to the world is bounded: with the world's side stalled, the
+/// edits that fit wait in order, the next is refused with a reply that says
+/// why, and once the world takes one there is room again. A closed channel
+/// (the run over) is refused too.
+#[test]
+fn a_stalled_world_side_holds_at_most_the_queue() {
+    let (tx, mut rx) = coverage_view::edit_channel();
+    let hub = Hub::new(info("live"), Density::paper(), Some(tx));
+    let edit = |k: usize| {
+        format!(
+            r#"{{"type":"edit","based_on":0,"bumps":[{{"center":[0.5,0.5],"width":0.1,"weight":{{"mean":{}}}}}]}}"#,
+            k + 1
+        )
+    };
+    for k in 0..EDIT_QUEUE {
+        assert_eq!(reply(&hub, &edit(k))["type"], "ack", "edit {k}");
+    }
+    let full = reply(&hub, &edit(EDIT_QUEUE));
+    assert_eq!(full["type"], "error");
+    assert!(
+        full["message"]
+            .as_str()
+            .unwrap()
+            .contains("has not taken the last 64 edits"),
+        "{full}"
+    );
+    assert_eq!(rx.try_recv().unwrap().bumps[0].weight[0], 1.0, "in order");
+    assert_eq!(reply(&hub, &edit(EDIT_QUEUE))["type"], "ack", "room again");
+    let mut left = 0;
+    while rx.try_recv().is_ok() {
+        left += 1;
+    }
+    assert_eq!(left, EDIT_QUEUE);
+    drop(rx);
+    let over = reply(&hub, &edit(0));
+    assert!(
+        over["message"]
+            .as_str()
+            .unwrap()
+            .contains("the run is over"),
+        "{over}"
+    );
 }
 
 #[test]
@@ -152,7 +195,7 @@ fn a_replay_shows_the_version_in_force_at_the_frame_a_live_view_the_newest() {
     assert_eq!(version(&replay), (0, 2));
     replay.frame(frame(60)); // t = 1.98 s
     assert_eq!(version(&replay), (1, 1));
-    let (tx, _rx) = mpsc::unbounded_channel();
+    let (tx, _rx) = coverage_view::edit_channel();
     let live = Hub::new(info("live"), d, Some(tx));
     live.frame(frame(3));
     assert_eq!(version(&live), (1, 1), "live: edits build on the newest");
@@ -160,7 +203,7 @@ fn a_replay_shows_the_version_in_force_at_the_frame_a_live_view_the_newest() {
 
 #[test]
 fn a_page_without_the_token_is_read_only() {
-    let (tx, mut rx) = mpsc::unbounded_channel();
+    let (tx, mut rx) = coverage_view::edit_channel();
     let hub = Hub::new(info("live"), Density::paper(), Some(tx));
     let edit = r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.5,0.5],"width":0.1,"weight":{"mean":200}}]}"#;
     let v: Value = serde_json::from_str(&hub.from_page(edit, false)).unwrap();

@@ -25,14 +25,9 @@ const EDIT: &str = r#"{"type":"edit","based_on":0,"bumps":[{"center":[0.5,0.5],"
 
 /// A live view taking edits with a fresh token: the view, its address, the
 /// token and where its edits go.
-async fn live() -> (
-    View,
-    String,
-    String,
-    mpsc::UnboundedReceiver<coverage_wire::EditMsg>,
-) {
+async fn live() -> (View, String, String, mpsc::Receiver<coverage_wire::EditMsg>) {
     let token = generate_token().unwrap();
-    let (tx, rx) = mpsc::unbounded_channel();
+    let (tx, rx) = coverage_view::edit_channel();
     let view = View::bind(
         "127.0.0.1:0",
         info("live"),
