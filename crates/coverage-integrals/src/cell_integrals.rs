@@ -204,17 +204,16 @@ impl Integrator {
         out.has_tie = has_tie;
 
         self.bumps.clear();
-        let cell_box = CellBox::of(cell);
         if self.cull {
-            cut_distances(&cell_box, frame, &mut self.cut2);
+            cut_distances(&CellBox::of(cell), frame, &mut self.cut2);
         } else {
             self.cut2.clear();
             self.cut2.resize(frame.bumps.len(), f64::INFINITY);
         }
         let mut min_width = f64::INFINITY;
         for (b, &cut2) in frame.bumps.iter().zip(&self.cut2) {
-            if cell_box.distance2(b.center) >= cut2 {
-                continue;
+            if cut2 == f64::NEG_INFINITY {
+                continue; // the whole cell is beyond the bump's reach
             }
             min_width = min_width.min(b.width);
             let sqrt_w = b.width.sqrt();

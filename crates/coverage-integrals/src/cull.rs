@@ -96,12 +96,12 @@ impl CellBox {
 }
 
 /// For each bump of `frame`, into `cut2`: the squared distance from its
-/// centre beyond which `cell` leaves it out, node by node (`-inf`: always,
-/// `inf`: never). A node `q` of the contour integrals is left out for a bump
-/// when the horizontal segment from the site to `q` (along which its
-/// antiderivative runs) is at least that far from the bump's centre; a bump
-/// is left out of the cell when its box is. See the module's bound, with `d`
-/// the segment's distance.
+/// centre beyond which `cell` leaves it out, node by node (`inf`: never). A
+/// node `q` of the contour integrals is left out for a bump when the
+/// horizontal segment from the site to `q` (along which its antiderivative
+/// runs) is at least that far from the bump's centre. A bump whose whole box
+/// is that far is left out of the cell: its `cut2` is `-inf`. See the
+/// module's bound, with `d` the segment's distance.
 pub(crate) fn cut_distances(cell: &CellBox, frame: &DensityFrame, cut2: &mut Vec<f64>) {
     cut2.clear();
     let n = frame.bumps.len();
@@ -116,7 +116,7 @@ pub(crate) fn cut_distances(cell: &CellBox, frame: &DensityFrame, cut2: &mut Vec
     let edge_budget = budget * floor * cell.perimeter;
     let (w, h) = (cell.hi.x - cell.lo.x, cell.hi.y - cell.lo.y);
     for b in &frame.bumps {
-        let (_, far2) = cell.distances2(b.center);
+        let (d2, far2) = cell.distances2(b.center);
         let weight = b.weight.abs();
         // ρ w = |w'| + 2 w |c'| d_far / s (finite even for w = 0).
         let rho_w = b.weight_rate.abs() + 2.0 * weight * b.velocity.norm() * far2.sqrt() / b.width;
@@ -126,7 +126,8 @@ pub(crate) fn cut_distances(cell: &CellBox, frame: &DensityFrame, cut2: &mut Vec
             area_budget,
         );
         let edge = ratio(cell.perimeter * weight, edge_budget);
-        cut2.push(b.width * area.max(edge).ln());
+        let cut = b.width * area.max(edge).ln();
+        cut2.push(if d2 >= cut { f64::NEG_INFINITY } else { cut });
     }
 }
 
@@ -138,13 +139,6 @@ fn ratio(num: f64, budget: f64) -> f64 {
         num / budget
     } else {
         f64::INFINITY
-    }
-}
-
-impl CellBox {
-    /// The squared distance from `c` to the box (0 inside).
-    pub(crate) fn distance2(&self, c: Vec2) -> f64 {
-        self.distances2(c).0
     }
 }
 

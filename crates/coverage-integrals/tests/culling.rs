@@ -199,10 +199,11 @@ proptest! {
     /// within the bound, [`CULL_TOLERANCE`], plus rounding.
     #[test]
     fn one_width_culling_is_within_the_bound(w in world(), width in 0.002f64..0.4, t in 0.0f64..10.0) {
-        if let Some((cell, density)) = build(&w, Some(width)) {
-            let r = compare(&cell, &density, t, 2.0 * CULL_TOLERANCE);
-            prop_assert!(r.is_ok(), "{}", r.unwrap_err());
-        }
+        let built = build(&w, Some(width));
+        prop_assume!(built.is_some());
+        let (cell, density) = built.unwrap();
+        let r = compare(&cell, &density, t, 2.0 * CULL_TOLERANCE);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
     /// With mixed widths, culling a narrow bump also lengthens the segments
@@ -210,11 +211,40 @@ proptest! {
     /// quadrature's own, far below the documented 1e-9.
     #[test]
     fn mixed_width_culling_is_within_the_quadratures_accuracy(w in world(), t in 0.0f64..10.0) {
-        if let Some((cell, density)) = build(&w, None) {
-            let r = compare(&cell, &density, t, 1e-11);
-            prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+        let built = build(&w, None);
+        prop_assume!(built.is_some());
+        let (cell, density) = built.unwrap();
+        let r = compare(&cell, &density, t, 1e-11);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+}
+
+/// The random worlds above do exercise culling: in over a quarter of them the
+/// cell leaves a whole bump out (nodes left out are not counted here), so
+/// the two property tests compare something.
+#[test]
+fn the_random_worlds_cull_bumps() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::deterministic();
+    let (mut built, mut culled) = (0, 0);
+    for _ in 0..500 {
+        let w = world().new_tree(&mut runner).unwrap().current();
+        let Some((cell, density)) = build(&w, None) else {
+            continue;
+        };
+        built += 1;
+        let mut integ = Integrator::default();
+        integ.integrate(&cell, &density.at(1.0));
+        if integ.bumps_used() < density.bumps.len() {
+            culled += 1;
         }
     }
+    assert!(built >= 250, "only {built} of 500 worlds had a cell");
+    assert!(
+        culled * 4 >= built,
+        "only {culled} of {built} cells culled a bump"
+    );
 }
 
 /// On a wide world (1024 m, σ = 45 m bumps) a cell far from a bump leaves

@@ -40,7 +40,8 @@ pub struct LeeCentralizedOutcome {
     pub solve: GmresOutcome,
 }
 
-/// Relative residual, or backward error, at which the sparse solve stops.
+/// Relative residual at which the sparse solve stops; the solve also counts
+/// as converged when its backward error is this small (see [`GmresOutcome`]).
 pub const LEE_SOLVE_TOLERANCE: f64 = 1e-13;
 
 /// Eq. (8): solve `(I - ∂G/∂x) u = κ (G - x) + ∂G/∂t` for the whole swarm,

@@ -1,12 +1,12 @@
-//! Times one in-process run without building Zenoh: the quick loop for
-//! profiling the bus and the cores (`perf record` this, not `swarm`).
+//! One in-process run without building Zenoh: the quick loop for profiling
+//! the bus and the cores (`perf record` this, not `swarm`).
 //!
 //! `cargo run --release -p coverage-sim --example inprocess -- FILE [LAW] [SECONDS]`
 //! runs `LAW` (default: the scenario's own) on the scenario `FILE` for
 //! `SECONDS` of simulated time (default: the scenario's duration) and
-//! prints the wall time, the ticks and the final J.
-
-use std::time::Instant;
+//! prints the ticks, the final J and a digest of the run. It reads no
+//! clock, as nothing in this crate does: time it from outside
+//! (`/usr/bin/time -f %e`, or `perf stat`).
 
 use coverage_laws::{LawKind, LawParams};
 use coverage_scenario::Scenario;
@@ -41,13 +41,11 @@ fn run() -> Result<(), String> {
         }
         scenario.time.duration = s;
     }
-    let start = Instant::now();
     let run = simulate(&scenario, law, &SimOptions::default(), &mut |_, _| {});
-    let wall = start.elapsed().as_secs_f64();
     // A digest of every row and the final poses, to compare builds.
     let digest = fnv1a(format!("{:?}{:?}", run.rows, run.final_poses).as_bytes());
     println!(
-        "{} {} robots, {} ticks: {wall:.3} s wall, final J {:.6}, digest {digest:016x}",
+        "{} {} robots, {} ticks: final J {:.6}, digest {digest:016x}",
         law.kind,
         scenario.robot_count(),
         run.rows.len().saturating_sub(1),
