@@ -87,6 +87,11 @@ fn lockstep_lee_neumann_reproduces_the_in_process_run() {
 }
 
 #[test]
+fn lockstep_min_energy_swarm_reproduces_the_in_process_run() {
+    run_and_compare("min_energy_swarm");
+}
+
+#[test]
 fn a_robot_started_by_hand_joins_a_running_swarm() {
     let dir = tmp("join");
     let scenario = paper(&dir, 6.0, "lloyd");

@@ -19,7 +19,7 @@ pub struct Args {
     /// The scenario (TOML).
     #[arg(long)]
     pub scenario: PathBuf,
-    /// Comma-separated laws (default: all six, without lee_centralized above
+    /// Comma-separated laws (default: all seven, without lee_centralized above
     /// its 1000 robots).
     #[arg(long)]
     pub laws: Option<String>,
@@ -102,7 +102,7 @@ pub fn write_outputs(
 
 /// Every law, in the order of the summary table.
 pub const ALL_LAWS: &str =
-    "lloyd,quasi_static,lee_centralized,lee_neumann,min_energy,min_energy_no_slack";
+    "lloyd,quasi_static,lee_centralized,lee_neumann,min_energy,min_energy_no_slack,min_energy_swarm";
 
 /// The laws `--laws` names (a law that cannot run this many robots is bad
 /// input), or all of them that can.

@@ -201,7 +201,26 @@ fn laws_at(params: &LawParams, ints: &[CellIntegrals]) -> Vec<(LawKind, Vec<Vec2
             }
             let mut c = Controller::new(p);
             let ws: Vec<(u32, Vec2)> = ints.iter().map(|g| (g.id, c.w(g))).collect();
-            let outs: Vec<_> = ints.iter().map(|g| c.step(g, &ws)).collect();
+            // min_energy_swarm: robot i hears (j, (∂G_j/∂x_i)ᵀ e_j) from each j.
+            let terms: Vec<Vec<(u32, Vec2)>> = ints
+                .iter()
+                .map(|gi| {
+                    ints.iter()
+                        .filter_map(|gj| {
+                            let to_i = c.neighbour_terms(gj).into_iter().find(|t| t.0 == gi.id);
+                            to_i.map(|(_, v)| (gj.id, v))
+                        })
+                        .collect()
+                })
+                .collect();
+            let outs: Vec<_> = ints
+                .iter()
+                .zip(&terms)
+                .map(|(g, t)| match kind {
+                    LawKind::MinEnergySwarm => c.step(g, t),
+                    _ => c.step(g, &ws),
+                })
+                .collect();
             (
                 kind,
                 outs.iter().map(|o| o.u).collect(),

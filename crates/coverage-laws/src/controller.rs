@@ -3,6 +3,7 @@
 use coverage_integrals::CellIntegrals;
 
 use crate::lee::{lee_neumann, lee_w};
+use crate::swarm_law;
 use crate::{
     min_energy_closed_form, safety_rows, CoverageQp, LawKind, LawParams, QpLayout, QpStatus,
     SafeQp, SafetyInput, SafetyParams, Vec2,
@@ -81,6 +82,11 @@ impl Controller {
                 slack_weight: None,
                 speed_bound: None,
             }),
+            // The weight changes every tick (`solve_weighted`).
+            LawKind::MinEnergySwarm => Some(QpLayout {
+                slack_weight: Some(1.0),
+                speed_bound: None,
+            }),
             _ => None,
         };
         Self {
@@ -127,8 +133,15 @@ impl Controller {
         (a, b)
     }
 
+    /// What a `min_energy_swarm` robot sends its neighbours after its cell:
+    /// `(j, (∂G_i/∂x_j)ᵀ e_i)` for each Delaunay neighbour `j`.
+    pub fn neighbour_terms(&self, g: &CellIntegrals) -> Vec<(u32, Vec2)> {
+        swarm_law::neighbour_terms(g).collect()
+    }
+
     /// One step of the law for the robot whose cell integrals are `g`.
-    /// `neighbor_w` holds `(j, w_j)` for Lee–Neumann (ignored otherwise).
+    /// `neighbor_w` holds `(j, w_j)` for Lee–Neumann and `(j, (∂G_j/∂x_i)ᵀ
+    /// e_j)` for `min_energy_swarm` (ignored otherwise).
     ///
     /// Never panics and never returns a non-finite command: any failure is
     /// a status with the zero command.
@@ -158,6 +171,30 @@ impl Controller {
                 LawOutput::new(u, 0.0, status)
             }
             LawKind::LeeCentralized => return LawOutput::stop(LawStatus::NotLocal),
+            LawKind::MinEnergySwarm => {
+                let (grad, complete) = swarm_law::swarm_gradient(g, neighbor_w);
+                let row = swarm_law::swarm_row(
+                    g,
+                    grad,
+                    self.params.decay_rate,
+                    self.params.relative_slack,
+                );
+                let Some(qp) = self.qp.as_mut() else {
+                    return LawOutput::stop(LawStatus::Failed);
+                };
+                let s = qp.solve_weighted(row.a, row.b, row.weight);
+                let status = match s.status {
+                    QpStatus::Solved | QpStatus::AlmostSolved if complete => LawStatus::Ok,
+                    QpStatus::Solved | QpStatus::AlmostSolved => LawStatus::MissingNeighborData,
+                    QpStatus::Infeasible => LawStatus::Infeasible,
+                    QpStatus::Failed => LawStatus::Failed,
+                };
+                let u = match status {
+                    LawStatus::Ok | LawStatus::MissingNeighborData => s.u + row.feed_forward,
+                    _ => s.u,
+                };
+                LawOutput::new(u, s.delta, status)
+            }
             LawKind::MinEnergy | LawKind::MinEnergyNoSlack => {
                 let (a, b) = self.constraint(g);
                 let Some(qp) = self.qp.as_mut() else {

@@ -5,6 +5,7 @@
 //! | --- | --- |
 //! | [`LawKind::Lloyd`], [`LawKind::QuasiStatic`], [`LawKind::MinEnergy`], [`LawKind::MinEnergyNoSlack`] | its cell's integrals (own position, Delaunay neighbours, `phi`, `t`) |
 //! | [`LawKind::LeeNeumann`] | the above plus `w_j` from each Delaunay neighbour |
+//! | [`LawKind::MinEnergySwarm`] | the above plus `(∂G_j/∂x_i)ᵀ e_j` from each Delaunay neighbour ([`swarm_law`]) |
 //! | [`LawKind::LeeCentralized`] | every robot's integrals: [`lee_centralized`] runs on the whole swarm |
 //!
 //! The minimum-energy laws solve eq. (18)/(19) with clarabel in a
@@ -20,13 +21,14 @@ mod lee;
 mod params;
 mod qp;
 mod safety;
+pub mod swarm_law;
 
 pub use class_k::ClassK;
 pub use closed_form::{min_energy_closed_form, ClosedForm};
 pub use controller::{Controller, LawOutput, LawStatus};
 pub use gmres::{gmres, GmresOutcome, SparseMatrix};
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome, LEE_SOLVE_TOLERANCE};
-pub use params::{LawError, LawKind, LawParams};
+pub use params::{LawError, LawKind, LawParams, DEFAULT_DECAY_RATE, DEFAULT_RELATIVE_SLACK};
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{
     safety_rows, SafeQp, SafetyError, SafetyInput, SafetyParams, SafetyRows, MAX_PAIRS,

@@ -2,7 +2,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ClassK;
 
-/// The six laws, by their public names.
+/// The laws, by their public names: the six of the paper and one beyond it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LawKind {
@@ -18,17 +18,23 @@ pub enum LawKind {
     MinEnergy,
     /// Eq. (19), without slack.
     MinEnergyNoSlack,
+    /// Beyond the paper: the minimum-energy command that makes the swarm's
+    /// `J` (not the robot's own term alone) decay at `decay_rate`, with a
+    /// slack relative to `J_i` and the centroid's motion fed forward (see
+    /// [`crate::swarm_law`]).
+    MinEnergySwarm,
 }
 
 impl LawKind {
     /// Every law, in the order of the comparison.
-    pub const ALL: [LawKind; 6] = [
+    pub const ALL: [LawKind; 7] = [
         LawKind::Lloyd,
         LawKind::QuasiStatic,
         LawKind::LeeCentralized,
         LawKind::LeeNeumann,
         LawKind::MinEnergy,
         LawKind::MinEnergyNoSlack,
+        LawKind::MinEnergySwarm,
     ];
 
     /// The public name (`lloyd`, `quasi_static`, ...).
@@ -40,6 +46,7 @@ impl LawKind {
             LawKind::LeeNeumann => "lee_neumann",
             LawKind::MinEnergy => "min_energy",
             LawKind::MinEnergyNoSlack => "min_energy_no_slack",
+            LawKind::MinEnergySwarm => "min_energy_swarm",
         }
     }
 
@@ -48,9 +55,11 @@ impl LawKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// Whether a robot running this law needs its neighbours' `w_j`.
+    /// Whether a robot running this law needs a second exchange with its
+    /// Delaunay neighbours after its cell: Lee–Neumann's `w_j`, or
+    /// `min_energy_swarm`'s neighbour terms.
     pub fn needs_neighbor_w(self) -> bool {
-        self == LawKind::LeeNeumann
+        matches!(self, LawKind::LeeNeumann | LawKind::MinEnergySwarm)
     }
 
     /// Whether the law can run on one robot with local knowledge.
@@ -84,7 +93,20 @@ pub struct LawParams {
     /// units of the coverage constraint).
     #[serde(default = "defaults::one")]
     pub slack_weight: f64,
+    /// `min_energy_swarm`: the rate γ (1/s) at which the swarm's `J` must
+    /// decay, `dJ/dt ≤ -γ J`.
+    #[serde(default = "defaults::decay_rate")]
+    pub decay_rate: f64,
+    /// `min_energy_swarm`: ρ, the slack's weight relative to `J_i`
+    /// (`min ||u - ∂G_i/∂t||² + δ² / (2ρ J_i)`), unit-free.
+    #[serde(default = "defaults::relative_slack")]
+    pub relative_slack: f64,
 }
+
+/// `min_energy_swarm`'s default γ (1/s); see README for how it was chosen.
+pub const DEFAULT_DECAY_RATE: f64 = 6.0;
+/// `min_energy_swarm`'s default ρ; see README for how it was chosen.
+pub const DEFAULT_RELATIVE_SLACK: f64 = 0.5;
 
 mod defaults {
     pub fn one() -> f64 {
@@ -92,6 +114,12 @@ mod defaults {
     }
     pub fn third() -> f64 {
         1.0 / 3.0
+    }
+    pub fn decay_rate() -> f64 {
+        super::DEFAULT_DECAY_RATE
+    }
+    pub fn relative_slack() -> f64 {
+        super::DEFAULT_RELATIVE_SLACK
     }
 }
 
@@ -116,6 +144,8 @@ impl LawParams {
             alpha_power: 1.0 / 3.0,
             alpha_gain: 1.0,
             slack_weight: 1.0,
+            decay_rate: DEFAULT_DECAY_RATE,
+            relative_slack: DEFAULT_RELATIVE_SLACK,
         }
     }
 
@@ -137,6 +167,8 @@ impl LawParams {
             ("alpha_power", self.alpha_power),
             ("alpha_gain", self.alpha_gain),
             ("slack_weight", self.slack_weight),
+            ("decay_rate", self.decay_rate),
+            ("relative_slack", self.relative_slack),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(LawError {

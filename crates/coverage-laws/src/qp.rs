@@ -178,8 +178,8 @@ impl CoverageQp {
     /// answer is `u = 0` and the scale is its floor: the half-space then
     /// lies far around the origin, and what the solver leaves off 0 shrinks
     /// with the scale.
-    fn scaling(&self, a: Vec2, b: f64) -> (f64, f64) {
-        let slack = self.layout.slack_weight.map_or(0.0, |w| 1.0 / w);
+    fn scaling(&self, a: Vec2, b: f64, weight: Option<f64>) -> (f64, f64) {
+        let slack = weight.map_or(0.0, |w| 1.0 / w);
         let norm = (a.norm_squared() + slack).sqrt();
         if !(norm.is_finite() && norm > MIN_ROW_NORM) {
             // Eq. (19) with a = 0: infeasible if b > 0, trivial otherwise.
@@ -196,22 +196,31 @@ impl CoverageQp {
 
     /// Solves `min ||u||² (+ w δ²)` s.t. `-aᵀu ≥ b (- δ)` (and the speed bound).
     pub fn solve(&mut self, a: Vec2, b: f64) -> QpSolution {
+        self.solve_weighted(a, b, self.layout.slack_weight.unwrap_or(1.0))
+    }
+
+    /// [`CoverageQp::solve`] with the slack weight `w` of this solve instead
+    /// of the layout's (ignored without slack). A weight that is not
+    /// positive and finite is a [`QpStatus::Failed`].
+    pub fn solve_weighted(&mut self, a: Vec2, b: f64, w: f64) -> QpSolution {
+        let weight = self.layout.slack_weight.map(|_| w);
         let safe = |status| QpSolution {
             u: Vec2::zeros(),
             delta: 0.0,
             status,
             iterations: 0,
         };
-        if !(a.x.is_finite() && a.y.is_finite() && b.is_finite()) {
+        let weight_ok = weight.is_none_or(|w| w.is_finite() && w > 0.0);
+        if !(a.x.is_finite() && a.y.is_finite() && b.is_finite() && weight_ok) {
             return safe(QpStatus::Failed);
         }
         let soc = self.layout.speed_bound.is_some();
-        let (row, scale) = self.scaling(a, b);
+        let (row, scale) = self.scaling(a, b, weight);
         // Values in CSC order (see `new`).
         let stride = if soc { 2 } else { 1 };
         self.a_values[0] = a.x * row;
         self.a_values[stride] = a.y * row;
-        if let Some(w) = self.layout.slack_weight {
+        if let Some(w) = weight {
             self.a_values[2 * stride] = -row / w.sqrt();
         }
         self.b_values[0] = -b * row / scale;
@@ -234,7 +243,7 @@ impl CoverageQp {
             _ => return safe(QpStatus::Failed),
         };
         let u = Vec2::new(sol.x[0], sol.x[1]) * scale;
-        let delta = match self.layout.slack_weight {
+        let delta = match weight {
             Some(w) => sol.x[2] * scale / w.sqrt(),
             None => 0.0,
         };

@@ -222,7 +222,14 @@ impl RobotBrain {
         self.controller.w(&self.integrals)
     }
 
-    /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`.
+    /// `min_energy_swarm`'s terms for the neighbours (from the last
+    /// observation): `(j, (∂G_i/∂x_j)ᵀ e_i)`.
+    pub fn neighbour_terms(&self) -> Vec<(u32, Vec2)> {
+        self.controller.neighbour_terms(&self.integrals)
+    }
+
+    /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`
+    /// (or terms).
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[(u32, Vec2)]) -> Decision {
         let out = if self.controller.has_safety() {
             self.others.clear();

@@ -40,7 +40,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 3000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn every_output_is_finite(pts in prop::collection::vec(point(), 1..9), law in 0usize..6, safety in any::<bool>(), t in 0.0f64..100.0, dup in any::<bool>()) {
+    fn every_output_is_finite(pts in prop::collection::vec(point(), 1..9), law in 0usize..LawKind::ALL.len(), safety in any::<bool>(), t in 0.0f64..100.0, dup in any::<bool>()) {
         let mut pts = pts;
         if dup && pts.len() > 1 {
             pts[1] = pts[0];

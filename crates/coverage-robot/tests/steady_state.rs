@@ -79,7 +79,10 @@ fn a_warm_step_allocates_nothing() {
                 step(k);
             }
         });
-        let solves = matches!(kind, LawKind::MinEnergy | LawKind::MinEnergyNoSlack);
+        let solves = matches!(
+            kind,
+            LawKind::MinEnergy | LawKind::MinEnergyNoSlack | LawKind::MinEnergySwarm
+        );
         let clarabel = if solves { per_solve * STEPS as u64 } else { 0 };
         assert_eq!(
             n,

@@ -20,8 +20,9 @@ pub mod view;
 pub use density::{DensityMsg, EditMsg, WireBump, MAX_BUMPS, MAX_TRANSITION};
 pub use keys::{CellKey, Keys, NeighbourGrid};
 pub use messages::{
-    decode, encode, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NetStats, Phase,
-    PoseMsg, PositionMsg, Rejections, WMsg, WireCommand, WireError, MAX_PAYLOAD, PROTOCOL_VERSION,
+    decode, encode, ClaimMsg, ClockMsg, CommandMsg, Envelope, HelloMsg, Message, NeighbourTerm,
+    NetStats, Phase, PoseMsg, PositionMsg, Rejections, TermsMsg, WMsg, WireCommand, WireError,
+    MAX_PAYLOAD, MAX_TERMS, PROTOCOL_VERSION,
 };
 pub use topic::{Pattern, Topic};
 pub use view::{ViewMsg, ViewRobot};

@@ -90,6 +90,59 @@ pub struct WMsg {
     pub w: [f64; 2],
 }
 
+/// At most this many terms in a [`TermsMsg`]: a Voronoi cell has about six
+/// Delaunay neighbours, and a robot's receive side keeps far fewer senders
+/// than this.
+pub const MAX_TERMS: usize = 64;
+
+/// One entry of a [`TermsMsg`]: what the sender's own cost term does when
+/// robot `to` moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct NeighbourTerm {
+    /// The neighbour it is for.
+    pub to: u32,
+    /// `(∂G_i/∂x_to)ᵀ (x_i - G_i)`, with `i` the sender.
+    pub v: [f64; 2],
+}
+
+/// Robot → its neighbourhood (`min_energy_swarm`'s second exchange): for
+/// each Delaunay neighbour `j` of the sender `i`, the part of `∂J/∂x_j`
+/// that only `i` can compute, `-(∂G_i/∂x_j)ᵀ (x_i - G_i)` without its sign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct TermsMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick.
+    pub tick: u64,
+    /// One per Delaunay neighbour of the sender, at most [`MAX_TERMS`].
+    pub terms: Vec<NeighbourTerm>,
+}
+
+impl TermsMsg {
+    /// A terms message.
+    pub fn new(id: u32, tick: u64, terms: Vec<NeighbourTerm>) -> Self {
+        Self { id, tick, terms }
+    }
+
+    /// The term for robot `to`: zero if the sender does not count it among
+    /// its neighbours (its cell does not depend on `to`).
+    pub fn term_for(&self, to: u32) -> [f64; 2] {
+        self.terms
+            .iter()
+            .find(|t| t.to == to)
+            .map_or([0.0, 0.0], |t| t.v)
+    }
+}
+
+impl NeighbourTerm {
+    /// A term.
+    pub fn new(to: u32, v: [f64; 2]) -> Self {
+        Self { to, v }
+    }
+}
+
 /// A command as it travels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -243,6 +296,9 @@ pub enum Message {
     Edit(EditMsg),
     /// The world's per-tick frame for observers.
     View(ViewMsg),
+    /// A robot's neighbour terms, to its neighbours (added last, so every
+    /// other message keeps its encoding).
+    Terms(TermsMsg),
 }
 
 impl Message {
@@ -255,6 +311,7 @@ impl Message {
         match self {
             Message::Position(m) => Some(m.id),
             Message::W(m) => Some(m.id),
+            Message::Terms(m) => Some(m.id),
             Message::Command(m) => Some(m.id),
             Message::Hello(m) => Some(m.id),
             Message::Clock(_)
@@ -297,6 +354,9 @@ pub enum WireError {
     /// More bumps than [`MAX_BUMPS`].
     #[error("payload carries {0} bumps, more than {MAX_BUMPS}")]
     TooManyBumps(usize),
+    /// More neighbour terms than [`MAX_TERMS`].
+    #[error("payload carries {0} neighbour terms, more than {MAX_TERMS}")]
+    TooManyTerms(usize),
 }
 
 /// Encodes `message` in an envelope of the current version.
@@ -337,6 +397,11 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if bumps > MAX_BUMPS {
         return Err(WireError::TooManyBumps(bumps));
     }
+    if let Message::Terms(t) = &env.message {
+        if t.terms.len() > MAX_TERMS {
+            return Err(WireError::TooManyTerms(t.terms.len()));
+        }
+    }
     Ok(env.message)
 }
 
@@ -355,6 +420,7 @@ fn finite(m: &Message) -> bool {
         Message::Pose(p) => p.time.is_finite() && all(&p.pose),
         Message::Position(p) => all(&p.point),
         Message::W(w) => all(&w.w),
+        Message::Terms(t) => t.terms.iter().all(|x| all(&x.v)),
         Message::Claim(_) => true,
         Message::Command(c) => {
             let cmd = match c.command {

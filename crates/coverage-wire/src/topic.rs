@@ -120,7 +120,7 @@ impl Message {
                 | (Message::Command(_), Topic::Command(_))
                 | (Message::Hello(_), Topic::Hello(_))
                 | (
-                    Message::Position(_) | Message::W(_),
+                    Message::Position(_) | Message::W(_) | Message::Terms(_),
                     Topic::Neighbourhood(..)
                 )
         );

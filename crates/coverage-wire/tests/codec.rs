@@ -9,6 +9,14 @@ fn samples() -> Vec<Message> {
         Message::Pose(PoseMsg::new(7, 0.231, [0.1, -0.2, 1.5], 0)),
         Message::Position(PositionMsg::new(3, 7, [0.4, 0.5])),
         Message::W(WMsg::new(3, 7, [1e-3, -2e-3])),
+        Message::Terms(TermsMsg::new(
+            3,
+            7,
+            vec![
+                NeighbourTerm::new(1, [0.01, -0.02]),
+                NeighbourTerm::new(5, [0.0, 3e-4]),
+            ],
+        )),
         Message::Command(CommandMsg::new(
             3,
             7,
@@ -80,6 +88,30 @@ fn density_updates_cross_the_wire_unchanged() {
         decode(&encode(&Message::Edit(many))),
         Err(WireError::TooManyBumps(MAX_BUMPS + 1))
     );
+}
+
+#[test]
+fn neighbour_terms_are_bounded_and_addressed() {
+    let many = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [0.0, 0.0]); MAX_TERMS + 1]);
+    assert_eq!(
+        decode(&encode(&Message::Terms(many))),
+        Err(WireError::TooManyTerms(MAX_TERMS + 1))
+    );
+    let nan = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [f64::NAN, 0.0])]);
+    assert_eq!(
+        decode(&encode(&Message::Terms(nan))),
+        Err(WireError::NonFinite)
+    );
+    let m = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [0.5, -0.5])]);
+    assert_eq!(m.term_for(1), [0.5, -0.5]);
+    // Not a neighbour of the sender: its cell does not depend on robot 2.
+    assert_eq!(m.term_for(2), [0.0, 0.0]);
+    // Only on the sender's own neighbourhood key.
+    let own = Topic::Neighbourhood(CellKey { x: 0, y: 0 }, 3);
+    let other = Topic::Neighbourhood(CellKey { x: 0, y: 0 }, 4);
+    assert!(Message::Terms(m.clone()).fits(&own));
+    assert!(!Message::Terms(m.clone()).fits(&other));
+    assert!(!Message::Terms(m).fits(&Topic::Command(3)));
 }
 
 #[test]

@@ -284,14 +284,12 @@ impl Robot {
                             self.after_position(cx);
                         }
                     }
-                    Message::W(m) if m.id != self.id => {
-                        let room =
-                            self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&m.id);
-                        if !room {
-                            cx.reject(Rejection::TooMany);
-                        } else if self.take_neighbour(cx, m.tick) {
-                            self.on_w(cx, m);
-                        }
+                    Message::W(m) if m.id != self.id => self.take_w(cx, m),
+                    // What the sender's cell does when this robot moves
+                    // (zero if it does not count this robot a neighbour),
+                    // kept like a `w`.
+                    Message::Terms(m) if m.id != self.id => {
+                        self.take_w(cx, &WMsg::new(m.id, m.tick, m.term_for(self.id)));
                     }
                     _ => cx.reject(Rejection::WrongKey),
                 }
@@ -484,6 +482,16 @@ impl Robot {
                 self.compute(cx, k, self.watch.radius);
             }
             _ => {}
+        }
+    }
+
+    /// A neighbour's `w` (or its term for this robot), if there is room.
+    fn take_w(&mut self, cx: &mut Ctx<'_>, m: &WMsg) {
+        let room = self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&m.id);
+        if !room {
+            cx.reject(Rejection::TooMany);
+        } else if self.take_neighbour(cx, m.tick) {
+            self.on_w(cx, m);
         }
     }
 

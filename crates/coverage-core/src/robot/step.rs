@@ -3,9 +3,11 @@
 
 use coverage_dynamics::{Command, Pose};
 use coverage_geometry::Vec2;
-use coverage_laws::{LawOutput, LawStatus};
+use coverage_laws::{LawKind, LawOutput, LawStatus};
 use coverage_robot::{Decision, Observation};
-use coverage_wire::{CommandMsg, Message, NetStats, Topic, WMsg, WireCommand};
+use coverage_wire::{
+    CommandMsg, Message, NeighbourTerm, NetStats, TermsMsg, Topic, WMsg, WireCommand, MAX_TERMS,
+};
 
 use super::run::{Robot, Stage};
 use super::timing::Timing;
@@ -152,13 +154,23 @@ impl Robot {
             .values()
             .filter(|m| m.tick == tick && neighbours.binary_search(&m.id).is_ok())
             .count() as u32;
-        if self.brain.law().kind.needs_neighbor_w() {
-            let w = self.brain.w();
+        let kind = self.brain.law().kind;
+        if kind.needs_neighbor_w() {
+            let msg = if kind == LawKind::MinEnergySwarm {
+                let terms = self
+                    .brain
+                    .neighbour_terms()
+                    .into_iter()
+                    .take(MAX_TERMS)
+                    .map(|(j, v)| NeighbourTerm::new(j, [v.x, v.y]))
+                    .collect();
+                Message::Terms(TermsMsg::new(self.id, tick, terms))
+            } else {
+                let w = self.brain.w();
+                Message::W(WMsg::new(self.id, tick, [w.x, w.y]))
+            };
             if let Some(own) = self.watch.own_topic(self.id) {
-                cx.net(Net::Put(
-                    own,
-                    Message::W(WMsg::new(self.id, tick, [w.x, w.y])),
-                ));
+                cx.net(Net::Put(own, msg));
             }
             self.stage = Stage::WaitingW(tick);
             match &mut self.timing {

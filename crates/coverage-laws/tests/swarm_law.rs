@@ -1,0 +1,252 @@
+//! `min_energy_swarm` against independent checks: its gradient against
+//! central differences of the swarm's J, its clarabel solve against the
+//! closed form, its decay promise, and its degenerate cases.
+
+use coverage_density::Density;
+use coverage_geometry::{tessellate, CellBuilder, Rect, Vec2};
+use coverage_integrals::{CellIntegrals, Integrator};
+use coverage_laws::swarm_law::{neighbour_terms, swarm_gradient, swarm_row};
+use coverage_laws::{
+    min_energy_closed_form, Controller, CoverageQp, LawKind, LawParams, LawStatus, QpLayout,
+    QpStatus,
+};
+use proptest::prelude::*;
+
+/// Agreement of the clarabel solve with the closed form, relative to the
+/// command (as for eq. 18 in `qp_oracle.rs`), over a floor in m/s.
+const AGREEMENT: f64 = 1e-7;
+const FLOOR: f64 = 1e-8;
+/// The central differences' step (m) and their agreement with the
+/// analytic gradient, relative to its size: the integrals are exact to
+/// about 1e-12, so a step of 1e-5 leaves a truncation error of order 1e-10
+/// and a rounding error of order 1e-7 in the quotient.
+const STEP: f64 = 1e-5;
+const GRADIENT_AGREEMENT: f64 = 1e-5;
+
+fn domain() -> Rect {
+    Rect::new([-1.6, 1.6], [-1.0, 1.0]).unwrap()
+}
+
+fn density() -> Density {
+    let mut d = Density::paper();
+    d.bumps[0].orbit = Some(coverage_density::Orbit {
+        radius: 0.5,
+        period: 20.0,
+        phase: 0.0,
+    });
+    d
+}
+
+fn integrals(sites: &[Vec2], t: f64) -> Vec<CellIntegrals> {
+    let tess = tessellate(&domain(), sites, &mut CellBuilder::default()).unwrap();
+    let frame = density().at(t);
+    let mut integ = Integrator::default();
+    tess.cells
+        .iter()
+        .map(|c| integ.integrate(c, &frame))
+        .collect()
+}
+
+/// `J = Σ_i ½ ||x_i - G_i||²`.
+fn swarm_cost(sites: &[Vec2], t: f64) -> f64 {
+    integrals(sites, t).iter().map(|g| g.j).sum()
+}
+
+/// What robot `i` hears: `(j, (∂G_j/∂x_i)ᵀ e_j)` from each neighbour `j`.
+fn heard(cells: &[CellIntegrals], i: u32) -> Vec<(u32, Vec2)> {
+    cells
+        .iter()
+        .filter_map(|gj| {
+            neighbour_terms(gj)
+                .find(|(to, _)| *to == i)
+                .map(|(_, v)| (gj.id, v))
+        })
+        .collect()
+}
+
+fn apart(sites: &[Vec2], d: f64) -> bool {
+    sites
+        .iter()
+        .enumerate()
+        .all(|(i, p)| sites[i + 1..].iter().all(|q| (p - q).norm() > d))
+}
+
+fn sites_of(pts: &[(f64, f64)]) -> Vec<Vec2> {
+    pts.iter().map(|(x, y)| Vec2::new(*x, *y)).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `∂J/∂x_i` from the robot's own integrals and its neighbours' terms
+    /// equals the derivative of the whole swarm's J, by central differences.
+    #[test]
+    fn the_gradient_is_the_swarm_costs(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0) {
+        let sites = sites_of(&pts);
+        prop_assume!(apart(&sites, 0.05));
+        let cells = integrals(&sites, t);
+        for (i, g) in cells.iter().enumerate() {
+            let (grad, complete) = swarm_gradient(g, &heard(&cells, i as u32));
+            prop_assert!(complete);
+            let mut fd = Vec2::zeros();
+            for axis in 0..2 {
+                let mut plus = sites.clone();
+                let mut minus = sites.clone();
+                plus[i][axis] += STEP;
+                minus[i][axis] -= STEP;
+                fd[axis] = (swarm_cost(&plus, t) - swarm_cost(&minus, t)) / (2.0 * STEP);
+            }
+            let scale = fd.norm().max(1e-3);
+            prop_assert!((grad - fd).norm() <= GRADIENT_AGREEMENT * scale,
+                "robot {i}: {grad:?} vs differences {fd:?}");
+        }
+    }
+
+    /// One solver re-solved with a new weight every tick gives the closed
+    /// form each time, over the weights `1/(2ρ J_i)` takes (J_i from 0 to
+    /// metres squared).
+    #[test]
+    fn the_weighted_solve_is_the_closed_form(ticks in prop::collection::vec(
+        (-3.0f64..3.0, -3.0f64..3.0, -2.0f64..2.0, -1.0f64..12.0, -4.0f64..2.0), 1..20)) {
+        let mut qp = CoverageQp::new(QpLayout { slack_weight: Some(1.0), speed_bound: None }).unwrap();
+        for (ax, ay, b, logw, loga) in ticks {
+            let a = Vec2::new(ax, ay) * 10f64.powf(loga);
+            let w = 10f64.powf(logw);
+            let s = qp.solve_weighted(a, b, w);
+            let c = min_energy_closed_form(a, b, Some(w));
+            prop_assert!(matches!(s.status, QpStatus::Solved | QpStatus::AlmostSolved), "{:?}", s.status);
+            prop_assert!((s.u - c.u).norm() <= AGREEMENT * c.u.norm() + FLOOR, "u {:?} vs {:?}", s.u, c.u);
+        }
+    }
+
+    /// The command meets the robot's share of `dJ/dt ≤ -γ J`, less the
+    /// slack it reports, and is the feed-forward plus the closed form.
+    #[test]
+    fn the_command_is_the_qp_solution(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0) {
+        let sites = sites_of(&pts);
+        prop_assume!(apart(&sites, 0.05));
+        let cells = integrals(&sites, t);
+        let params = LawParams::paper(LawKind::MinEnergySwarm);
+        let mut c = Controller::new(params);
+        for (i, g) in cells.iter().enumerate() {
+            let terms = heard(&cells, i as u32);
+            let out = c.step(g, &terms);
+            prop_assert_eq!(out.status, LawStatus::Ok);
+            let (grad, _) = swarm_gradient(g, &terms);
+            let row = swarm_row(g, grad, params.decay_rate, params.relative_slack);
+            let closed = min_energy_closed_form(row.a, row.b, Some(row.weight));
+            let expected = closed.u + row.feed_forward;
+            prop_assert!((out.u - expected).norm() <= AGREEMENT * expected.norm() + FLOOR,
+                "robot {i}: {:?} vs {:?}", out.u, expected);
+            // The constraint in u: ∂J/∂x_i · u - e_i · ∂G_i/∂t ≤ -γ J_i + δ.
+            let lhs = grad.dot(&out.u) - g.error().dot(&g.dg_dt);
+            let rhs = -params.decay_rate * g.j + out.delta;
+            prop_assert!(lhs <= rhs + 1e-6 * (1.0 + lhs.abs()), "robot {i}: {lhs} > {rhs}");
+        }
+    }
+}
+
+/// On a static density, with every neighbour's term, the swarm's J does
+/// not grow over a step (to first order: small steps).
+#[test]
+fn j_does_not_grow_on_a_static_density() {
+    let mut sites = vec![
+        Vec2::new(-1.2, -0.8),
+        Vec2::new(-0.5, -0.7),
+        Vec2::new(0.3, -0.8),
+        Vec2::new(1.1, -0.6),
+        Vec2::new(-0.8, 0.5),
+        Vec2::new(0.7, 0.6),
+    ];
+    let static_density = Density::paper();
+    let j_of = |sites: &[Vec2]| -> (f64, Vec<CellIntegrals>) {
+        let tess = tessellate(&domain(), sites, &mut CellBuilder::default()).unwrap();
+        // t = 0 of the paper's density: its period is 1000 s, so the step
+        // below is taken on a frozen frame.
+        let frame = static_density.at(0.0);
+        let mut integ = Integrator::default();
+        let cells: Vec<CellIntegrals> = tess
+            .cells
+            .iter()
+            .map(|c| {
+                let mut g = integ.integrate(c, &frame);
+                g.dg_dt = Vec2::zeros();
+                g.mass_rate = 0.0;
+                g
+            })
+            .collect();
+        (cells.iter().map(|g| g.j).sum(), cells)
+    };
+    let mut c = Controller::new(LawParams::paper(LawKind::MinEnergySwarm));
+    let dt = 0.005;
+    let (mut j, mut cells) = j_of(&sites);
+    let j0 = j;
+    for _ in 0..400 {
+        let us: Vec<Vec2> = (0..sites.len())
+            .map(|i| c.step(&cells[i], &heard(&cells, i as u32)).u)
+            .collect();
+        for (s, u) in sites.iter_mut().zip(&us) {
+            *s += u * dt;
+        }
+        let (next, next_cells) = j_of(&sites);
+        assert!(next <= j * (1.0 + 1e-9), "J grew from {j} to {next}");
+        j = next;
+        cells = next_cells;
+    }
+    assert!(j < 0.02 * j0, "J only fell from {j0} to {j}");
+}
+
+/// Degenerate input: a missing neighbour term is reported and the command
+/// stays finite; a robot at its centroid with a still density stands.
+#[test]
+fn degenerate_cases_give_defined_commands() {
+    let sites = [
+        Vec2::new(-0.5, 0.0),
+        Vec2::new(0.5, 0.1),
+        Vec2::new(0.0, 0.7),
+    ];
+    let cells = integrals(&sites, 3.0);
+    let mut c = Controller::new(LawParams::paper(LawKind::MinEnergySwarm));
+    let out = c.step(&cells[0], &[]);
+    assert_eq!(out.status, LawStatus::MissingNeighborData);
+    assert!(out.u.x.is_finite() && out.u.y.is_finite());
+
+    let mut at_centroid = cells[0].clone();
+    at_centroid.position = at_centroid.centroid;
+    at_centroid.j = 0.0;
+    at_centroid.dg_dt = Vec2::zeros();
+    let terms: Vec<(u32, Vec2)> = at_centroid
+        .dg_dx_neighbors
+        .iter()
+        .map(|(j, _)| (*j, Vec2::zeros()))
+        .collect();
+    let out = c.step(&at_centroid, &terms);
+    assert_eq!(out.status, LawStatus::Ok);
+    assert!(out.u.norm() <= FLOOR, "{:?}", out.u);
+
+    // Non-finite data is a failure with the zero command, never a panic.
+    let mut bad = cells[1].clone();
+    bad.centroid.x = f64::NAN;
+    let out = c.step(&bad, &heard(&cells, 1));
+    assert_eq!(out.status, LawStatus::Failed);
+    assert_eq!(out.u, Vec2::zeros());
+}
+
+/// The parameters are checked like the others.
+#[test]
+fn invalid_parameters_are_named() {
+    for (field, set) in [
+        (
+            "decay_rate",
+            (|p: &mut LawParams| p.decay_rate = 0.0) as fn(&mut LawParams),
+        ),
+        ("relative_slack", |p: &mut LawParams| {
+            p.relative_slack = f64::NAN
+        }),
+    ] {
+        let mut p = LawParams::paper(LawKind::MinEnergySwarm);
+        set(&mut p);
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field, field);
+    }
+}
