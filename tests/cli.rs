@@ -90,6 +90,7 @@ fn snapshot_prints_cells_integrals_and_every_laws_command() {
             "lee_neumann",
             "min_energy",
             "min_energy_no_slack",
+            "min_energy_swarm",
         ] {
             assert_eq!(r["u"][law].as_array().unwrap().len(), 2, "{law}");
         }
@@ -253,38 +254,54 @@ fn compare_writes_every_output_and_is_bit_for_bit_reproducible() {
 fn sweep_writes_the_table_and_the_plot() {
     let dir = tmp("sweep");
     let scenario = short_paper(&dir, 1.0);
-    let out = swarm()
-        .arg("sweep")
-        .arg("--scenario")
-        .arg(&scenario)
-        .args([
-            "--param",
-            "law.slack_weight=0.1,10",
-            "--param",
-            "law.alpha_power=0.5,1",
-        ])
-        .arg("--out")
-        .arg(dir.join("s"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let sweep = |args: &[&str], out: Option<&str>| {
+        let mut c = swarm();
+        c.arg("sweep").arg("--scenario").arg(&scenario).args(args);
+        if let Some(o) = out {
+            c.arg("--out").arg(dir.join(o));
+        }
+        c.output().unwrap()
+    };
+    let ok = |out: &std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    };
+    let grid = [
+        "--param",
+        "law.slack_weight=0.1,10",
+        "--param",
+        "law.alpha_power=0.5,1",
+    ];
+    ok(&sweep(&grid, Some("s")));
     let csv = std::fs::read_to_string(dir.join("s/sweep.csv")).unwrap();
-    // 4 grid points and 5 reference laws, plus the header.
-    assert_eq!(csv.lines().count(), 10, "{csv}");
+    // 4 grid points and 6 reference laws, plus the header.
+    assert_eq!(csv.lines().count(), 11, "{csv}");
     assert!(dir.join("s/cost_effort.png").exists() && dir.join("s/cost_effort.svg").exists());
-    let bad = swarm()
-        .arg("sweep")
-        .arg("--scenario")
-        .arg(&scenario)
-        .args(["--param", "law.kappa=1"])
-        .output()
-        .unwrap();
+    let bad = sweep(&["--param", "law.kappa=1"], None);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("kappa"));
+    // The new law swept, on the applied effort: 2 points and 6 others.
+    let swept = [
+        "--law",
+        "min_energy_swarm",
+        "--effort",
+        "applied",
+        "--param",
+        "law.decay_rate=3,6",
+    ];
+    ok(&sweep(&swept, Some("s2")));
+    let csv = std::fs::read_to_string(dir.join("s2/sweep.csv")).unwrap();
+    assert!(csv.contains("decay_rate=3,min_energy_swarm,"), "{csv}");
+    assert_eq!(csv.lines().count(), 9, "{csv}");
+    let central = sweep(
+        &["--law", "lee_centralized", "--param", "law.alpha_gain=1"],
+        None,
+    );
+    assert_eq!(central.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&central.stderr).contains("decentralized"));
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! `swarm sweep`: the minimum-energy law over a grid of its parameters, with
-//! every other law as a reference point on a cost–effort plot.
+//! `swarm sweep`: one law (the paper's minimum-energy law unless `--law`
+//! says otherwise) over a grid of its parameters, with every other law as a
+//! reference point on a cost–effort plot.
 
 use std::path::PathBuf;
 
@@ -16,9 +17,16 @@ pub struct Args {
     #[arg(long)]
     pub scenario: PathBuf,
     /// `law.FIELD=v1,v2,...` with FIELD one of slack_weight, alpha_power,
-    /// alpha_gain (repeat for a grid).
+    /// alpha_gain, decay_rate, relative_slack (repeat for a grid).
     #[arg(long = "param", required = true)]
     pub params: Vec<String>,
+    /// The law swept (a decentralized one).
+    #[arg(long, default_value = "min_energy")]
+    pub law: String,
+    /// Which effort the plot's axis shows: what the laws ask for, or what
+    /// the robots do after the actuator limits.
+    #[arg(long, value_enum, default_value_t = Effort::Asked)]
+    pub effort: Effort,
     /// Override a scenario value: `--set dynamics.model=single_integrator`
     /// (repeatable; TOML values, bare words are strings).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -29,7 +37,22 @@ pub struct Args {
 }
 
 /// The parameters a sweep may vary.
-pub const SWEEPABLE: [&str; 3] = ["slack_weight", "alpha_power", "alpha_gain"];
+pub const SWEEPABLE: [&str; 5] = [
+    "slack_weight",
+    "alpha_power",
+    "alpha_gain",
+    "decay_rate",
+    "relative_slack",
+];
+
+/// The effort on the plot's axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Effort {
+    /// `∫‖u‖²` of the commands asked for.
+    Asked,
+    /// `∫‖u‖²` of the controlled point's velocity after the limits.
+    Applied,
+}
 
 /// Parses `law.FIELD=v1,v2,...`.
 ///
@@ -67,6 +90,8 @@ fn set(p: &mut LawParams, field: &str, v: f64) {
     match field {
         "slack_weight" => p.slack_weight = v,
         "alpha_power" => p.alpha_power = v,
+        "decay_rate" => p.decay_rate = v,
+        "relative_slack" => p.relative_slack = v,
         _ => p.alpha_gain = v,
     }
 }
@@ -77,6 +102,20 @@ fn set(p: &mut LawParams, field: &str, v: f64) {
 /// [`CliError`] for bad input (status 2) or a file that cannot be written.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let mut scenario = input::scenario(&args.scenario, &args.set)?;
+    let kind = LawKind::from_name(&args.law).ok_or_else(|| {
+        let known: Vec<&str> = LawKind::ALL.iter().map(|k| k.name()).collect();
+        CliError::input(format!(
+            "--law: unknown law `{}`; expected one of {}",
+            args.law,
+            known.join(", ")
+        ))
+    })?;
+    if !kind.is_decentralized() {
+        return Err(CliError::input(format!(
+            "--law {}: expected a decentralized law",
+            args.law
+        )));
+    }
     let grid: Vec<(String, Vec<f64>)> = args
         .params
         .iter()
@@ -98,18 +137,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .collect();
     }
     let mut points = Vec::new();
-    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J\n");
+    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack\n");
+    let effort = |m: &coverage_sim::LawMetrics| match args.effort {
+        Effort::Asked => m.integral_effort,
+        Effort::Applied => m.integral_effort_applied,
+    };
     let base_law = scenario.law;
     for combo in &combos {
-        let mut p = LawParams {
-            kind: LawKind::MinEnergy,
-            ..base_law
-        };
+        let mut p = LawParams { kind, ..base_law };
         for (f, v) in combo {
             set(&mut p, f, *v);
         }
         scenario.law = p;
-        let run = &run_laws(&scenario, &[LawKind::MinEnergy], None, false)[0];
+        let run = &run_laws(&scenario, &[kind], None, false)[0];
         let label = combo
             .iter()
             .map(|(f, v)| format!("{f}={v}"))
@@ -117,32 +157,35 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .join(" ");
         let m = &run.metrics;
         table.push_str(&format!(
-            "{label},min_energy,{},{},{},{},{},{},{}\n",
+            "{label},{},{},{},{},{},{},{},{},{},{}\n",
+            kind.name(),
             p.slack_weight,
             p.alpha_power,
             p.alpha_gain,
             m.integral_j,
             m.integral_effort,
             m.integral_effort_applied,
-            m.final_j
+            m.final_j,
+            p.decay_rate,
+            p.relative_slack
         ));
         points.push(SweepPoint {
             label,
             integral_j: m.integral_j,
-            integral_effort: m.integral_effort,
+            integral_effort: effort(m),
             swept: true,
         });
     }
     scenario.law = base_law;
     let others: Vec<LawKind> = LawKind::ALL
         .into_iter()
-        .filter(|k| *k != LawKind::MinEnergy && scenario.check_law_size(*k).is_ok())
+        .filter(|k| *k != kind && scenario.check_law_size(*k).is_ok())
         .collect();
     for run in run_laws(&scenario, &others, None, false) {
         let m = &run.metrics;
         let p = run.law;
         table.push_str(&format!(
-            "{0},{0},{1},{2},{3},{4},{5},{6},{7}\n",
+            "{0},{0},{1},{2},{3},{4},{5},{6},{7},{8},{9}\n",
             p.kind.name(),
             p.slack_weight,
             p.alpha_power,
@@ -150,19 +193,29 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             m.integral_j,
             m.integral_effort,
             m.integral_effort_applied,
-            m.final_j
+            m.final_j,
+            p.decay_rate,
+            p.relative_slack
         ));
         points.push(SweepPoint {
             label: p.kind.name().into(),
             integral_j: m.integral_j,
-            integral_effort: m.integral_effort,
+            integral_effort: effort(m),
             swept: false,
         });
     }
     let csv = dir.join("sweep.csv");
     std::fs::write(&csv, &table)
         .map_err(|e| CliError::failure(format!("{}: {e}", csv.display())))?;
-    let title = format!("{}: cost against effort, min_energy swept", scenario.name);
+    let title = format!(
+        "{}: cost against {} effort, {} swept",
+        scenario.name,
+        match args.effort {
+            Effort::Asked => "asked",
+            Effort::Applied => "applied",
+        },
+        kind.name()
+    );
     cost_effort_plot(&dir.join("cost_effort"), &title, &points)?;
     crate::say_fmt!("{}", table.replace(',', "\t"));
     crate::say_line!("outputs in {}", dir.display());
