@@ -110,7 +110,15 @@ fn bench(c: &mut Criterion) {
     );
 
     let scenario = Scenario::from_toml(include_str!("../configs/paper.toml"), "paper").unwrap();
-    for kind in [LawKind::Lloyd, LawKind::MinEnergy] {
+    // Lee–Neumann and min_energy_swarm also hear one vector from each
+    // Delaunay neighbour (made up here: the values do not change the cost);
+    // min_energy_swarm also computes what it sends them.
+    for kind in [
+        LawKind::Lloyd,
+        LawKind::MinEnergy,
+        LawKind::LeeNeumann,
+        LawKind::MinEnergySwarm,
+    ] {
         let mut brain = RobotBrain::new(
             0,
             &scenario,
@@ -124,12 +132,26 @@ fn bench(c: &mut Criterion) {
             y: me.y,
             theta: 0.0,
         };
+        brain.observe(me, &others, 10.0, &density, 10.0).unwrap();
+        let heard: Vec<(u32, Vec2)> = if kind.needs_neighbor_w() {
+            brain
+                .integrals()
+                .dg_dx_neighbors
+                .iter()
+                .map(|(j, _)| (*j, Vec2::new(0.01, -0.02)))
+                .collect()
+        } else {
+            Vec::new()
+        };
         c.bench_function(&format!("full step {}", kind.name()), |b| {
             b.iter(|| {
                 brain
                     .observe(black_box(me), black_box(&others), 10.0, &density, 10.0)
                     .unwrap();
-                brain.decide(pose, &[])
+                if kind == LawKind::MinEnergySwarm {
+                    black_box(brain.neighbour_terms());
+                }
+                brain.decide(pose, black_box(&heard))
             })
         });
     }

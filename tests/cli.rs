@@ -229,7 +229,7 @@ fn compare_writes_every_output_and_is_bit_for_bit_reproducible() {
         serde_json::from_slice(&std::fs::read(dir.join("a/metrics.json")).unwrap()).unwrap();
     assert_eq!(m["scenario"], "paper");
     let laws = m["laws"].as_object().unwrap();
-    assert_eq!(laws.len(), 6);
+    assert_eq!(laws.len(), 7);
     for (name, l) in laws {
         for key in [
             "integral_J",
