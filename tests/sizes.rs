@@ -108,7 +108,7 @@ fn lee_centralized_is_refused_past_its_size_and_left_out_of_the_default_laws() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("leaving lee_centralized out"));
     let metrics = json(&out.join("metrics.json"));
     let laws = metrics["laws"].as_object().unwrap();
-    assert_eq!(laws.len(), 5);
+    assert_eq!(laws.len(), 6);
     assert!(!laws.contains_key("lee_centralized"));
 }
 
