@@ -12,7 +12,7 @@ use coverage_dynamics::Pose;
 use coverage_geometry::{CellBuilder, Rect, Vec2};
 use coverage_integrals::Integrator;
 use coverage_laws::{
-    safety_rows, Controller, CoverageQp, LawKind, LawParams, QpLayout, SafeQp, SafetyInput,
+    safety_rows, Controller, CoverageQp, Heard, LawKind, LawParams, QpLayout, SafeQp, SafetyInput,
     SafetyParams,
 };
 use coverage_robot::RobotBrain;
@@ -133,12 +133,12 @@ fn bench(c: &mut Criterion) {
             theta: 0.0,
         };
         brain.observe(me, &others, 10.0, &density, 10.0).unwrap();
-        let heard: Vec<(u32, Vec2)> = if kind.needs_neighbor_w() {
+        let heard: Vec<Heard> = if kind.needs_neighbor_w() {
             brain
                 .integrals()
                 .dg_dx_neighbors
                 .iter()
-                .map(|(j, _)| (*j, Vec2::new(0.01, -0.02)))
+                .map(|(j, _)| Heard::new(*j, Vec2::new(0.01, -0.02)).with_rate(Vec2::new(0.1, 0.0)))
                 .collect()
         } else {
             Vec::new()

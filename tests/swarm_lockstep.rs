@@ -10,6 +10,10 @@ use std::time::Duration;
 use common::*;
 
 fn run_and_compare(law: &str) {
+    run_and_compare_with(law, &[]);
+}
+
+fn run_and_compare_with(law: &str, sets: &[&str]) {
     let dir = tmp(&format!("lockstep-{law}"));
     let scenario = root().join("configs/paper.toml");
     let out = dir.join("run");
@@ -24,6 +28,7 @@ fn run_and_compare(law: &str) {
             "--out",
         ])
         .arg(&out)
+        .args(sets.iter().flat_map(|s| ["--set", s]))
         .output()
         .unwrap();
     assert!(
@@ -33,7 +38,7 @@ fn run_and_compare(law: &str) {
     );
     let left = processes_mentioning(out.to_str().unwrap());
     assert!(left.is_empty(), "swarm run left processes behind: {left:?}");
-    let expected = compare_poses(&dir, &scenario, law);
+    let expected = compare_poses_with(&dir, &scenario, law, sets);
     let a = std::fs::read(out.join("poses.csv")).unwrap();
     let b = std::fs::read(&expected).unwrap();
     assert_eq!(a.len(), b.len(), "{law}: different number of pose rows");
@@ -86,9 +91,11 @@ fn lockstep_lee_neumann_reproduces_the_in_process_run() {
     run_and_compare("lee_neumann");
 }
 
+/// With the neighbours' feed-forward on, so that their `∂G_j/∂t` must
+/// travel too (the default law is the same run with it left unused).
 #[test]
 fn lockstep_min_energy_swarm_reproduces_the_in_process_run() {
-    run_and_compare("min_energy_swarm");
+    run_and_compare_with("min_energy_swarm", &["law.neighbour_feed_forward=1"]);
 }
 
 #[test]

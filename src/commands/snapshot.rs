@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use coverage_geometry::{CellBuilder, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator, Mat2};
-use coverage_laws::{lee_centralized, Controller, LawKind, LawParams};
+use coverage_laws::{lee_centralized, Controller, Heard, LawKind, LawParams};
 
 use crate::{input, CliError};
 
@@ -200,15 +200,16 @@ fn laws_at(params: &LawParams, ints: &[CellIntegrals]) -> Vec<(LawKind, Vec<Vec2
                 return (kind, sol.u, vec![0.0; ints.len()]);
             }
             let mut c = Controller::new(p);
-            let ws: Vec<(u32, Vec2)> = ints.iter().map(|g| (g.id, c.w(g))).collect();
-            // min_energy_swarm: robot i hears (j, (∂G_j/∂x_i)ᵀ e_j) from each j.
-            let terms: Vec<Vec<(u32, Vec2)>> = ints
+            let ws: Vec<Heard> = ints.iter().map(|g| Heard::new(g.id, c.w(g))).collect();
+            // min_energy_swarm: robot i hears (∂G_j/∂x_i)ᵀ e_j and ∂G_j/∂t
+            // from each j.
+            let terms: Vec<Vec<Heard>> = ints
                 .iter()
                 .map(|gi| {
                     ints.iter()
                         .filter_map(|gj| {
                             let to_i = c.neighbour_terms(gj).into_iter().find(|t| t.0 == gi.id);
-                            to_i.map(|(_, v)| (gj.id, v))
+                            to_i.map(|(_, v)| Heard::new(gj.id, v).with_rate(gj.dg_dt))
                         })
                         .collect()
                 })

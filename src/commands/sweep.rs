@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use coverage_laws::{LawKind, LawParams};
+use coverage_laws::{LawKind, LawParams, MAX_NEIGHBOUR_FEED_FORWARD};
 use coverage_report::{cost_effort_plot, SweepPoint};
 
 use crate::commands::compare::run_laws;
@@ -17,7 +17,8 @@ pub struct Args {
     #[arg(long)]
     pub scenario: PathBuf,
     /// `law.FIELD=v1,v2,...` with FIELD one of slack_weight, alpha_power,
-    /// alpha_gain, decay_rate, relative_slack (repeat for a grid).
+    /// alpha_gain, decay_rate, relative_slack, neighbour_feed_forward (repeat
+    /// for a grid).
     #[arg(long = "param", required = true)]
     pub params: Vec<String>,
     /// The law swept (a decentralized one).
@@ -37,12 +38,13 @@ pub struct Args {
 }
 
 /// The parameters a sweep may vary.
-pub const SWEEPABLE: [&str; 5] = [
+pub const SWEEPABLE: [&str; 6] = [
     "slack_weight",
     "alpha_power",
     "alpha_gain",
     "decay_rate",
     "relative_slack",
+    "neighbour_feed_forward",
 ];
 
 /// The effort on the plot's axis.
@@ -78,7 +80,11 @@ pub fn parse_param(s: &str) -> Result<(String, Vec<f64>), CliError> {
             .trim()
             .parse()
             .map_err(|_| bad(&format!("`{v}` is not a number")))?;
-        if !(x.is_finite() && x > 0.0) {
+        if field == "neighbour_feed_forward" {
+            if !(0.0..=MAX_NEIGHBOUR_FEED_FORWARD).contains(&x) {
+                return Err(bad(&format!("`{v}`: expected a number from 0 to 1")));
+            }
+        } else if !(x.is_finite() && x > 0.0) {
             return Err(bad(&format!("`{v}`: expected a positive finite number")));
         }
         out.push(x);
@@ -92,6 +98,7 @@ fn set(p: &mut LawParams, field: &str, v: f64) {
         "alpha_power" => p.alpha_power = v,
         "decay_rate" => p.decay_rate = v,
         "relative_slack" => p.relative_slack = v,
+        "neighbour_feed_forward" => p.neighbour_feed_forward = v,
         _ => p.alpha_gain = v,
     }
 }
@@ -137,7 +144,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .collect();
     }
     let mut points = Vec::new();
-    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack\n");
+    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack,neighbour_feed_forward\n");
     let effort = |m: &coverage_sim::LawMetrics| match args.effort {
         Effort::Asked => m.integral_effort,
         Effort::Applied => m.integral_effort_applied,
@@ -157,7 +164,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .join(" ");
         let m = &run.metrics;
         table.push_str(&format!(
-            "{label},{},{},{},{},{},{},{},{},{},{}\n",
+            "{label},{},{},{},{},{},{},{},{},{},{},{}\n",
             kind.name(),
             p.slack_weight,
             p.alpha_power,
@@ -167,7 +174,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             m.integral_effort_applied,
             m.final_j,
             p.decay_rate,
-            p.relative_slack
+            p.relative_slack,
+            p.neighbour_feed_forward
         ));
         points.push(SweepPoint {
             label,
@@ -185,7 +193,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let m = &run.metrics;
         let p = run.law;
         table.push_str(&format!(
-            "{0},{0},{1},{2},{3},{4},{5},{6},{7},{8},{9}\n",
+            "{0},{0},{1},{2},{3},{4},{5},{6},{7},{8},{9},{10}\n",
             p.kind.name(),
             p.slack_weight,
             p.alpha_power,
@@ -195,7 +203,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             m.integral_effort_applied,
             m.final_j,
             p.decay_rate,
-            p.relative_slack
+            p.relative_slack,
+            p.neighbour_feed_forward
         ));
         points.push(SweepPoint {
             label: p.kind.name().into(),

@@ -239,6 +239,11 @@ pub fn wait_world(procs: &mut Procs, limit: Duration) {
 /// Runs `swarm compare` on `scenario` for one law with poses; returns the
 /// poses file.
 pub fn compare_poses(dir: &Path, scenario: &Path, law: &str) -> PathBuf {
+    compare_poses_with(dir, scenario, law, &[])
+}
+
+/// [`compare_poses`] with `--set` overrides.
+pub fn compare_poses_with(dir: &Path, scenario: &Path, law: &str, sets: &[&str]) -> PathBuf {
     let out = dir.join("compare");
     let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
         .arg("compare")
@@ -246,6 +251,7 @@ pub fn compare_poses(dir: &Path, scenario: &Path, law: &str) -> PathBuf {
         .arg(scenario)
         .args(["--laws", law, "--poses", "--no-plots", "--out"])
         .arg(&out)
+        .args(sets.iter().flat_map(|s| ["--set", s]))
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -5,7 +5,7 @@ use coverage_integrals::CellIntegrals;
 use crate::lee::{lee_neumann, lee_w};
 use crate::swarm_law;
 use crate::{
-    min_energy_closed_form, safety_rows, CoverageQp, LawKind, LawParams, QpLayout, QpStatus,
+    min_energy_closed_form, safety_rows, CoverageQp, Heard, LawKind, LawParams, QpLayout, QpStatus,
     SafeQp, SafetyInput, SafetyParams, Vec2,
 };
 
@@ -140,12 +140,12 @@ impl Controller {
     }
 
     /// One step of the law for the robot whose cell integrals are `g`.
-    /// `neighbor_w` holds `(j, w_j)` for Lee–Neumann and `(j, (∂G_j/∂x_i)ᵀ
-    /// e_j)` for `min_energy_swarm` (ignored otherwise).
+    /// `neighbor_w` holds what each Delaunay neighbour sent (see [`Heard`];
+    /// ignored by the laws that need nothing).
     ///
     /// Never panics and never returns a non-finite command: any failure is
     /// a status with the zero command.
-    pub fn step(&mut self, g: &CellIntegrals, neighbor_w: &[(u32, Vec2)]) -> LawOutput {
+    pub fn step(&mut self, g: &CellIntegrals, neighbor_w: &[Heard]) -> LawOutput {
         let kappa = self.params.kappa;
         if g.empty || g.has_tie {
             return finite(LawOutput::new(
@@ -173,12 +173,7 @@ impl Controller {
             LawKind::LeeCentralized => return LawOutput::stop(LawStatus::NotLocal),
             LawKind::MinEnergySwarm => {
                 let (grad, complete) = swarm_law::swarm_gradient(g, neighbor_w);
-                let row = swarm_law::swarm_row(
-                    g,
-                    grad,
-                    self.params.decay_rate,
-                    self.params.relative_slack,
-                );
+                let row = swarm_law::swarm_row(g, grad, &self.params, neighbor_w);
                 let Some(qp) = self.qp.as_mut() else {
                     return LawOutput::stop(LawStatus::Failed);
                 };
@@ -222,7 +217,7 @@ impl Controller {
     pub fn step_safe(
         &mut self,
         g: &CellIntegrals,
-        neighbor_w: &[(u32, Vec2)],
+        neighbor_w: &[Heard],
         input: &SafetyInput<'_>,
     ) -> LawOutput {
         let Some((params, _)) = self.safety.as_ref() else {

@@ -3,7 +3,7 @@
 use coverage_integrals::CellIntegrals;
 
 use crate::gmres::{gmres, GmresOutcome, SparseMatrix};
-use crate::Vec2;
+use crate::{Heard, Vec2};
 
 /// `w_i = κ (G_i - x_i) + ∂G_i/∂t`.
 pub fn lee_w(g: &CellIntegrals, kappa: f64) -> Vec2 {
@@ -18,13 +18,13 @@ pub fn lee_w(g: &CellIntegrals, kappa: f64) -> Vec2 {
 /// Jacobian has this self term, and leaving it out is a different law).
 /// Returns the command and whether every neighbour's `w_j` was present
 /// (a missing one contributes nothing).
-pub fn lee_neumann(g: &CellIntegrals, kappa: f64, neighbor_w: &[(u32, Vec2)]) -> (Vec2, bool) {
+pub fn lee_neumann(g: &CellIntegrals, kappa: f64, neighbor_w: &[Heard]) -> (Vec2, bool) {
     let w_i = lee_w(g, kappa);
     let mut u = w_i + g.dg_dx_self * w_i;
     let mut complete = true;
     for (j, block) in &g.dg_dx_neighbors {
-        match neighbor_w.iter().find(|(k, _)| k == j) {
-            Some((_, w_j)) => u += block * w_j,
+        match Heard::find(neighbor_w, *j) {
+            Some(h) => u += block * h.v,
             None => complete = false,
         }
     }

@@ -5,7 +5,7 @@
 //! | --- | --- |
 //! | [`LawKind::Lloyd`], [`LawKind::QuasiStatic`], [`LawKind::MinEnergy`], [`LawKind::MinEnergyNoSlack`] | its cell's integrals (own position, Delaunay neighbours, `phi`, `t`) |
 //! | [`LawKind::LeeNeumann`] | the above plus `w_j` from each Delaunay neighbour |
-//! | [`LawKind::MinEnergySwarm`] | the above plus `(∂G_j/∂x_i)ᵀ e_j` from each Delaunay neighbour ([`swarm_law`]) |
+//! | [`LawKind::MinEnergySwarm`] | the above plus `(∂G_j/∂x_i)ᵀ e_j` and `∂G_j/∂t` from each Delaunay neighbour ([`swarm_law`]) |
 //! | [`LawKind::LeeCentralized`] | every robot's integrals: [`lee_centralized`] runs on the whole swarm |
 //!
 //! The minimum-energy laws solve eq. (18)/(19) with clarabel in a
@@ -17,6 +17,7 @@ mod class_k;
 mod closed_form;
 mod controller;
 mod gmres;
+mod heard;
 mod lee;
 mod params;
 mod qp;
@@ -27,8 +28,12 @@ pub use class_k::ClassK;
 pub use closed_form::{min_energy_closed_form, ClosedForm};
 pub use controller::{Controller, LawOutput, LawStatus};
 pub use gmres::{gmres, GmresOutcome, SparseMatrix};
+pub use heard::Heard;
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome, LEE_SOLVE_TOLERANCE};
-pub use params::{LawError, LawKind, LawParams, DEFAULT_DECAY_RATE, DEFAULT_RELATIVE_SLACK};
+pub use params::{
+    LawError, LawKind, LawParams, DEFAULT_DECAY_RATE, DEFAULT_NEIGHBOUR_FEED_FORWARD,
+    DEFAULT_RELATIVE_SLACK, MAX_NEIGHBOUR_FEED_FORWARD,
+};
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{
     safety_rows, SafeQp, SafetyError, SafetyInput, SafetyParams, SafetyRows, MAX_PAIRS,

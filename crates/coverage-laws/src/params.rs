@@ -101,12 +101,23 @@ pub struct LawParams {
     /// (`min ||u - ∂G_i/∂t||² + δ² / (2ρ J_i)`), unit-free.
     #[serde(default = "defaults::relative_slack")]
     pub relative_slack: f64,
+    /// `min_energy_swarm`: β, how much of the first-order series of the
+    /// centroids' motion is fed forward,
+    /// `∂G_i/∂t + β (∂G_i/∂x_i ∂G_i/∂t + Σ_j ∂G_i/∂x_j ∂G_j/∂t)`, in
+    /// `[0, MAX_NEIGHBOUR_FEED_FORWARD]` (0: the robot's own `∂G_i/∂t` alone).
+    #[serde(default = "defaults::neighbour_feed_forward")]
+    pub neighbour_feed_forward: f64,
 }
 
 /// `min_energy_swarm`'s default γ (1/s); see README for how it was chosen.
 pub const DEFAULT_DECAY_RATE: f64 = 6.0;
 /// `min_energy_swarm`'s default ρ; see README for how it was chosen.
 pub const DEFAULT_RELATIVE_SLACK: f64 = 0.5;
+/// `min_energy_swarm`'s default β: its own `∂G_i/∂t` alone (README says
+/// what larger values measured).
+pub const DEFAULT_NEIGHBOUR_FEED_FORWARD: f64 = 0.0;
+/// The largest β: 1 is the whole first-order term of the series.
+pub const MAX_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
 
 mod defaults {
     pub fn one() -> f64 {
@@ -120,6 +131,9 @@ mod defaults {
     }
     pub fn relative_slack() -> f64 {
         super::DEFAULT_RELATIVE_SLACK
+    }
+    pub fn neighbour_feed_forward() -> f64 {
+        super::DEFAULT_NEIGHBOUR_FEED_FORWARD
     }
 }
 
@@ -146,6 +160,7 @@ impl LawParams {
             slack_weight: 1.0,
             decay_rate: DEFAULT_DECAY_RATE,
             relative_slack: DEFAULT_RELATIVE_SLACK,
+            neighbour_feed_forward: DEFAULT_NEIGHBOUR_FEED_FORWARD,
         }
     }
 
@@ -177,6 +192,14 @@ impl LawParams {
                     got: v,
                 });
             }
+        }
+        let beta = self.neighbour_feed_forward;
+        if !(0.0..=MAX_NEIGHBOUR_FEED_FORWARD).contains(&beta) {
+            return Err(LawError {
+                field: "neighbour_feed_forward",
+                expected: "a number from 0 to 1",
+                got: beta,
+            });
         }
         Ok(())
     }

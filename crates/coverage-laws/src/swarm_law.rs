@@ -27,10 +27,21 @@
 //! moving barely changes `J` (`∂J/∂x_i ≈ 0`) the slack, not a huge command,
 //! takes up the demand. In `u_c = u - ∂G_i/∂t` this is the single-row QP of
 //! [`crate::CoverageQp`] with a per-solve weight.
+//!
+//! The centroid also moves because the robot and its neighbours do; with
+//! `neighbour_feed_forward` β > 0 the preferred command is a share of the
+//! first-order series of `(I - ∂G/∂x)⁻¹ ∂G/∂t` (the centroids' motion when
+//! every robot follows its own), from the neighbours' `∂G_j/∂t`:
+//!
+//! ```text
+//! f_i = ∂G_i/∂t + β (∂G_i/∂x_i ∂G_i/∂t + Σ_{j ∈ N_i} ∂G_i/∂x_j ∂G_j/∂t)
+//! ```
+//!
+//! and the QP is the same with `f_i` in place of `∂G_i/∂t`.
 
 use coverage_integrals::CellIntegrals;
 
-use crate::{Mat2, Vec2};
+use crate::{Heard, LawParams, Mat2, Vec2};
 
 /// Added to `2ρ J_i` in the slack's inverse weight (m²): a robot exactly at
 /// its centroid still gets a finite weight, and the QP a row it can scale.
@@ -46,22 +57,38 @@ pub fn neighbour_terms(g: &CellIntegrals) -> impl Iterator<Item = (u32, Vec2)> +
 }
 
 /// `∂J/∂x_i` from the robot's integrals and its neighbours' terms
-/// (`(j, (∂G_j/∂x_i)ᵀ e_j)`), summed in the order of `g.dg_dx_neighbors`;
-/// also whether every neighbour's term was there (a missing one counts 0).
-pub fn swarm_gradient(g: &CellIntegrals, terms: &[(u32, Vec2)]) -> (Vec2, bool) {
+/// (`v = (∂G_j/∂x_i)ᵀ e_j` from each `j`), summed in the order of
+/// `g.dg_dx_neighbors`; also whether every neighbour's term was there (a
+/// missing one counts 0).
+pub fn swarm_gradient(g: &CellIntegrals, heard: &[Heard]) -> (Vec2, bool) {
     let mut grad = (Mat2::identity() - g.dg_dx_self).transpose() * g.error();
     let mut complete = true;
     for (j, _) in &g.dg_dx_neighbors {
-        match terms.iter().find(|(k, _)| k == j) {
-            Some((_, v)) => grad -= v,
+        match Heard::find(heard, *j) {
+            Some(h) => grad -= h.v,
             None => complete = false,
         }
     }
     (grad, complete)
 }
 
-/// The QP's data in `u_c = u - ∂G_i/∂t`: the row `a = ∂J/∂x_i`, the demand
-/// `b = γ J_i - e_iᵀ ∂G_i/∂t + aᵀ ∂G_i/∂t`, and the slack weight
+/// The preferred command `f_i` for feed-forward weight `beta` (see the
+/// module's text); a neighbour not heard from adds nothing.
+pub fn feed_forward(g: &CellIntegrals, heard: &[Heard], beta: f64) -> Vec2 {
+    if beta == 0.0 {
+        return g.dg_dt;
+    }
+    let mut series = g.dg_dx_self * g.dg_dt;
+    for (j, block) in &g.dg_dx_neighbors {
+        if let Some(h) = Heard::find(heard, *j) {
+            series += block * h.dg_dt;
+        }
+    }
+    g.dg_dt + series * beta
+}
+
+/// The QP's data in `u_c = u - f_i`: the row `a = ∂J/∂x_i`, the demand
+/// `b = γ J_i - e_iᵀ ∂G_i/∂t + aᵀ f_i`, and the slack weight
 /// `1 / (2ρ J_i + SWARM_SLACK_FLOOR)`, so that `-aᵀ u_c ≥ b - δ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SwarmRow {
@@ -71,17 +98,19 @@ pub struct SwarmRow {
     pub b: f64,
     /// The slack weight of this tick.
     pub weight: f64,
-    /// The feed-forward `∂G_i/∂t`, added to the solution.
+    /// The feed-forward `f_i`, added to the solution.
     pub feed_forward: Vec2,
 }
 
-/// The row of robot `i`'s QP for decay rate `gamma` and relative slack `rho`.
-pub fn swarm_row(g: &CellIntegrals, grad: Vec2, gamma: f64, rho: f64) -> SwarmRow {
+/// The row of robot `i`'s QP with `params`' decay rate γ, relative slack ρ
+/// and feed-forward weight β, from its gradient and what it heard.
+pub fn swarm_row(g: &CellIntegrals, grad: Vec2, params: &LawParams, heard: &[Heard]) -> SwarmRow {
     let e = g.error();
-    let ff = g.dg_dt;
+    let (gamma, rho) = (params.decay_rate, params.relative_slack);
+    let ff = feed_forward(g, heard, params.neighbour_feed_forward);
     SwarmRow {
         a: grad,
-        b: gamma * g.j - e.dot(&ff) + grad.dot(&ff),
+        b: gamma * g.j - e.dot(&g.dg_dt) + grad.dot(&ff),
         weight: 1.0 / (2.0 * rho * g.j + SWARM_SLACK_FLOOR),
         feed_forward: ff,
     }

@@ -3,7 +3,7 @@
 use coverage_density::Density;
 use coverage_geometry::{tessellate, CellBuilder, Rect, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::{lee_centralized, lee_neumann, lee_w, LEE_SOLVE_TOLERANCE};
+use coverage_laws::{lee_centralized, lee_neumann, lee_w, Heard, LEE_SOLVE_TOLERANCE};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -71,14 +71,17 @@ fn neumann_is_the_first_order_truncation_of_the_dense_inverse() {
         Vec2::new(-0.4, 0.7),
     ];
     let cells = integrals(&sites, 5.0);
-    let ws: Vec<(u32, Vec2)> = cells.iter().map(|g| (g.id, lee_w(g, 1.0))).collect();
+    let ws: Vec<Heard> = cells
+        .iter()
+        .map(|g| Heard::new(g.id, lee_w(g, 1.0)))
+        .collect();
     for g in &cells {
         let (u, complete) = lee_neumann(g, 1.0, &ws);
         assert!(complete);
         // (I + dG/dx) w, row i, computed densely.
-        let mut expected = ws[g.id as usize].1;
-        for (j, w) in &ws {
-            expected += g.dg_dx(*j) * w;
+        let mut expected = ws[g.id as usize].v;
+        for h in &ws {
+            expected += g.dg_dx(h.id) * h.v;
         }
         assert!((u - expected).norm() < 1e-14);
     }

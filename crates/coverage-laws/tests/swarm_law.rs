@@ -5,9 +5,9 @@
 use coverage_density::Density;
 use coverage_geometry::{tessellate, CellBuilder, Rect, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::swarm_law::{neighbour_terms, swarm_gradient, swarm_row};
+use coverage_laws::swarm_law::{feed_forward, neighbour_terms, swarm_gradient, swarm_row};
 use coverage_laws::{
-    min_energy_closed_form, Controller, CoverageQp, LawKind, LawParams, LawStatus, QpLayout,
+    min_energy_closed_form, Controller, CoverageQp, Heard, LawKind, LawParams, LawStatus, QpLayout,
     QpStatus,
 };
 use proptest::prelude::*;
@@ -52,14 +52,15 @@ fn swarm_cost(sites: &[Vec2], t: f64) -> f64 {
     integrals(sites, t).iter().map(|g| g.j).sum()
 }
 
-/// What robot `i` hears: `(j, (∂G_j/∂x_i)ᵀ e_j)` from each neighbour `j`.
-fn heard(cells: &[CellIntegrals], i: u32) -> Vec<(u32, Vec2)> {
+/// What robot `i` hears: `(∂G_j/∂x_i)ᵀ e_j` and `∂G_j/∂t` from each
+/// neighbour `j`.
+fn heard(cells: &[CellIntegrals], i: u32) -> Vec<Heard> {
     cells
         .iter()
         .filter_map(|gj| {
             neighbour_terms(gj)
                 .find(|(to, _)| *to == i)
-                .map(|(_, v)| (gj.id, v))
+                .map(|(_, v)| Heard::new(gj.id, v).with_rate(gj.dg_dt))
         })
         .collect()
 }
@@ -122,18 +123,21 @@ proptest! {
     /// The command meets the robot's share of `dJ/dt ≤ -γ J`, less the
     /// slack it reports, and is the feed-forward plus the closed form.
     #[test]
-    fn the_command_is_the_qp_solution(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0) {
+    fn the_command_is_the_qp_solution(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0, beta in prop::sample::select(vec![0.0, 0.25, 1.0])) {
         let sites = sites_of(&pts);
         prop_assume!(apart(&sites, 0.05));
         let cells = integrals(&sites, t);
-        let params = LawParams::paper(LawKind::MinEnergySwarm);
+        let params = LawParams {
+            neighbour_feed_forward: beta,
+            ..LawParams::paper(LawKind::MinEnergySwarm)
+        };
         let mut c = Controller::new(params);
         for (i, g) in cells.iter().enumerate() {
             let terms = heard(&cells, i as u32);
             let out = c.step(g, &terms);
             prop_assert_eq!(out.status, LawStatus::Ok);
             let (grad, _) = swarm_gradient(g, &terms);
-            let row = swarm_row(g, grad, params.decay_rate, params.relative_slack);
+            let row = swarm_row(g, grad, &params, &terms);
             let closed = min_energy_closed_form(row.a, row.b, Some(row.weight));
             let expected = closed.u + row.feed_forward;
             prop_assert!((out.u - expected).norm() <= AGREEMENT * expected.norm() + FLOOR,
@@ -142,6 +146,28 @@ proptest! {
             let lhs = grad.dot(&out.u) - g.error().dot(&g.dg_dt);
             let rhs = -params.decay_rate * g.j + out.delta;
             prop_assert!(lhs <= rhs + 1e-6 * (1.0 + lhs.abs()), "robot {i}: {lhs} > {rhs}");
+        }
+    }
+
+    /// The feed-forward is the robot's `∂G_i/∂t` plus β times row `i` of
+    /// `∂G/∂x ∂G/∂t`, computed densely over every robot (a non-neighbour's
+    /// block is zero), and a neighbour not heard from adds nothing.
+    #[test]
+    fn the_feed_forward_is_the_first_order_series(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0, beta in 0.0f64..=1.0) {
+        let sites = sites_of(&pts);
+        prop_assume!(apart(&sites, 0.05));
+        let cells = integrals(&sites, t);
+        for (i, g) in cells.iter().enumerate() {
+            let mut series = Vec2::zeros();
+            for gk in &cells {
+                series += g.dg_dx(gk.id) * gk.dg_dt;
+            }
+            let expected = g.dg_dt + series * beta;
+            let got = feed_forward(g, &heard(&cells, i as u32), beta);
+            prop_assert!((got - expected).norm() <= 1e-12 * (1.0 + expected.norm()), "robot {i}: {got:?} vs {expected:?}");
+            prop_assert_eq!(feed_forward(g, &heard(&cells, i as u32), 0.0), g.dg_dt);
+            let alone = g.dg_dt + g.dg_dx_self * g.dg_dt * beta;
+            prop_assert!((feed_forward(g, &[], beta) - alone).norm() <= 1e-12 * (1.0 + alone.norm()));
         }
     }
 }
@@ -215,10 +241,10 @@ fn degenerate_cases_give_defined_commands() {
     at_centroid.position = at_centroid.centroid;
     at_centroid.j = 0.0;
     at_centroid.dg_dt = Vec2::zeros();
-    let terms: Vec<(u32, Vec2)> = at_centroid
+    let terms: Vec<Heard> = at_centroid
         .dg_dx_neighbors
         .iter()
-        .map(|(j, _)| (*j, Vec2::zeros()))
+        .map(|(j, _)| Heard::new(*j, Vec2::zeros()))
         .collect();
     let out = c.step(&at_centroid, &terms);
     assert_eq!(out.status, LawStatus::Ok);
@@ -242,6 +268,15 @@ fn invalid_parameters_are_named() {
         ),
         ("relative_slack", |p: &mut LawParams| {
             p.relative_slack = f64::NAN
+        }),
+        ("neighbour_feed_forward", |p: &mut LawParams| {
+            p.neighbour_feed_forward = 1.5
+        }),
+        ("neighbour_feed_forward", |p: &mut LawParams| {
+            p.neighbour_feed_forward = -0.1
+        }),
+        ("neighbour_feed_forward", |p: &mut LawParams| {
+            p.neighbour_feed_forward = f64::NAN
         }),
     ] {
         let mut p = LawParams::paper(LawKind::MinEnergySwarm);

@@ -4,7 +4,9 @@ use coverage_geometry::{
     required_radius, Cell, CellBuilder, CellError, GeometryTolerances, Rect, Vec2,
 };
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::{Controller, LawOutput, LawParams, LawStatus, SafetyInput, SafetyParams};
+use coverage_laws::{
+    Controller, Heard, LawOutput, LawParams, LawStatus, SafetyInput, SafetyParams,
+};
 use coverage_scenario::Scenario;
 
 use std::sync::Arc;
@@ -230,7 +232,7 @@ impl RobotBrain {
 
     /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`
     /// (or terms).
-    pub fn decide(&mut self, pose: Pose, neighbor_w: &[(u32, Vec2)]) -> Decision {
+    pub fn decide(&mut self, pose: Pose, neighbor_w: &[Heard]) -> Decision {
         let out = if self.controller.has_safety() {
             self.others.clear();
             self.others.extend(self.known.iter().map(|k| k.1));

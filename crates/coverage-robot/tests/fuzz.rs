@@ -5,7 +5,7 @@
 
 use coverage_dynamics::Pose;
 use coverage_geometry::Vec2;
-use coverage_laws::{LawKind, LawParams, SafetyParams};
+use coverage_laws::{Heard, LawKind, LawParams, SafetyParams};
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 use proptest::prelude::*;
@@ -57,7 +57,7 @@ proptest! {
         }
         prop_assert!(g.dg_dx_self.iter().all(|v| v.is_finite()));
         prop_assert!(g.dg_dx_neighbors.iter().all(|(_, m)| m.iter().all(|v| v.is_finite())));
-        let ws: Vec<(u32, Vec2)> = known.iter().map(|(j, _)| (*j, Vec2::new(0.01, -0.02))).collect();
+        let ws: Vec<Heard> = known.iter().map(|(j, _)| Heard::new(*j, Vec2::new(0.01, -0.02)).with_rate(Vec2::new(-0.03, 0.04))).collect();
         let d = brain.decide(Pose { x: pts[0].x, y: pts[0].y, theta: 0.3 }, &ws);
         prop_assert!(d.u.x.is_finite() && d.u.y.is_finite() && d.delta.is_finite() && d.nominal.x.is_finite());
     }

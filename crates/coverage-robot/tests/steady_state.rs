@@ -11,7 +11,7 @@
 
 use coverage_dynamics::Pose;
 use coverage_geometry::Vec2;
-use coverage_laws::{CoverageQp, LawKind, LawParams, QpLayout};
+use coverage_laws::{CoverageQp, Heard, LawKind, LawParams, QpLayout};
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 
@@ -48,7 +48,9 @@ fn a_warm_step_allocates_nothing() {
     let scenario = Scenario::from_toml(include_str!("../../../configs/paper.toml"), "paper")
         .expect("configs/paper.toml");
     let mut known = Vec::with_capacity(16);
-    let w: Vec<(u32, Vec2)> = (1..10).map(|j| (j, Vec2::new(0.01, -0.02))).collect();
+    let w: Vec<Heard> = (1..10)
+        .map(|j| Heard::new(j, Vec2::new(0.01, -0.02)).with_rate(Vec2::new(0.1, 0.0)))
+        .collect();
     let per_solve = clarabel_allocations_per_solve();
     assert!(
         per_solve <= 1,

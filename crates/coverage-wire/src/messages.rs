@@ -9,7 +9,7 @@ use crate::view::ViewMsg;
 /// density version they were computed with; 3: lockstep has no
 /// acknowledgements, the counts come with the poses' clock; 4: commands
 /// carry the robot's refusals by reason).
-pub const PROTOCOL_VERSION: u16 = 4;
+pub const PROTOCOL_VERSION: u16 = 5;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -108,7 +108,8 @@ pub struct NeighbourTerm {
 
 /// Robot → its neighbourhood (`min_energy_swarm`'s second exchange): for
 /// each Delaunay neighbour `j` of the sender `i`, the part of `∂J/∂x_j`
-/// that only `i` can compute, `-(∂G_i/∂x_j)ᵀ (x_i - G_i)` without its sign.
+/// that only `i` can compute, `-(∂G_i/∂x_j)ᵀ (x_i - G_i)` without its sign,
+/// and the sender's `∂G_i/∂t` (for the neighbours' feed-forward).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct TermsMsg {
@@ -116,14 +117,21 @@ pub struct TermsMsg {
     pub id: u32,
     /// Tick.
     pub tick: u64,
+    /// The sender's `∂G_i/∂t`.
+    pub dg_dt: [f64; 2],
     /// One per Delaunay neighbour of the sender, at most [`MAX_TERMS`].
     pub terms: Vec<NeighbourTerm>,
 }
 
 impl TermsMsg {
     /// A terms message.
-    pub fn new(id: u32, tick: u64, terms: Vec<NeighbourTerm>) -> Self {
-        Self { id, tick, terms }
+    pub fn new(id: u32, tick: u64, dg_dt: [f64; 2], terms: Vec<NeighbourTerm>) -> Self {
+        Self {
+            id,
+            tick,
+            dg_dt,
+            terms,
+        }
     }
 
     /// The term for robot `to`: zero if the sender does not count it among
@@ -420,7 +428,7 @@ fn finite(m: &Message) -> bool {
         Message::Pose(p) => p.time.is_finite() && all(&p.pose),
         Message::Position(p) => all(&p.point),
         Message::W(w) => all(&w.w),
-        Message::Terms(t) => t.terms.iter().all(|x| all(&x.v)),
+        Message::Terms(t) => all(&t.dg_dt) && t.terms.iter().all(|x| all(&x.v)),
         Message::Claim(_) => true,
         Message::Command(c) => {
             let cmd = match c.command {

@@ -12,6 +12,7 @@ fn samples() -> Vec<Message> {
         Message::Terms(TermsMsg::new(
             3,
             7,
+            [2e-3, -4e-3],
             vec![
                 NeighbourTerm::new(1, [0.01, -0.02]),
                 NeighbourTerm::new(5, [0.0, 3e-4]),
@@ -92,17 +93,32 @@ fn density_updates_cross_the_wire_unchanged() {
 
 #[test]
 fn neighbour_terms_are_bounded_and_addressed() {
-    let many = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [0.0, 0.0]); MAX_TERMS + 1]);
+    let many = TermsMsg::new(
+        3,
+        7,
+        [0.0, 0.0],
+        vec![NeighbourTerm::new(1, [0.0, 0.0]); MAX_TERMS + 1],
+    );
     assert_eq!(
         decode(&encode(&Message::Terms(many))),
         Err(WireError::TooManyTerms(MAX_TERMS + 1))
     );
-    let nan = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [f64::NAN, 0.0])]);
+    let nan = TermsMsg::new(
+        3,
+        7,
+        [0.0, 0.0],
+        vec![NeighbourTerm::new(1, [f64::NAN, 0.0])],
+    );
     assert_eq!(
         decode(&encode(&Message::Terms(nan))),
         Err(WireError::NonFinite)
     );
-    let m = TermsMsg::new(3, 7, vec![NeighbourTerm::new(1, [0.5, -0.5])]);
+    let nan_rate = TermsMsg::new(3, 7, [0.0, f64::INFINITY], vec![]);
+    assert_eq!(
+        decode(&encode(&Message::Terms(nan_rate))),
+        Err(WireError::NonFinite)
+    );
+    let m = TermsMsg::new(3, 7, [0.0, 0.0], vec![NeighbourTerm::new(1, [0.5, -0.5])]);
     assert_eq!(m.term_for(1), [0.5, -0.5]);
     // Not a neighbour of the sender: its cell does not depend on robot 2.
     assert_eq!(m.term_for(2), [0.0, 0.0]);

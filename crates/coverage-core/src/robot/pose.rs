@@ -177,7 +177,7 @@ impl Robot {
             // lie beyond what a genuine neighbour sends.
             let near = |t: u64| (oldest..=newest).contains(&t);
             self.positions.retain(|_, m| near(m.tick));
-            self.ws.retain(|_, m| near(m.tick));
+            self.ws.retain(|_, m| near(m.0));
         }
         // Positions of this tick that arrived before the pose count too.
         self.heard_in.clear();

@@ -8,10 +8,11 @@ use std::time::Duration;
 use coverage_density::Density;
 use coverage_dynamics::{DynamicsParams, Pose};
 use coverage_geometry::Vec2;
+use coverage_laws::Heard;
 use coverage_robot::RobotBrain;
 use coverage_wire::{
     ClockMsg, DensityMsg, HelloMsg, Message, NeighbourGrid, Pattern, Phase, PoseMsg, PositionMsg,
-    Topic, WMsg,
+    Topic,
 };
 
 use super::plausible;
@@ -93,7 +94,8 @@ pub(crate) struct Robot {
     pub realtime_wait: Duration,
     pub watch: Watch,
     pub positions: BTreeMap<u32, PositionMsg>,
-    pub ws: BTreeMap<u32, WMsg>,
+    /// What each neighbour sent in its last second exchange, and its tick.
+    pub ws: BTreeMap<u32, (u64, Heard)>,
     /// The pose of the tick under way, and when it arrived.
     pub pose: Option<(PoseMsg, Time)>,
     /// Where the robot last stood (or starts): its hello says so.
@@ -284,12 +286,16 @@ impl Robot {
                             self.after_position(cx);
                         }
                     }
-                    Message::W(m) if m.id != self.id => self.take_w(cx, m),
+                    Message::W(m) if m.id != self.id => {
+                        self.take_w(cx, m.tick, Heard::new(m.id, Vec2::from(m.w)));
+                    }
                     // What the sender's cell does when this robot moves
                     // (zero if it does not count this robot a neighbour),
-                    // kept like a `w`.
+                    // kept like a `w`, with the sender's ∂G/∂t.
                     Message::Terms(m) if m.id != self.id => {
-                        self.take_w(cx, &WMsg::new(m.id, m.tick, m.term_for(self.id)));
+                        let h = Heard::new(m.id, Vec2::from(m.term_for(self.id)))
+                            .with_rate(Vec2::from(m.dg_dt));
+                        self.take_w(cx, m.tick, h);
                     }
                     _ => cx.reject(Rejection::WrongKey),
                 }
@@ -486,19 +492,19 @@ impl Robot {
     }
 
     /// A neighbour's `w` (or its term for this robot), if there is room.
-    fn take_w(&mut self, cx: &mut Ctx<'_>, m: &WMsg) {
-        let room = self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&m.id);
+    fn take_w(&mut self, cx: &mut Ctx<'_>, tick: u64, h: Heard) {
+        let room = self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&h.id);
         if !room {
             cx.reject(Rejection::TooMany);
-        } else if self.take_neighbour(cx, m.tick) {
-            self.on_w(cx, m);
+        } else if self.take_neighbour(cx, tick) {
+            self.on_w(cx, tick, h);
         }
     }
 
-    fn on_w(&mut self, cx: &mut Ctx<'_>, m: &WMsg) {
-        let newer = self.ws.get(&m.id).is_none_or(|old| m.tick >= old.tick);
+    fn on_w(&mut self, cx: &mut Ctx<'_>, tick: u64, h: Heard) {
+        let newer = self.ws.get(&h.id).is_none_or(|old| tick >= old.0);
         if newer {
-            self.ws.insert(m.id, *m);
+            self.ws.insert(h.id, (tick, h));
         }
         if let Stage::WaitingW(k) = self.stage {
             if self.timing.is_lockstep() && self.all_w(k) {
@@ -543,7 +549,7 @@ impl Robot {
             .integrals()
             .dg_dx_neighbors
             .iter()
-            .all(|(j, _)| self.ws.get(j).is_some_and(|w| w.tick == tick))
+            .all(|(j, _)| self.ws.get(j).is_some_and(|w| w.0 == tick))
     }
 
     /// Lockstep: whether the wait for this tick has lasted too long.

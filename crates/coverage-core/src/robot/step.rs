@@ -3,7 +3,7 @@
 
 use coverage_dynamics::{Command, Pose};
 use coverage_geometry::Vec2;
-use coverage_laws::{LawKind, LawOutput, LawStatus};
+use coverage_laws::{Heard, LawKind, LawOutput, LawStatus};
 use coverage_robot::{Decision, Observation};
 use coverage_wire::{
     CommandMsg, Message, NeighbourTerm, NetStats, TermsMsg, Topic, WMsg, WireCommand, MAX_TERMS,
@@ -164,7 +164,8 @@ impl Robot {
                     .take(MAX_TERMS)
                     .map(|(j, v)| NeighbourTerm::new(j, [v.x, v.y]))
                     .collect();
-                Message::Terms(TermsMsg::new(self.id, tick, terms))
+                let rate = self.brain.integrals().dg_dt;
+                Message::Terms(TermsMsg::new(self.id, tick, [rate.x, rate.y], terms))
             } else {
                 let w = self.brain.w();
                 Message::W(WMsg::new(self.id, tick, [w.x, w.y]))
@@ -207,14 +208,14 @@ impl Robot {
             };
             (self.brain.command_for(pose, stop), code)
         } else {
-            let neighbor_w: Vec<(u32, Vec2)> = self
+            let neighbor_w: Vec<Heard> = self
                 .brain
                 .integrals()
                 .dg_dx_neighbors
                 .iter()
                 .filter_map(|(j, _)| self.ws.get(j))
-                .filter(|m| self.fresh(m.tick, tick))
-                .map(|m| (m.id, Vec2::new(m.w[0], m.w[1])))
+                .filter(|m| self.fresh(m.0, tick))
+                .map(|m| m.1)
                 .collect();
             let d = self.brain.decide(pose, &neighbor_w);
             let code = status_code(d.status);
