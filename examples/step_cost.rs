@@ -2,21 +2,23 @@
 //! (benches/common), for instruction counting under callgrind:
 //!
 //! ```sh
-//! cargo run --release --example step_cost -- integrals|qp|full N
+//! cargo run --release --example step_cost -- integrals|qp|full|swarm N
 //! ```
 //!
 //! `scripts/bench-callgrind` runs it with N = 0 and N = 2000 under
 //! `valgrind --tool=callgrind` and reports instructions per call: unlike
 //! wall-clock time these are the same on a loaded machine, so the ratio of
-//! the full step to the integrals is a stable figure.
+//! the full step to the integrals is a stable figure. `full` is
+//! `min_energy`'s step; `swarm` is `min_energy_swarm`'s, hearing one share
+//! from each Delaunay neighbour and computing the terms it sends them.
 
 use std::hint::black_box;
 
 use coverage_density::Density;
 use coverage_dynamics::Pose;
-use coverage_geometry::{CellBuilder, Rect};
+use coverage_geometry::{CellBuilder, Rect, Vec2};
 use coverage_integrals::Integrator;
-use coverage_laws::{Controller, CoverageQp, LawKind, LawParams, QpLayout};
+use coverage_laws::{Controller, CoverageQp, Heard, LawKind, LawParams, QpLayout};
 use coverage_robot::RobotBrain;
 use coverage_scenario::Scenario;
 
@@ -26,9 +28,11 @@ mod common;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (part, n) = match (args.get(1), args.get(2).and_then(|n| n.parse::<u64>().ok())) {
-        (Some(p), Some(n)) if ["integrals", "qp", "full"].contains(&p.as_str()) => (p.clone(), n),
+        (Some(p), Some(n)) if ["integrals", "qp", "full", "swarm"].contains(&p.as_str()) => {
+            (p.clone(), n)
+        }
         _ => {
-            eprintln!("usage: step_cost integrals|qp|full N");
+            eprintln!("usage: step_cost integrals|qp|full|swarm N");
             std::process::exit(2);
         }
     };
@@ -51,6 +55,23 @@ fn main() {
     let scenario = Scenario::from_toml(include_str!("../configs/paper.toml"), "paper")
         .expect("configs/paper.toml");
     let mut brain = RobotBrain::new(0, &scenario, scenario.law);
+    let mut swarm = RobotBrain::new(
+        0,
+        &scenario,
+        LawParams {
+            kind: LawKind::MinEnergySwarm,
+            ..scenario.law
+        },
+    );
+    swarm
+        .observe(me, &others, 10.0, &density, 10.0)
+        .expect("the benchmark cell");
+    let heard: Vec<Heard> = swarm
+        .integrals()
+        .dg_dx_neighbors
+        .iter()
+        .map(|(j, _)| Heard::new(*j, Vec2::new(0.01, -0.02)).with_rate(Vec2::new(0.1, 0.0)))
+        .collect();
     let pose = Pose {
         x: me.x - 0.05,
         y: me.y,
@@ -62,11 +83,18 @@ fn main() {
             "qp" => {
                 black_box(qp.solve(black_box(a), black_box(b)));
             }
-            _ => {
+            "full" => {
                 brain
                     .observe(black_box(me), black_box(&others), 10.0, &density, 10.0)
                     .expect("the benchmark cell");
                 black_box(brain.decide(pose, &[]));
+            }
+            _ => {
+                swarm
+                    .observe(black_box(me), black_box(&others), 10.0, &density, 10.0)
+                    .expect("the benchmark cell");
+                black_box(swarm.neighbour_terms());
+                black_box(swarm.decide(pose, black_box(&heard)));
             }
         }
     }

@@ -104,18 +104,19 @@ pub struct LawParams {
     /// `min_energy_swarm`: β, how much of the first-order series of the
     /// centroids' motion is fed forward,
     /// `∂G_i/∂t + β (∂G_i/∂x_i ∂G_i/∂t + Σ_j ∂G_i/∂x_j ∂G_j/∂t)`, in
-    /// `[0, MAX_NEIGHBOUR_FEED_FORWARD]` (0: the robot's own `∂G_i/∂t` alone).
+    /// `[0, MAX_NEIGHBOUR_FEED_FORWARD]` (0: the robot's own `∂G_i/∂t` alone;
+    /// default 1).
     #[serde(default = "defaults::neighbour_feed_forward")]
     pub neighbour_feed_forward: f64,
 }
 
 /// `min_energy_swarm`'s default γ (1/s); see README for how it was chosen.
-pub const DEFAULT_DECAY_RATE: f64 = 6.0;
+pub const DEFAULT_DECAY_RATE: f64 = 4.0;
 /// `min_energy_swarm`'s default ρ; see README for how it was chosen.
-pub const DEFAULT_RELATIVE_SLACK: f64 = 0.5;
-/// `min_energy_swarm`'s default β: its own `∂G_i/∂t` alone (README says
-/// what larger values measured).
-pub const DEFAULT_NEIGHBOUR_FEED_FORWARD: f64 = 0.0;
+pub const DEFAULT_RELATIVE_SLACK: f64 = 0.3;
+/// `min_energy_swarm`'s default β: the whole first-order term (README says
+/// how the three defaults were chosen).
+pub const DEFAULT_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
 /// The largest β: 1 is the whole first-order term of the series.
 pub const MAX_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
 
