@@ -91,8 +91,8 @@ fn lockstep_lee_neumann_reproduces_the_in_process_run() {
     run_and_compare("lee_neumann");
 }
 
-/// With the neighbours' feed-forward on, so that their `∂G_j/∂t` must
-/// travel too (the default law is the same run with it left unused).
+/// With the neighbours' feed-forward (the default, set here so that the
+/// test keeps covering it), whose `∂G_j/∂t` must travel too.
 #[test]
 fn lockstep_min_energy_swarm_reproduces_the_in_process_run() {
     run_and_compare_with("min_energy_swarm", &["law.neighbour_feed_forward=1"]);
