@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use coverage_laws::{LawKind, LawParams, MAX_NEIGHBOUR_FEED_FORWARD};
+use coverage_laws::{LawKind, LawParams};
 use coverage_report::{cost_effort_plot, SweepPoint};
 
 use crate::commands::compare::run_laws;
@@ -80,13 +80,10 @@ pub fn parse_param(s: &str) -> Result<(String, Vec<f64>), CliError> {
             .trim()
             .parse()
             .map_err(|_| bad(&format!("`{v}` is not a number")))?;
-        if field == "neighbour_feed_forward" {
-            if !(0.0..=MAX_NEIGHBOUR_FEED_FORWARD).contains(&x) {
-                return Err(bad(&format!("`{v}`: expected a number from 0 to 1")));
-            }
-        } else if !(x.is_finite() && x > 0.0) {
-            return Err(bad(&format!("`{v}`: expected a positive finite number")));
-        }
+        // Each field's range is the scenario's own (LawParams::validate).
+        let mut p = LawParams::paper(LawKind::MinEnergySwarm);
+        set(&mut p, field, x);
+        p.validate().map_err(|e| bad(&format!("`{v}`: {e}")))?;
         out.push(x);
     }
     Ok((field.to_owned(), out))

@@ -98,7 +98,7 @@ pub struct LawParams {
     #[serde(default = "defaults::decay_rate")]
     pub decay_rate: f64,
     /// `min_energy_swarm`: ρ, the slack's weight relative to `J_i`
-    /// (`min ||u - ∂G_i/∂t||² + δ² / (2ρ J_i)`), unit-free.
+    /// (`min ||u - f_i||² + δ² / (2ρ J_i)`, `f_i` the feed-forward), unit-free.
     #[serde(default = "defaults::relative_slack")]
     pub relative_slack: f64,
     /// `min_energy_swarm`: β, how much of the first-order series of the

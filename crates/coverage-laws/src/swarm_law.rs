@@ -25,8 +25,9 @@
 //! the trade-off does not depend on the arena's units: near its centroid a
 //! robot's command is linear in `e_i` (no cube root, no chatter), and where
 //! moving barely changes `J` (`∂J/∂x_i ≈ 0`) the slack, not a huge command,
-//! takes up the demand. In `u_c = u - ∂G_i/∂t` this is the single-row QP of
-//! [`crate::CoverageQp`] with a per-solve weight.
+//! takes up the demand. In `u_c = u - f_i` (below; `f_i = ∂G_i/∂t` when
+//! β = 0) this is the single-row QP of [`crate::CoverageQp`] with a
+//! per-solve weight.
 //!
 //! The centroid also moves because the robot and its neighbours do; with
 //! `neighbour_feed_forward` β > 0 the preferred command is a share of the
