@@ -24,16 +24,62 @@ const FLOOD_BATCH: u32 = 1000;
 /// ... one every this long (50 batches in 4 s).
 const FLOOD_PERIOD: Duration = Duration::from_millis(80);
 
+/// The run's lockstep rate in ticks per second of wall time, from
+/// `metrics.json`, after checking that all six robots finished it.
+fn rate_of(dir: &std::path::Path, world: &World) -> f64 {
+    let metrics = json(&world.out.join("metrics.json"));
+    assert_eq!(
+        robots_final(&metrics, "min_energy"),
+        6,
+        "{metrics}\n{}",
+        log_tails(dir)
+    );
+    metrics["laws"]["min_energy"]["ticks_per_second"]
+        .as_f64()
+        .unwrap()
+}
+
+/// The last lines of the world's and the robots' logs in `dir`, for a
+/// failure's message: what a stall looked like from inside.
+fn log_tails(dir: &std::path::Path) -> String {
+    let mut out = String::new();
+    let mut logs: Vec<_> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "log"))
+        .collect();
+    logs.sort();
+    for log in logs {
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        let tail = &lines[lines.len().saturating_sub(8)..];
+        out.push_str(&format!("--- {}\n{}\n", log.display(), tail.join("\n")));
+    }
+    out
+}
+
 /// A flood of 50 000 distinct ids in one cell, at the tick under way, does
-/// not stall a lockstep run paced at real time (it once stalled for about
-/// 11 s): watchers declare only a few new senders' keys per tick and keep a
-/// bounded map of heard positions, refusing the rest. The bound here is
-/// half the pace, which a stall of seconds breaks. In release builds the
-/// run keeps 0.84–1.0 of the pace (BENCHMARKS.md), short of the issue's
-/// 0.9 at times: the forged positions that fit are taken and computed
-/// with.
+/// not stall a lockstep run paced at real time, nor change it: a robot
+/// takes neighbours' messages only from the ids the world's clock names;
+/// watchers declare only a few new senders' keys per tick, from their
+/// loop, never from Zenoh's callbacks;
+/// the swarm's own traffic travels at a priority above the flood's, and its
+/// queries never wait on a full queue (a router that waited stalled the
+/// run for 25 s and closed every robot's session). The same run without
+/// the flood, first, is the measure: the bound is half its rate, which a
+/// stall of seconds breaks. BENCHMARKS.md has the ratio in release builds.
 #[test]
 fn a_flood_of_ids_in_one_cell_leaves_lockstep_at_its_pace() {
+    let calm = {
+        let dir = tmp("flood-reference");
+        let path = paper(&dir, 8.0, "min_energy");
+        let mut procs = Procs::default();
+        let world = start_swarm(&mut procs, &dir, &path, &["--pace", "1"], 6);
+        wait_world(&mut procs, Duration::from_secs(180));
+        rate_of(&dir, &world)
+    };
     let dir = tmp("flood-lockstep");
     let path = paper(&dir, 8.0, "min_energy");
     let scenario = load(&path);
@@ -65,20 +111,31 @@ fn a_flood_of_ids_in_one_cell_leaves_lockstep_at_its_pace() {
         }
     });
     wait_world(&mut procs, Duration::from_secs(180));
-    let metrics = json(&world.out.join("metrics.json"));
-    assert_eq!(robots_final(&metrics, "min_energy"), 6, "{metrics}");
-    let law = &metrics["laws"]["min_energy"];
-    let rate = law["ticks_per_second"].as_f64().unwrap();
+    let rate = rate_of(&dir, &world);
     let pace = 1.0 / scenario.time.dt;
-    eprintln!("flood of {FLOOD_IDS} ids: {rate:.1} ticks/s (pace {pace:.1})");
-    assert!(
-        rate >= 0.5 * pace,
-        "{rate:.1} ticks/s under the flood, paced at {pace:.1}: {law}"
+    eprintln!(
+        "flood of {FLOOD_IDS} ids: {rate:.1} ticks/s, {:.2} of the same run without it \
+         ({calm:.1} ticks/s; pace {pace:.1})",
+        rate / calm
     );
-    // The watchers refused what did not fit: how much of the flood reaches
-    // them while the run lasts varies with the build and the load (from
-    // about 24 000 in a debug build to 30 000 in a release one), so the
-    // bound is a quarter of it, which a robot that took the flood breaks.
+    let metrics = json(&world.out.join("metrics.json"));
+    assert!(
+        rate >= 0.5 * calm,
+        "{rate:.1} ticks/s under the flood, {calm:.1} without: {}\n{}",
+        metrics["laws"]["min_energy"],
+        log_tails(&dir)
+    );
+    // No forged id was ever taken: the lockstep run is the in-process one,
+    // byte for byte.
+    let expected = compare_poses(&dir, &path, "min_energy");
+    assert!(
+        std::fs::read(world.out.join("poses.csv")).unwrap() == std::fs::read(expected).unwrap(),
+        "the flooded run's poses differ from swarm compare's"
+    );
+    // The watchers refused the flood: how much of it reaches them while
+    // the run lasts varies with the build and the load (from about 24 000
+    // in a debug build to 30 000 in a release one), so the bound is a
+    // quarter of it, which a robot that took the flood breaks.
     let network = json(&world.out.join("network.json"));
     let refused = network["robots"]
         .as_array()

@@ -71,7 +71,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         core.handle(now(), ev.as_input(), &mut out);
         // Once per tick, by the tick the core took (never a forged one).
         if let (Event::Message(Topic::Pose(_), _), Some(tick)) = (&ev, core.tick()) {
-            link.forget_senders(tick).await;
+            link.tend_senders(tick, core.members()).await;
         }
     }
 }

@@ -135,6 +135,9 @@ pub enum Rejection {
     EarlyFinish,
     /// A new sender past the most a robot keeps (a flood of ids).
     TooMany,
+    /// A neighbour's message of a tick whose clock does not name its
+    /// sender among the members (a forged id).
+    NotMember,
 }
 
 impl Rejection {
@@ -146,6 +149,7 @@ impl Rejection {
             Rejection::StaleTick => &mut counts.stale_tick,
             Rejection::EarlyFinish => &mut counts.early_finish,
             Rejection::TooMany => &mut counts.too_many_senders,
+            Rejection::NotMember => &mut counts.not_member,
         }
     }
 

@@ -8,8 +8,9 @@ use crate::view::ViewMsg;
 /// Bumped on every incompatible change of a message (2: commands carry the
 /// density version they were computed with; 3: lockstep has no
 /// acknowledgements, the counts come with the poses' clock; 4: commands
-/// carry the robot's refusals by reason).
-pub const PROTOCOL_VERSION: u16 = 5;
+/// carry the robot's refusals by reason; 5: terms carry their sender's
+/// `∂G/∂t`; 6: the clock names the tick's members).
+pub const PROTOCOL_VERSION: u16 = 6;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -50,6 +51,11 @@ pub struct ClockMsg {
     /// heard every robot of the cells it watches, whatever order Zenoh
     /// delivers the samples of different publishers in.
     pub occupancy: Vec<u16>,
+    /// The ids of the robots taking part in this tick, strictly ascending
+    /// (the decoder refuses any other order). A robot takes neighbours'
+    /// messages of this tick or older only from these ids: a flood of
+    /// forged ids is refused before it takes room or counts as heard.
+    pub members: Vec<u32>,
 }
 
 /// World → robot `i` only: its own pose.
@@ -201,6 +207,8 @@ pub struct Rejections {
     pub early_finish: u64,
     /// A new sender past the most a robot keeps.
     pub too_many_senders: u64,
+    /// A neighbour's message from an id the world's clock does not name.
+    pub not_member: u64,
 }
 
 impl Rejections {
@@ -212,6 +220,7 @@ impl Rejections {
             self.stale_tick,
             self.early_finish,
             self.too_many_senders,
+            self.not_member,
         ]
         .iter()
         .fold(0u64, |a, b| a.saturating_add(*b))
@@ -365,6 +374,9 @@ pub enum WireError {
     /// More neighbour terms than [`MAX_TERMS`].
     #[error("payload carries {0} neighbour terms, more than {MAX_TERMS}")]
     TooManyTerms(usize),
+    /// A clock's members not strictly ascending.
+    #[error("clock names its members out of order (at position {0})")]
+    MembersOutOfOrder(usize),
 }
 
 /// Encodes `message` in an envelope of the current version.
@@ -408,6 +420,11 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if let Message::Terms(t) = &env.message {
         if t.terms.len() > MAX_TERMS {
             return Err(WireError::TooManyTerms(t.terms.len()));
+        }
+    }
+    if let Message::Clock(c) = &env.message {
+        if let Some(i) = c.members.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(WireError::MembersOutOfOrder(i + 1));
         }
     }
     Ok(env.message)
@@ -472,7 +489,22 @@ impl ClockMsg {
             phase,
             lockstep,
             occupancy: Vec::new(),
+            members: Vec::new(),
         }
+    }
+
+    /// The same clock naming the tick's members (any order: they are
+    /// sorted, and repeats dropped).
+    pub fn with_members(mut self, members: impl IntoIterator<Item = u32>) -> Self {
+        self.members = members.into_iter().collect();
+        self.members.sort_unstable();
+        self.members.dedup();
+        self
+    }
+
+    /// Whether robot `id` is one of the tick's members.
+    pub fn is_member(&self, id: u32) -> bool {
+        self.members.binary_search(&id).is_ok()
     }
 
     /// The same clock carrying a lockstep tick's occupancy counts.

@@ -4,7 +4,9 @@ use proptest::prelude::*;
 fn samples() -> Vec<Message> {
     vec![
         Message::Clock(
-            ClockMsg::new(7, 0.231, 2, Phase::Recount, true).with_occupancy(vec![1, 0, 2]),
+            ClockMsg::new(7, 0.231, 2, Phase::Recount, true)
+                .with_occupancy(vec![1, 0, 2])
+                .with_members([4, 0, 9, 4]),
         ),
         Message::Pose(PoseMsg::new(7, 0.231, [0.1, -0.2, 1.5], 0)),
         Message::Position(PositionMsg::new(3, 7, [0.4, 0.5])),
@@ -89,6 +91,26 @@ fn density_updates_cross_the_wire_unchanged() {
         decode(&encode(&Message::Edit(many))),
         Err(WireError::TooManyBumps(MAX_BUMPS + 1))
     );
+}
+
+#[test]
+fn a_clock_names_its_members_in_order_or_is_refused() {
+    let c = ClockMsg::new(7, 0.231, 2, Phase::Poses, true).with_members([9, 2, 5, 2]);
+    assert_eq!(c.members, vec![2, 5, 9]);
+    assert!(c.is_member(5) && !c.is_member(3) && !c.is_member(1000));
+    assert_eq!(
+        decode(&encode(&Message::Clock(c.clone()))),
+        Ok(Message::Clock(c.clone()))
+    );
+    // Built by hand out of order, or with a repeat: refused by position.
+    for (members, at) in [(vec![2, 9, 5], 2), (vec![2, 2], 1), (vec![3, 1], 1)] {
+        let mut bad = c.clone();
+        bad.members = members;
+        assert_eq!(
+            decode(&encode(&Message::Clock(bad))),
+            Err(WireError::MembersOutOfOrder(at))
+        );
+    }
 }
 
 #[test]

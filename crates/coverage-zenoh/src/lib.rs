@@ -11,7 +11,7 @@ mod scenario_file;
 mod traffic;
 
 pub use args::ZenohArgs;
-pub use link::{Event, Link, EVENT_QUEUE};
+pub use link::{Event, Link, EVENT_QUEUE, QUERY_CONGESTION, SWARM_PRIORITY};
 pub use scenario_file::{parse_scenario, read_scenario, MAX_SCENARIO_BYTES};
 pub use traffic::{subscribe, Traffic};
 pub use zenoh;

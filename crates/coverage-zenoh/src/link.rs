@@ -17,6 +17,7 @@ use tokio::sync::mpsc::Sender;
 use zenoh::key_expr::KeyExpr;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Subscriber;
+use zenoh::qos::{CongestionControl, Priority};
 use zenoh::query::{ConsolidationMode, Query, QueryTarget, Queryable};
 use zenoh::sample::{Locality, SampleKind};
 use zenoh::{Session, Wait};
@@ -27,6 +28,27 @@ use crate::{failed, ProcessError, Traffic};
 /// dozen messages per tick, the world one command per robot: this is
 /// seconds of traffic.
 pub const EVENT_QUEUE: usize = 16 * 1024;
+
+/// The priority of everything the swarm itself puts, queries and replies:
+/// one above Zenoh's default (`Data`), at which anyone's samples travel
+/// unless they say otherwise. A router keeps a queue per priority toward
+/// each session and empties the higher ones first, so a flood put at the
+/// default priority (tests/flood.rs) fills and loses only its own queue:
+/// the swarm's clock, poses, positions and commands are neither dropped
+/// behind it nor delayed by it.
+pub const SWARM_PRIORITY: Priority = Priority::DataHigh;
+
+/// How the swarm's queries (and so their replies, which take the query's
+/// policy) meet a full queue: dropped, as puts are, never waited on. Zenoh
+/// sends a query blocking by default, and a block waits on the thread
+/// that pushes it; with all of Zenoh's work on one thread
+/// ([`crate::ZENOH_THREADS`]) nothing can empty the queue meanwhile, so
+/// the wait lasts Zenoh's `wait_before_close` (5 s) and then closes the
+/// session. A router (the world) routing robots' queries into queues a
+/// flood had filled stalled a lockstep swarm that way for 25 s, until it
+/// had closed every robot's session. A query lost to congestion ends at
+/// its timeout, as one that nobody answers does.
+pub const QUERY_CONGESTION: CongestionControl = CongestionControl::Drop;
 
 /// How long a liveliness look-up waits for a router first: a look-up made
 /// before the session has reached one would see nobody.
@@ -92,14 +114,27 @@ impl Event {
 /// session, with the tick each was last heard on.
 type Senders = Arc<Mutex<SenderTable>>;
 
+/// A sender's key: declared by the driver's loop, or waiting to be.
+struct SenderKey {
+    /// `None` until [`Link::tend_senders`] declares it.
+    declared: Option<KeyExpr<'static>>,
+    /// The tick the sender was last heard on.
+    last: u64,
+}
+
 /// The declared senders' keys, and the budget of new declarations.
 struct SenderTable {
-    keys: HashMap<(CellKey, u32), (KeyExpr<'static>, u64)>,
-    /// The robot's tick at the last [`Link::forget_senders`]: a sender's
+    keys: HashMap<(CellKey, u32), SenderKey>,
+    /// The robot's tick at the last [`Link::tend_senders`]: a sender's
     /// tick is counted no further ahead than a neighbour's can be.
     tick: u64,
     /// Declarations left this tick.
     budget: usize,
+    /// The members the robot's core last knew of (`None`: not yet): only
+    /// their keys are noted. A flood of forged ids declared by every
+    /// watcher costs the router a resource per key and per watcher, and
+    /// stalled a lockstep swarm for seconds (tests/flood.rs).
+    members: Option<Vec<u32>>,
 }
 
 impl Default for SenderTable {
@@ -108,6 +143,7 @@ impl Default for SenderTable {
             keys: HashMap::new(),
             tick: 0,
             budget: DECLARE_PER_TICK,
+            members: None,
         }
     }
 }
@@ -158,9 +194,19 @@ impl Link {
     }
 
     /// Declares the exact key `<p>/nb/<cx>/<cy>/<id>` of each robot heard in
-    /// a watched cell, from the subscription's callback the first time it is
-    /// heard, and undeclares it after [`FORGET_AFTER`] ticks of silence (see
-    /// [`Link::forget_senders`]).
+    /// a watched cell: the subscription's callback notes a sender the first
+    /// time it is heard, and [`Link::tend_senders`], called by the driver's
+    /// loop once a tick, declares the keys noted and undeclares those not
+    /// heard for [`FORGET_AFTER`] ticks.
+    ///
+    /// The callback never declares: it runs on Zenoh's receiving task, and
+    /// a declaration that finds the session's queue to the router full
+    /// waits for room on the thread that pushes it (Zenoh's
+    /// `wait_before_close`, 5 s, then the session is closed). With all of
+    /// Zenoh's work on that one thread ([`crate::ZENOH_THREADS`]), nothing
+    /// empties the queue meanwhile; and a session that stops reading stops
+    /// the router's queue toward it from draining too (see
+    /// [`QUERY_CONGESTION`]).
     ///
     /// A sample on a key the receiving session has declared arrives as a
     /// numeric id, which Zenoh resolves to its subscribers through a table
@@ -302,7 +348,10 @@ impl Link {
             topic,
             Topic::Clock | Topic::Density | Topic::View | Topic::Edit | Topic::Claim
         );
-        let put = self.session.put(self.keys.key(&topic), bytes);
+        let put = self
+            .session
+            .put(self.keys.key(&topic), bytes)
+            .priority(SWARM_PRIORITY);
         let put = if local {
             put
         } else {
@@ -314,7 +363,7 @@ impl Link {
     async fn subscribe(&self, p: Pattern) -> Result<Subscriber<()>, ProcessError> {
         let (tx, keys, traffic) = (self.tx.clone(), self.keys.clone(), self.traffic.clone());
         let declare = match (p, &self.senders) {
-            (Pattern::Cell(cell), Some(s)) => Some((cell, s.clone(), self.session.clone())),
+            (Pattern::Cell(cell), Some(s)) => Some((cell, s.clone())),
             _ => None,
         };
         self.session
@@ -327,10 +376,9 @@ impl Link {
                     traffic.reject();
                     return;
                 };
-                if let (Some((cell, senders, session)), Message::Position(m)) = (&declare, &message)
-                {
+                if let (Some((cell, senders)), Message::Position(m)) = (&declare, &message) {
                     if topic == Topic::Neighbourhood(*cell, m.id) {
-                        heard(session, senders, &keys, *cell, m.id, m.tick);
+                        heard(senders, *cell, m.id, m.tick);
                     }
                 }
                 send(&tx, &traffic, Event::Message(topic, message));
@@ -345,6 +393,8 @@ impl Link {
         tokio::spawn(async move {
             let get = session
                 .get(key)
+                .priority(SWARM_PRIORITY)
+                .congestion_control(QUERY_CONGESTION)
                 .target(QueryTarget::All)
                 .consolidation(ConsolidationMode::None)
                 .timeout(timeout);
@@ -383,34 +433,87 @@ impl Link {
         });
     }
 
-    /// Undeclares the senders' keys not heard since [`FORGET_AFTER`] ticks
-    /// before `tick`, or in cells no longer subscribed to, at most
-    /// [`UNDECLARE_PER_TICK`] of them per call.
-    pub async fn forget_senders(&self, tick: u64) {
+    /// Once a tick, from the driver's loop, with the members the core
+    /// knows of (`None`: none yet): declares the senders' keys that the
+    /// subscriptions noted since the last call, then undeclares those not
+    /// heard since [`FORGET_AFTER`] ticks before `tick`, no longer members,
+    /// or in cells no longer subscribed to, at most [`UNDECLARE_PER_TICK`]
+    /// of them per call, and renews the budget of new senders.
+    pub async fn tend_senders(&self, tick: u64, members: Option<&[u32]>) {
         let Some(senders) = &self.senders else {
             return;
         };
-        let stale: Vec<KeyExpr<'static>> = match senders.lock() {
+        let (noted, stale) = match senders.lock() {
             Ok(mut table) => {
                 table.tick = tick;
                 table.budget = DECLARE_PER_TICK;
-                let senders = &mut table.keys;
-                let keys: Vec<(CellKey, u32)> = senders
+                match (&mut table.members, members) {
+                    (Some(old), Some(new)) => {
+                        old.clear();
+                        old.extend_from_slice(new);
+                    }
+                    (old, new) => *old = new.map(<[u32]>::to_vec),
+                }
+                // Noted before the members were known, and no member:
+                // never declared.
+                let table = &mut *table;
+                if let Some(m) = &table.members {
+                    table
+                        .keys
+                        .retain(|(_, id), k| k.declared.is_some() || m.binary_search(id).is_ok());
+                }
+                let noted: Vec<(CellKey, u32)> = table
+                    .keys
                     .iter()
-                    .filter(|((c, _), (_, last))| {
-                        tick.saturating_sub(*last) > FORGET_AFTER
+                    .filter(|(_, k)| k.declared.is_none())
+                    .map(|(k, _)| *k)
+                    .collect();
+                let stale: Vec<(CellKey, u32)> = table
+                    .keys
+                    .iter()
+                    .filter(|((c, id), k)| {
+                        tick.saturating_sub(k.last) > FORGET_AFTER
                             || !self.subs.contains_key(&Pattern::Cell(*c))
+                            || table
+                                .members
+                                .as_ref()
+                                .is_some_and(|m| m.binary_search(id).is_err())
                     })
                     .map(|(k, _)| *k)
                     .take(UNDECLARE_PER_TICK)
                     .collect();
-                keys.iter()
-                    .filter_map(|k| senders.remove(k))
-                    .map(|(ke, _)| ke)
-                    .collect()
+                let stale: Vec<KeyExpr<'static>> = stale
+                    .iter()
+                    .filter_map(|k| table.keys.remove(k))
+                    .filter_map(|k| k.declared)
+                    .collect();
+                (noted, stale)
             }
-            Err(_) => Vec::new(),
+            Err(_) => return,
         };
+        // Declared outside the lock: the callbacks take it for every sample.
+        for (cell, id) in noted {
+            let Ok(ke) = self
+                .session
+                .declare_keyexpr(self.keys.neighbourhood(cell, id))
+                .await
+            else {
+                continue;
+            };
+            let kept = match senders.lock() {
+                Ok(mut table) => table
+                    .keys
+                    .get_mut(&(cell, id))
+                    .map(|k| k.declared = Some(ke.clone()))
+                    .is_some(),
+                Err(_) => false,
+            };
+            // Only this loop removes keys, so a key noted is still there;
+            // if not, its declaration is not left behind.
+            if !kept {
+                let _ = self.session.undeclare(ke).await;
+            }
+        }
         for ke in stale {
             let _ = self.session.undeclare(ke).await;
         }
@@ -425,8 +528,9 @@ fn send(tx: &Sender<Event>, traffic: &Traffic, ev: Event) {
 }
 
 /// Notes, from a subscription's callback, that robot `id` was heard
-/// publishing from `cell` on `tick` (see [`Link::declare_senders`]).
-fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u32, tick: u64) {
+/// publishing from `cell` on `tick` (see [`Link::declare_senders`]). It
+/// takes a lock and touches a map: nothing here waits on the network.
+fn heard(senders: &Senders, cell: CellKey, id: u32, tick: u64) {
     let Ok(mut table) = senders.lock() else {
         return;
     };
@@ -437,7 +541,15 @@ fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u
             .saturating_add(coverage_core::robot::plausible::AHEAD_TICKS),
     );
     if let Some(entry) = table.keys.get_mut(&(cell, id)) {
-        entry.1 = entry.1.max(tick);
+        entry.last = entry.last.max(tick);
+        return;
+    }
+    // Not a member of the swarm: the core refuses it too.
+    if table
+        .members
+        .as_ref()
+        .is_some_and(|m| m.binary_search(&id).is_err())
+    {
         return;
     }
     // Past the budget the sample still arrives, matched by string: only
@@ -445,8 +557,12 @@ fn heard(session: &Session, senders: &Senders, keys: &Keys, cell: CellKey, id: u
     if table.budget == 0 || table.keys.len() >= MAX_SENDERS {
         return;
     }
-    if let Ok(ke) = session.declare_keyexpr(keys.neighbourhood(cell, id)).wait() {
-        table.budget -= 1;
-        table.keys.insert((cell, id), (ke, tick));
-    }
+    table.budget -= 1;
+    table.keys.insert(
+        (cell, id),
+        SenderKey {
+            declared: None,
+            last: tick,
+        },
+    );
 }

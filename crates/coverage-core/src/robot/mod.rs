@@ -310,6 +310,16 @@ impl RobotNode {
             .unwrap_or_default()
     }
 
+    /// The ids the world's latest clock named as members (`None` before
+    /// the first clock, or after losing the world): the only senders whose
+    /// neighbours' messages it takes, and so the only ones worth a
+    /// transport's attention.
+    pub fn members(&self) -> Option<&[u32]> {
+        self.robot()
+            .filter(|r| r.members.tick.is_some())
+            .map(|r| r.members.ids.as_slice())
+    }
+
     /// Whether it follows lockstep (else real time).
     pub fn is_lockstep(&self) -> bool {
         self.robot().is_none_or(|r| r.timing.is_lockstep())

@@ -68,6 +68,40 @@ pub fn neighbour_tick(own: Option<u64>, sent: u64) -> Result<(), Rejection> {
     }
 }
 
+/// The members the world's latest clock named, and its tick.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Members {
+    /// The clock's tick (`None`: no clock yet).
+    pub tick: Option<u64>,
+    /// Its members, strictly ascending (as the decoder checks).
+    pub ids: Vec<u32>,
+}
+
+impl Members {
+    /// Whether a neighbour's message from `id` of tick `sent` may be taken:
+    /// of the clock's tick or older, only from a member; newer than the
+    /// clock (a new member's first position may come before its clock),
+    /// taken for now and pruned by the next clock if it does not name it
+    /// ([`Members::keeps`]). Before any clock, anything.
+    pub fn admits(&self, id: u32, sent: u64) -> Result<(), Rejection> {
+        match self.tick {
+            Some(named) if sent <= named && !self.is_member(id) => Err(Rejection::NotMember),
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether what was taken from `id` at tick `sent` may stay under this
+    /// clock (see [`Members::admits`]).
+    pub fn keeps(&self, id: u32, sent: u64) -> bool {
+        self.admits(id, sent).is_ok()
+    }
+
+    /// Whether `id` is named.
+    pub fn is_member(&self, id: u32) -> bool {
+        self.ids.binary_search(&id).is_ok()
+    }
+}
+
 /// What a pose of tick `sent` is to a robot at tick `own`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PoseTick {

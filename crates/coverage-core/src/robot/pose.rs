@@ -63,6 +63,7 @@ impl Robot {
             self.stage_wake = None;
             self.positions.clear();
             self.ws.clear();
+            self.members = plausible::Members::default();
             self.latest = None;
             self.density.clone_from(&self.scenario_density);
             self.hello_wake = Some(cx.now + HELLO_PERIOD);
@@ -152,6 +153,19 @@ impl Robot {
         }
     }
 
+    /// Counts the positions held of `tick` afresh (the tick's pose came, or
+    /// a clock's members pruned what was held).
+    pub(super) fn count_tick(&mut self, tick: u64) {
+        self.heard_in.clear();
+        self.block_missing = None;
+        self.positions_this_tick = 0;
+        let positions = std::mem::take(&mut self.positions);
+        for m in positions.values().filter(|m| m.tick == tick) {
+            self.count_heard(m);
+        }
+        self.positions = positions;
+    }
+
     pub(super) fn accept_pose(&mut self, cx: &mut Ctx<'_>, p: PoseMsg) {
         self.pose = Some((p, cx.now));
         self.last_pose = Some(p.pose);
@@ -180,14 +194,7 @@ impl Robot {
             self.ws.retain(|_, m| near(m.0));
         }
         // Positions of this tick that arrived before the pose count too.
-        self.heard_in.clear();
-        self.block_missing = None;
-        self.positions_this_tick = 0;
-        let positions = std::mem::take(&mut self.positions);
-        for m in positions.values().filter(|m| m.tick == p.tick) {
-            self.count_heard(m);
-        }
-        self.positions = positions;
+        self.count_tick(p.tick);
         if let Timing::Realtime(rt) = &mut self.timing {
             // Everyone heard for the tick before, even after this robot
             // computed it: a neighbour back from an outage, whose first

@@ -96,6 +96,9 @@ pub(crate) struct Robot {
     pub positions: BTreeMap<u32, PositionMsg>,
     /// What each neighbour sent in its last second exchange, and its tick.
     pub ws: BTreeMap<u32, (u64, Heard)>,
+    /// Who the world's latest clock named: neighbours' messages from
+    /// anyone else are refused.
+    pub members: plausible::Members,
     /// The pose of the tick under way, and when it arrived.
     pub pose: Option<(PoseMsg, Time)>,
     /// Where the robot last stood (or starts): its hello says so.
@@ -161,6 +164,7 @@ impl Robot {
             watch: Watch::new(grid, START_RADIUS * grid.spacing()),
             positions: BTreeMap::new(),
             ws: BTreeMap::new(),
+            members: plausible::Members::default(),
             pose: None,
             last_pose: config.initial_pose(id),
             stage: Stage::Idle,
@@ -363,7 +367,7 @@ impl Robot {
     /// (what is dropped is counted). Returns whether it was plausible and
     /// had room.
     fn take_position(&mut self, cx: &mut Ctx<'_>, m: &PositionMsg) -> bool {
-        if !self.take_neighbour(cx, m.tick) {
+        if !self.take_neighbour(cx, m.tick) || !self.take_member(cx, m.id, m.tick) {
             return false;
         }
         let full = self.positions.len() >= plausible::MAX_HEARD;
@@ -390,6 +394,41 @@ impl Robot {
             self.count_heard(m);
         }
         true
+    }
+
+    /// Whether the sender of a neighbour's message of tick `sent` is one the
+    /// world's clock named (counted when not).
+    fn take_member(&self, cx: &mut Ctx<'_>, id: u32, sent: u64) -> bool {
+        match self.members.admits(id, sent) {
+            Ok(()) => true,
+            Err(why) => {
+                cx.reject(why);
+                false
+            }
+        }
+    }
+
+    /// A clock named the members of tick `named`: what was taken from
+    /// anyone else goes, and the tick's positions are counted again.
+    fn new_members(&mut self, named: u64, ids: &[u32]) {
+        if self.members.tick.is_some_and(|t| t > named) {
+            return;
+        }
+        self.members.tick = Some(named);
+        self.members.ids.clear();
+        self.members.ids.extend_from_slice(ids);
+        if self.keeps_stale() {
+            return;
+        }
+        let members = &self.members;
+        let before = (self.positions.len(), self.ws.len());
+        self.positions.retain(|id, m| members.keeps(*id, m.tick));
+        self.ws.retain(|id, (tick, _)| members.keeps(*id, *tick));
+        if (self.positions.len(), self.ws.len()) != before {
+            if let Some(tick) = self.tick() {
+                self.count_tick(tick);
+            }
+        }
     }
 
     /// Whether a neighbour's message of tick `sent` may change anything
@@ -452,6 +491,9 @@ impl Robot {
         // count runs further ahead than a neighbour's position.
         let current =
             own.is_none_or(|t| c.tick >= t && c.tick <= t.saturating_add(plausible::AHEAD_TICKS));
+        if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
+            self.new_members(c.tick, &c.members);
+        }
         if let Timing::Lockstep(ls) = &mut self.timing {
             if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
                 // A tick's counts come with its poses' clock; a recount of
@@ -493,6 +535,9 @@ impl Robot {
 
     /// A neighbour's `w` (or its term for this robot), if there is room.
     fn take_w(&mut self, cx: &mut Ctx<'_>, tick: u64, h: Heard) {
+        if !self.take_member(cx, h.id, tick) {
+            return;
+        }
         let room = self.ws.len() < plausible::MAX_HEARD || self.ws.contains_key(&h.id);
         if !room {
             cx.reject(Rejection::TooMany);

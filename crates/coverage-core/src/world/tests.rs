@@ -170,6 +170,7 @@ fn each_tick_the_clock_carries_the_counts_before_each_robot_gets_its_own_pose() 
     };
     assert_eq!((c.tick, c.phase, c.lockstep), (0, ClockPhase::Poses, true));
     assert_eq!(c.occupancy, vec![1, 1, 1]);
+    assert_eq!(c.members, vec![0, 1, 2]);
     let poses: Vec<(usize, Topic)> = p
         .iter()
         .enumerate()
@@ -245,6 +246,7 @@ fn a_robot_lost_while_others_still_wait_for_its_position_brings_a_recount() {
     let c = recount.expect("a recount");
     assert_eq!((c.tick, c.phase), (0, ClockPhase::Recount));
     assert_eq!(c.occupancy, vec![1, 0, 1]);
+    assert_eq!(c.members, vec![0, 2], "the lost robot is no member");
     assert!(stepped(&out).is_empty(), "robot 2 has not answered");
     assert_eq!(stepped(&answer(&mut w, 4, 2, 0, [0.0, 0.0])).len(), 1);
 }

@@ -73,9 +73,10 @@ impl WorldCore {
         }
     }
 
-    /// The clock (in lockstep with the tick's counts, so a robot knows when
-    /// it has heard every robot of the cells it watches), then each
-    /// member's own pose.
+    /// The clock (naming the tick's members, so a robot takes neighbours'
+    /// messages from them alone; in lockstep with the tick's counts, so it
+    /// knows when it has heard every robot of the cells it watches), then
+    /// each member's own pose.
     fn publish_poses(&self, k: u64, out: &mut Vec<WorldOutput>) {
         let t = k as f64 * self.scenario.time.dt;
         let counts = if self.is_lockstep() {
@@ -105,7 +106,8 @@ impl WorldCore {
                 phase,
                 self.is_lockstep(),
             )
-            .with_occupancy(occupancy),
+            .with_occupancy(occupancy)
+            .with_members(self.members.keys().copied()),
         )
     }
 

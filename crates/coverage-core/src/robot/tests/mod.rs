@@ -58,8 +58,9 @@ fn msg(r: &mut RobotNode, ms: u64, topic: Topic, m: &Message) -> Vec<RobotOutput
     r.handle_vec(at(ms), Input::Message { topic, message: m })
 }
 
+/// The clock of tick `tick`, naming the three robots of the scenario.
 fn clock(tick: u64, lockstep: bool, counts: Vec<u16>) -> Message {
-    let c = ClockMsg::new(tick, tick as f64 * 0.1, 0, Phase::Poses, lockstep);
+    let c = ClockMsg::new(tick, tick as f64 * 0.1, 0, Phase::Poses, lockstep).with_members(0..3);
     Message::Clock(if lockstep {
         c.with_occupancy(counts)
     } else {

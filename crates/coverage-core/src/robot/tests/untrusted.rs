@@ -256,3 +256,57 @@ fn a_robots_command_carries_what_it_refused_by_reason() {
         "the command carries the robot's own counts"
     );
 }
+
+/// A position on robot 0's key of cell, from an id no clock named.
+fn forged_in_cell_of_0(id: u32, tick: u64) -> (Topic, Message) {
+    (
+        Topic::Neighbourhood(cell_of(0), id),
+        Message::Position(PositionMsg::new(id, tick, [X[0] + 0.01, 0.5])),
+    )
+}
+
+#[test]
+fn a_position_from_an_id_the_clock_does_not_name_is_refused_and_never_counts() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 2, Topic::Pose(1), &pose(0, 1, 0));
+    // Counted, robot 0's cell would look heard: the robot would compute
+    // with a point that is not there and without robot 0.
+    for id in [1000, 1001, 3] {
+        let (t, m) = forged_in_cell_of_0(id, 0);
+        assert!(command(&msg(&mut r, 3, t, &m)).is_none());
+    }
+    assert!(
+        command(&hear(&mut r, 4, 2, 0)).is_none(),
+        "robot 0 is still missing"
+    );
+    let c = command(&hear(&mut r, 5, 0, 0)).expect("the members complete tick 0");
+    assert_eq!(c.neighbors, vec![0, 2]);
+    assert_eq!(c.stats.rejections.not_member, 3);
+    assert_eq!(r.rejected().get(&Rejection::NotMember), Some(&3));
+}
+
+#[test]
+fn a_position_ahead_of_the_clock_waits_for_the_clock_that_names_its_sender() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 1, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 2, 0, 0);
+    assert!(command(&hear(&mut r, 3, 2, 0)).is_some());
+    // Tick 1's positions may come before its clock: a robot admitted at
+    // tick 1 (id 7) and a forged one (id 8) are both held for now.
+    for id in [7, 8] {
+        let (t, m) = forged_in_cell_of_0(id, 1);
+        msg(&mut r, 4, t, &m);
+    }
+    assert_eq!(r.heard(), vec![0, 2, 7, 8]);
+    assert_eq!(r.rejected().get(&Rejection::NotMember), None);
+    // Tick 1's clock names 7, not 8: 8 goes, and is refused from now on.
+    let c = ClockMsg::new(1, 0.1, 0, Phase::Poses, true)
+        .with_occupancy(vec![2, 1, 1])
+        .with_members([0, 1, 2, 7]);
+    msg(&mut r, 5, Topic::Clock, &Message::Clock(c));
+    assert_eq!(r.heard(), vec![0, 2, 7]);
+    let (t, m) = forged_in_cell_of_0(8, 1);
+    msg(&mut r, 6, t, &m);
+    assert_eq!(r.rejected().get(&Rejection::NotMember), Some(&1));
+    assert_eq!(r.heard(), vec![0, 2, 7]);
+}
