@@ -410,10 +410,12 @@ impl Robot {
 
     /// A clock named the members of tick `named`: what was taken from
     /// anyone else goes, and the tick's positions are counted again.
+    ///
+    /// Each clock replaces the last one's members, as its counts do, and
+    /// never only a later one: a robot without a pose takes a clock of any
+    /// tick, and a forged clock of a far tick that naming nobody would
+    /// otherwise keep every neighbour out for good.
     fn new_members(&mut self, named: u64, ids: &[u32]) {
-        if self.members.tick.is_some_and(|t| t > named) {
-            return;
-        }
         self.members.tick = Some(named);
         self.members.ids.clear();
         self.members.ids.extend_from_slice(ids);

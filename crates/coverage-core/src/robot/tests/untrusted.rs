@@ -310,3 +310,18 @@ fn a_position_ahead_of_the_clock_waits_for_the_clock_that_names_its_sender() {
     assert_eq!(r.rejected().get(&Rejection::NotMember), Some(&1));
     assert_eq!(r.heard(), vec![0, 2, 7]);
 }
+
+#[test]
+fn a_forged_far_clock_taken_without_a_pose_keeps_nobody_out_past_the_next_clock() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    // No pose yet: no tick to judge a clock by. A forged one names nobody.
+    let forged = ClockMsg::new(u64::MAX, 1e9, 0, Phase::Poses, true);
+    msg(&mut r, 1, Topic::Clock, &Message::Clock(forged));
+    msg(&mut r, 2, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 3, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 4, 0, 0);
+    let c = command(&hear(&mut r, 5, 2, 0)).expect("the world's clock let the members in");
+    assert_eq!(c.neighbors, vec![0, 2]);
+    assert_eq!(r.rejected().get(&Rejection::NotMember), None);
+}
