@@ -445,39 +445,30 @@ impl Link {
         };
         let (noted, stale) = match senders.lock() {
             Ok(mut table) => {
+                let table = &mut *table;
                 table.tick = tick;
                 table.budget = DECLARE_PER_TICK;
-                match (&mut table.members, members) {
-                    (Some(old), Some(new)) => {
-                        old.clear();
-                        old.extend_from_slice(new);
+                match members {
+                    Some(new) => {
+                        let m = table.members.get_or_insert_with(Vec::new);
+                        m.clear();
+                        m.extend_from_slice(new);
                     }
-                    (old, new) => *old = new.map(<[u32]>::to_vec),
+                    None => table.members = None,
                 }
                 // Noted before the members were known, and no member:
                 // never declared.
-                let table = &mut *table;
-                if let Some(m) = &table.members {
-                    table
-                        .keys
-                        .retain(|(_, id), k| k.declared.is_some() || m.binary_search(id).is_ok());
-                }
-                let noted: Vec<(CellKey, u32)> = table
+                let members = &table.members;
+                table
                     .keys
-                    .iter()
-                    .filter(|(_, k)| k.declared.is_none())
-                    .map(|(k, _)| *k)
-                    .collect();
+                    .retain(|(_, id), k| k.declared.is_some() || !outsider(members, *id));
                 let stale: Vec<(CellKey, u32)> = table
                     .keys
                     .iter()
                     .filter(|((c, id), k)| {
                         tick.saturating_sub(k.last) > FORGET_AFTER
                             || !self.subs.contains_key(&Pattern::Cell(*c))
-                            || table
-                                .members
-                                .as_ref()
-                                .is_some_and(|m| m.binary_search(id).is_err())
+                            || outsider(members, *id)
                     })
                     .map(|(k, _)| *k)
                     .take(UNDECLARE_PER_TICK)
@@ -486,6 +477,13 @@ impl Link {
                     .iter()
                     .filter_map(|k| table.keys.remove(k))
                     .filter_map(|k| k.declared)
+                    .collect();
+                // After the forgetting: nothing is declared to be undeclared.
+                let noted: Vec<(CellKey, u32)> = table
+                    .keys
+                    .iter()
+                    .filter(|(_, k)| k.declared.is_none())
+                    .map(|(k, _)| *k)
                     .collect();
                 (noted, stale)
             }
@@ -527,6 +525,13 @@ fn send(tx: &Sender<Event>, traffic: &Traffic, ev: Event) {
     }
 }
 
+/// Whether `id` is known not to be a member (`None`: nobody is known yet).
+fn outsider(members: &Option<Vec<u32>>, id: u32) -> bool {
+    members
+        .as_ref()
+        .is_some_and(|m| m.binary_search(&id).is_err())
+}
+
 /// Notes, from a subscription's callback, that robot `id` was heard
 /// publishing from `cell` on `tick` (see [`Link::declare_senders`]). It
 /// takes a lock and touches a map: nothing here waits on the network.
@@ -545,11 +550,7 @@ fn heard(senders: &Senders, cell: CellKey, id: u32, tick: u64) {
         return;
     }
     // Not a member of the swarm: the core refuses it too.
-    if table
-        .members
-        .as_ref()
-        .is_some_and(|m| m.binary_search(&id).is_err())
-    {
+    if outsider(&table.members, id) {
         return;
     }
     // Past the budget the sample still arrives, matched by string: only
