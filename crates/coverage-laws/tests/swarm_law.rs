@@ -19,9 +19,13 @@ const FLOOR: f64 = 1e-8;
 /// The central differences' step (m) and their agreement with the
 /// analytic gradient, relative to its size: the integrals are exact to
 /// about 1e-12, so a step of 1e-5 leaves a truncation error of order 1e-10
-/// and a rounding error of order 1e-7 in the quotient.
+/// and a rounding error of order 1e-7 in the quotient where J is smooth.
+/// Where a Voronoi vertex crosses an arena corner within the step, J is
+/// only once differentiable and central differences err by order of the
+/// step itself: a swarm with two robots near a corner gave 1.1e-5 (CI,
+/// 2026-12-20). A missing or wrong term errs by order one.
 const STEP: f64 = 1e-5;
-const GRADIENT_AGREEMENT: f64 = 1e-5;
+const GRADIENT_AGREEMENT: f64 = 1e-4;
 
 fn domain() -> Rect {
     Rect::new([-1.6, 1.6], [-1.0, 1.0]).unwrap()
