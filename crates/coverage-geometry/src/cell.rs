@@ -22,13 +22,18 @@ pub enum EdgeLabel {
     Neighbor(u32),
     /// The tie-break line with a coincident robot `id` (see the crate docs).
     Tie(u32),
+    /// An edge of obstacle `k` (its place in the scenario): fixed, like a
+    /// wall. Only the parts of a cell that obstacles cover have such edges
+    /// (see [`crate::FreeSpace`]).
+    Obstacle(u32),
 }
 
 impl EdgeLabel {
-    /// The robot on the other side of this edge, if it is not a wall.
+    /// The robot on the other side of this edge, if it is not a wall or an
+    /// obstacle.
     pub fn robot(self) -> Option<u32> {
         match self {
-            EdgeLabel::Wall(_) => None,
+            EdgeLabel::Wall(_) | EdgeLabel::Obstacle(_) => None,
             EdgeLabel::Neighbor(j) | EdgeLabel::Tie(j) => Some(j),
         }
     }

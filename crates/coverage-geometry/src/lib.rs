@@ -24,6 +24,10 @@
 //! * **A robot outside the domain** is rejected with
 //!   [`CellError::SiteOutsideDomain`]; callers that prefer to project use
 //!   [`Rect::project`] on every position first (consistently for all robots).
+//! * **Obstacles** ([`FreeSpace`]): a robot's free region is its Voronoi
+//!   cell minus the convex obstacles, returned as the cell and the convex
+//!   parts of it that obstacles cover. The cell itself (and so the
+//!   neighbours and the certificate) is the obstacle-free one.
 //! * **Empty or degenerate cells** (possible only with three or more
 //!   coincident robots) are returned with fewer than three vertices;
 //!   [`Cell::is_empty`] reports them.
@@ -33,6 +37,7 @@ mod cell;
 mod certify;
 mod clip;
 mod grid;
+mod obstacle;
 mod rect;
 mod tessellation;
 mod tolerance;
@@ -41,6 +46,7 @@ pub use builder::{CellBuilder, CellError};
 pub use cell::{Cell, Edge, EdgeLabel, Side};
 pub use certify::{is_certified, required_radius};
 pub use grid::SpatialGrid;
+pub use obstacle::{FreeSpace, Obstacle, ObstacleError, COLLINEAR_TOLERANCE};
 pub use rect::{Rect, RectError};
 pub use tessellation::{tessellate, Tessellation};
 pub use tolerance::GeometryTolerances;

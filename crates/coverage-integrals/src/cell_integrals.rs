@@ -1,7 +1,7 @@
 //! The integrals of one cell and the derivatives of its centroid.
 
 use coverage_density::DensityFrame;
-use coverage_geometry::{Cell, EdgeLabel};
+use coverage_geometry::{Cell, EdgeLabel, FreeSpace};
 
 use crate::cull::{cut_distances, segment_distance2, CellBox};
 use crate::erf::ErfRef;
@@ -106,7 +106,49 @@ struct EdgeMoments {
     second: Mat2,
 }
 
+/// Area sums over one polygon, relative to the robot's position.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    mass: f64,
+    first: Vec2,
+    h: f64,
+    mass_rate: f64,
+    first_rate: Vec2,
+}
+
+impl Sums {
+    fn minus(self, o: Sums) -> Sums {
+        Sums {
+            mass: self.mass - o.mass,
+            first: self.first - o.first,
+            h: self.h - o.h,
+            mass_rate: self.mass_rate - o.mass_rate,
+            first_rate: self.first_rate - o.first_rate,
+        }
+    }
+
+    fn plus(self, o: Sums) -> Sums {
+        Sums {
+            mass: self.mass + o.mass,
+            first: self.first + o.first,
+            h: self.h + o.h,
+            mass_rate: self.mass_rate + o.mass_rate,
+            first_rate: self.first_rate + o.first_rate,
+        }
+    }
+}
+
+/// A free region whose area is below this fraction of its cell's is empty:
+/// what is left is rounding in the difference of the cell and its holes.
+pub const EMPTY_FREE_FRACTION: f64 = 1e-9;
+
 /// Computes [`CellIntegrals`] with a fixed rule and reusable buffers.
+///
+/// With obstacles ([`Integrator::with_free_space`]) every integral is over
+/// the free region: the cell's minus those of the parts obstacles cover
+/// (the holes, see [`FreeSpace`]). A hole's pieces of bisector carry the
+/// opposite sign, so the edge integrals run along the free parts of each
+/// shared edge only; its obstacle edges are fixed and carry none.
 #[derive(Debug, Clone)]
 pub struct Integrator {
     settings: QuadratureSettings,
@@ -115,6 +157,8 @@ pub struct Integrator {
     cut2: Vec<f64>,
     cull: bool,
     edges: Vec<EdgeMoments>,
+    free: FreeSpace,
+    holes: Vec<Cell>,
 }
 
 impl Default for Integrator {
@@ -134,7 +178,20 @@ impl Integrator {
             cut2: Vec::new(),
             cull: true,
             edges: Vec::new(),
+            free: FreeSpace::default(),
+            holes: Vec::new(),
         }
+    }
+
+    /// Integrates over the free space around `free`'s obstacles.
+    pub fn with_free_space(mut self, free: FreeSpace) -> Self {
+        self.free = free;
+        self
+    }
+
+    /// The free space in use (no obstacles by default).
+    pub fn free_space(&self) -> &FreeSpace {
+        &self.free
     }
 
     /// The settings in use.
@@ -154,6 +211,11 @@ impl Integrator {
     /// were culled).
     pub fn bumps_used(&self) -> usize {
         self.bumps.len()
+    }
+
+    /// The parts of the last integrated cell that obstacles cover.
+    pub fn holes(&self) -> &[Cell] {
+        &self.holes
     }
 
     /// The integrals of `cell` under the density frozen in `frame`.
@@ -193,7 +255,13 @@ impl Integrator {
         out.position = site;
         out.dg_dx_neighbors.clear();
         let has_tie = cell.labels.iter().any(|l| matches!(l, EdgeLabel::Tie(_)));
-        if cell.is_empty() {
+        if !self.free.is_empty() {
+            self.free.holes_into(cell, &mut self.holes);
+        } else {
+            self.holes.clear();
+        }
+        let covered: f64 = self.holes.iter().map(Cell::area).sum();
+        if cell.is_empty() || cell.area() - covered <= EMPTY_FREE_FRACTION * cell.area() {
             let keep = std::mem::take(&mut out.dg_dx_neighbors);
             *out = CellIntegrals::empty_at(cell.id, site);
             out.dg_dx_neighbors = keep;
@@ -230,29 +298,103 @@ impl Integrator {
                 ax: b.center.x - site.x,
             });
         }
-        let seg_len = self.settings.segment_per_sqrt_width * min_width.sqrt();
-        let base = frame.base;
+        let pass = Pass {
+            rule: &self.rule,
+            bumps: &self.bumps,
+            site,
+            base: frame.base,
+            seg_len: self.settings.segment_per_sqrt_width * min_width.sqrt(),
+            max_segments: self.settings.max_segments_per_edge,
+            derivatives,
+        };
+        self.edges.clear();
+        let mut sums = pass.accumulate(cell, 1.0, &mut self.edges);
+        if !self.holes.is_empty() {
+            let own = self.edges.len();
+            let mut covered = Sums::default();
+            for hole in &self.holes {
+                covered = covered.plus(pass.accumulate(hole, -1.0, &mut self.edges));
+            }
+            sums = sums.minus(covered);
+            merge_edges(&mut self.edges, own);
+        }
 
+        let mass = sums.mass;
+        out.mass = mass;
+        let g = sums.first / mass;
+        out.centroid = site + g;
+        out.mass_rate = sums.mass_rate;
+        out.dg_dt = (sums.first_rate - g * sums.mass_rate) / mass;
+        out.j = 0.5 * g.norm_squared();
+        out.h = sums.h;
+
+        let mut self_block = Mat2::zeros();
+        for em in &self.edges {
+            let Some(pj) = cell.peer(em.j) else { continue };
+            let delta = pj - site;
+            let d = delta.norm();
+            let common = em.second - g * em.first.transpose();
+            self_block += common / (mass * d);
+            let cross = common - em.first * delta.transpose() + g * delta.transpose() * em.mass;
+            out.dg_dx_neighbors.push((em.j, -cross / (mass * d)));
+        }
+        out.dg_dx_self = self_block;
+        out.dg_dx_neighbors.sort_unstable_by_key(|p| p.0);
+    }
+}
+
+/// Adds the holes' edge moments (from `own` on) into the cell's own ones
+/// with the same neighbour, in place; a hole's piece of an edge the cell
+/// does not count as shared is dropped.
+fn merge_edges(edges: &mut Vec<EdgeMoments>, own: usize) {
+    for k in own..edges.len() {
+        let e = edges[k];
+        if let Some(target) = edges[..own].iter_mut().find(|t| t.j == e.j) {
+            target.mass += e.mass;
+            target.first += e.first;
+            target.second += e.second;
+        }
+    }
+    edges.truncate(own);
+}
+
+/// What one pass over a polygon's edges shares with the others.
+struct Pass<'a> {
+    rule: &'a GaussLegendre,
+    bumps: &'a [BumpTerms],
+    site: Vec2,
+    base: f64,
+    seg_len: f64,
+    max_segments: usize,
+    derivatives: bool,
+}
+
+impl Pass<'_> {
+    /// The area sums of `poly` by Green's theorem, and the moments along
+    /// its shared edges (times `sign`) pushed onto `edges`.
+    fn accumulate(&self, poly: &Cell, sign: f64, edges: &mut Vec<EdgeMoments>) -> Sums {
+        let site = self.site;
+        let base = self.base;
+        let derivatives = self.derivatives;
         // Accumulators (relative to the site).
         let mut mass = 0.0;
         let mut first = Vec2::zeros();
         let mut h = 0.0;
         let mut mass_rate = 0.0;
         let mut first_rate = Vec2::zeros();
-        self.edges.clear();
 
-        for edge in cell.edges() {
+        for edge in poly.edges() {
             let len = edge.length();
             let dy = edge.b.y - edge.a.y;
             let neighbor = match edge.label {
-                EdgeLabel::Neighbor(j) if derivatives && len > cell.min_edge_length => Some(j),
+                EdgeLabel::Neighbor(j) if derivatives && len > poly.min_edge_length => Some(j),
                 _ => None,
             };
             if dy == 0.0 && neighbor.is_none() {
                 continue;
             }
-            let nseg = if seg_len.is_finite() {
-                ((len / seg_len).ceil() as usize).clamp(1, self.settings.max_segments_per_edge)
+            let nseg = if self.seg_len.is_finite() {
+                ((len / self.seg_len).ceil() as usize).clamp(1, self.max_segments)
             } else {
                 1
             };
@@ -276,7 +418,7 @@ impl Integrator {
                     first.y += base * r.y * r.x * fy;
                     h += base * (r.x * r.x * r.x / 3.0 + r.y * r.y * r.x) * fy;
                     let mut phi = base;
-                    for b in &self.bumps {
+                    for b in self.bumps {
                         if segment_distance2(b.c, site.x, q.x, q.y) >= b.cut2 {
                             continue;
                         }
@@ -317,29 +459,20 @@ impl Integrator {
                 }
             }
             if neighbor.is_some() {
-                self.edges.push(em);
+                if sign != 1.0 {
+                    em.mass *= sign;
+                    em.first *= sign;
+                    em.second *= sign;
+                }
+                edges.push(em);
             }
         }
-
-        out.mass = mass;
-        let g = first / mass;
-        out.centroid = site + g;
-        out.mass_rate = mass_rate;
-        out.dg_dt = (first_rate - g * mass_rate) / mass;
-        out.j = 0.5 * g.norm_squared();
-        out.h = h;
-
-        let mut self_block = Mat2::zeros();
-        for em in &self.edges {
-            let Some(pj) = cell.peer(em.j) else { continue };
-            let delta = pj - site;
-            let d = delta.norm();
-            let common = em.second - g * em.first.transpose();
-            self_block += common / (mass * d);
-            let cross = common - em.first * delta.transpose() + g * delta.transpose() * em.mass;
-            out.dg_dx_neighbors.push((em.j, -cross / (mass * d)));
+        Sums {
+            mass,
+            first,
+            h,
+            mass_rate,
+            first_rate,
         }
-        out.dg_dx_self = self_block;
-        out.dg_dx_neighbors.sort_unstable_by_key(|p| p.0);
     }
 }

@@ -22,6 +22,9 @@
 //!   [`CULL_TOLERANCE`] of the cell's own mass (see the `cull` module's
 //!   bound); the cost of a cell grows with the bumps near it, not with all.
 //!
+//! * **Obstacles**: over the free region, the cell's integrals minus those
+//!   of the parts of it obstacles cover ([`Integrator::with_free_space`]).
+//!
 //! All quantities are computed in coordinates relative to the robot, which
 //! keeps cancellation small.
 
@@ -32,7 +35,7 @@ mod gauss;
 pub mod reference;
 mod settings;
 
-pub use cell_integrals::{CellIntegrals, Integrator};
+pub use cell_integrals::{CellIntegrals, Integrator, EMPTY_FREE_FRACTION};
 pub use cull::{CULL_RATE_SCALE, CULL_TOLERANCE};
 pub use gauss::GaussLegendre;
 pub use settings::{QuadratureError, QuadratureSettings};
