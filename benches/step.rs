@@ -84,6 +84,7 @@ fn bench(c: &mut Criterion) {
         position: me,
         others: &near,
         arena: [domain.min, domain.max],
+        obstacles: &[],
     };
     let rows = safety_rows(
         &SafetyParams {

@@ -320,6 +320,36 @@ fn compose_up_runs_a_swarm_of_six_containers_to_completion() {
 }
 
 #[test]
+fn compose_up_runs_the_obstacle_scenario() {
+    let Some((compose, _docker)) = docker_ready("compose_up_runs_the_obstacle_scenario") else {
+        return;
+    };
+    let dir = tmp("compose-obstacles");
+    let configs = dir.join("configs");
+    std::fs::create_dir_all(&configs).unwrap();
+    let text = std::fs::read_to_string(root().join("configs/obstacles.toml"))
+        .unwrap()
+        .replace("duration = 60.0", "duration = 3.0");
+    std::fs::write(configs.join("obstacles.toml"), text).unwrap();
+    let mut p = project(compose, "docker-compose.yml", "obst", &dir);
+    p.set_env("SCENARIO", "obstacles.toml");
+    let (ok, log) = p.up(&["--scale", "robot=10"], &dir.join("compose.log"));
+    assert!(ok, "compose up failed:\n{log}");
+    let out = dir.join("runs/run");
+    let m = json(&out.join("metrics.json"));
+    let law = &m["laws"]["min_energy"];
+    let clearance = law["min_obstacle_clearance"].as_f64().unwrap();
+    assert!(clearance >= 0.06 - 0.2 * 0.033, "{law}");
+    compare_poses(&dir, &configs.join("obstacles.toml"), "min_energy");
+    let c = json(&dir.join("compare/metrics.json"));
+    assert_eq!(law["integral_J"], c["laws"]["min_energy"]["integral_J"]);
+    assert_eq!(
+        law["min_obstacle_clearance"],
+        c["laws"]["min_energy"]["min_obstacle_clearance"]
+    );
+}
+
+#[test]
 fn two_sites_with_linked_routers_cover_one_world_and_stay_local() {
     let Some((compose, _docker)) =
         docker_ready("two_sites_with_linked_routers_cover_one_world_and_stay_local")

@@ -266,3 +266,79 @@ fn the_browser_shows_the_swarm_and_an_operator_edit_moves_it() {
     let e = page.eval("coverageView.errors[0]");
     assert!(e.as_str().unwrap().contains("replay"), "{e}");
 }
+
+#[test]
+fn the_browser_draws_the_obstacles() {
+    let Some(chromium) = chromium_or_skip("the_browser_draws_the_obstacles") else {
+        return;
+    };
+    let dir = tmp("live-view-obstacles");
+    let scenario = dir.join("obstacles.toml");
+    let text = std::fs::read_to_string(common::root().join("configs/obstacles.toml"))
+        .unwrap()
+        .replace("duration = 60.0", "duration = 6.0");
+    std::fs::write(&scenario, text).unwrap();
+    let mut procs = Procs::default();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_swarm"));
+    cmd.arg("run")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--no-plots", "--pace", "1", "--view-linger", "2"])
+        .arg("--view")
+        .arg(format!("127.0.0.1:{}", free_port()))
+        .arg("--out")
+        .arg(dir.join("run"));
+    let url = start_with_view(&mut procs, cmd);
+    let browser = Browser::start(&chromium, &dir);
+    let mut page = browser.page();
+    page.navigate(&url);
+    page.wait_for(
+        "window.coverageView && coverageView.frames > 3",
+        Duration::from_secs(60),
+    );
+    assert_eq!(
+        page.eval("coverageView.info.obstacles.length"),
+        Value::from(3)
+    );
+    assert_eq!(
+        page.eval("coverageView.frame.robots.length"),
+        Value::from(10)
+    );
+    // Pixels inside the shelf (x in [-0.9, 0.5], y in [0.35, 0.5]) are the
+    // obstacles' fill, not the density's heat map; a centroid's marker may
+    // cover one of them.
+    let shelf = [
+        [-0.8, 0.42],
+        [-0.5, 0.4],
+        [-0.2, 0.44],
+        [0.1, 0.41],
+        [0.4, 0.43],
+    ];
+    let mut filled = 0;
+    for p in shelf {
+        let js = format!(
+            "(() => {{ const c = document.getElementById('arena'); const i = coverageView.info; \
+             const x = Math.round(({} - i.arena_x[0]) / (i.arena_x[1] - i.arena_x[0]) * c.width); \
+             const y = Math.round((i.arena_y[1] - {}) / (i.arena_y[1] - i.arena_y[0]) * c.height); \
+             return Array.from(c.getContext('2d').getImageData(x, y, 1, 1).data); }})()",
+            p[0], p[1]
+        );
+        let rgba = page.eval(&js);
+        if rgba == serde_json::json!([64, 64, 64, 255]) {
+            filled += 1;
+        }
+    }
+    assert!(
+        filled >= 3,
+        "only {filled} of 5 shelf pixels show the obstacle"
+    );
+    let end = Instant::now() + Duration::from_secs(60);
+    while matches!(procs.0[0].try_wait(), Ok(None)) && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let status = procs.0[0]
+        .try_wait()
+        .unwrap()
+        .expect("swarm run did not end");
+    assert!(status.success(), "swarm run failed: {status}");
+}

@@ -335,6 +335,54 @@ fn lockstep_with_safety_constraints_reproduces_the_in_process_run() {
 }
 
 #[test]
+fn lockstep_with_obstacles_reproduces_the_in_process_run() {
+    // Robots read the obstacles from the scenario; nothing new travels, and
+    // every free region, integral and barrier is the in-process one.
+    let dir = tmp("lockstep-obstacles");
+    let text = std::fs::read_to_string(root().join("configs/obstacles.toml"))
+        .unwrap()
+        .replace("duration = 60.0", "duration = 4.0");
+    let scenario = dir.join("obstacles.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("run");
+    let law = "min_energy_swarm";
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args([
+            "run",
+            "--no-view",
+            "--poses",
+            "--no-plots",
+            "--law",
+            law,
+            "--scenario",
+        ])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "swarm run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let expected = compare_poses(&dir, &scenario, law);
+    assert!(
+        std::fs::read(out.join("poses.csv")).unwrap() == std::fs::read(expected).unwrap(),
+        "the lockstep run with obstacles differs"
+    );
+    let m = json(&out.join("metrics.json"));
+    let c = json(&dir.join("compare/metrics.json"));
+    let clearance = &m["laws"][law]["min_obstacle_clearance"];
+    assert_eq!(clearance, &c["laws"][law]["min_obstacle_clearance"]);
+    assert!(
+        clearance.as_f64().unwrap() > 0.06 - 0.2 * 0.033,
+        "{clearance}"
+    );
+    assert_eq!(m["scenario"], c["scenario"]);
+}
+
+#[test]
 fn a_second_process_claiming_a_running_robots_id_is_refused() {
     let dir = tmp("duplicate");
     let scenario = paper(&dir, 4.0, "lloyd");

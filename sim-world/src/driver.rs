@@ -36,6 +36,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
                 name: setup.scenario.name.clone(),
                 arena_x: setup.scenario.arena.x,
                 arena_y: setup.scenario.arena.y,
+                obstacles: setup.scenario.obstacle_polygons(),
                 mode: "live".into(),
             };
             let link = crate::view::start(

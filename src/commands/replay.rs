@@ -223,6 +223,7 @@ fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliErro
             name: scenario.name.clone(),
             arena_x: scenario.arena.x,
             arena_y: scenario.arena.y,
+            obstacles: scenario.obstacle_polygons(),
             mode: "replay".into(),
         };
         let view = coverage_view::View::bind(

@@ -40,6 +40,10 @@ struct RobotOut {
     id: u32,
     position: [f64; 2],
     cell: Vec<[f64; 2]>,
+    /// The parts of the cell that obstacles cover (the free region is the
+    /// cell minus these); absent without obstacles.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    holes: Vec<Vec<[f64; 2]>>,
     neighbors: Vec<u32>,
     mass: f64,
     mass_rate: f64,
@@ -81,7 +85,8 @@ pub fn compute(
     let domain = scenario.rect();
     let frame = scenario.density.at(t);
     let mut builder = CellBuilder::default();
-    let mut integ = Integrator::new(scenario.quadrature_settings());
+    let mut integ =
+        Integrator::new(scenario.quadrature_settings()).with_free_space(scenario.free_space());
     let all: Vec<(u32, Vec2)> = points
         .iter()
         .enumerate()
@@ -143,6 +148,17 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             )));
         }
     }
+    let mut free = scenario.free_space();
+    for (i, p) in points.iter().enumerate() {
+        if let Some(o) = free.obstacles().iter().find(|o| o.clearance(*p).0 < 0.0) {
+            return Err(CliError::input(format!(
+                "{name}: positions[{i}] = [{}, {}] is inside arena.obstacle[{}]",
+                p.x,
+                p.y,
+                o.index()
+            )));
+        }
+    }
     let cells = compute(&scenario, &points, args.time)
         .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let ints: Vec<CellIntegrals> = cells.iter().map(|c| c.1.clone()).collect();
@@ -154,6 +170,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             id: i as u32,
             position: [points[i].x, points[i].y],
             cell: cell.vertices.iter().map(|v| [v.x, v.y]).collect(),
+            holes: free
+                .holes(cell)
+                .iter()
+                .map(|h| h.vertices.iter().map(|v| [v.x, v.y]).collect())
+                .collect(),
             neighbors: cell.neighbors(),
             mass: g.mass,
             mass_rate: g.mass_rate,

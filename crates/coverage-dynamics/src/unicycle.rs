@@ -34,6 +34,28 @@ pub fn to_unicycle(params: &DynamicsParams, pose: Pose, u: Vec2) -> (f64, f64) {
     (v, w)
 }
 
+/// The largest speed of the controlled point that no limit changes, in any
+/// direction and at any heading: below it, [`limit`] returns `(v, ω)`
+/// unchanged, so the applied velocity is the commanded `u`. For a unicycle
+/// `v = u·h` and `ω = u·h⊥ / l`, and a wheel turns at
+/// `(|v| + |ω| axle/2) / r ≤ ‖u‖ √(1 + (axle/2l)²) / r`; the bound is the
+/// smallest of that wheel limit, `max_speed` and `l · max_turn_rate`. A
+/// single integrator's cap scales `u` and keeps its direction: `None`.
+pub fn unsaturated_speed(params: &DynamicsParams) -> Option<f64> {
+    if params.model == crate::Model::SingleIntegrator {
+        return None;
+    }
+    let c = params.axle_length / (2.0 * params.projection_distance);
+    let mut bound = params.wheel_radius * params.max_wheel_speed / (1.0 + c * c).sqrt();
+    if let Some(v) = params.max_speed {
+        bound = bound.min(v);
+    }
+    if let Some(w) = params.max_turn_rate {
+        bound = bound.min(w * params.projection_distance);
+    }
+    Some(bound)
+}
+
 /// Applies the unicycle limits: the optional cap on `|ω|`, the wheel-speed
 /// limit (per wheel, or scaling both wheels together so the curvature is
 /// kept), then `|v| ≤ max_speed`.

@@ -121,3 +121,40 @@ fn the_single_integrator_speed_cap_keeps_the_direction() {
     );
     assert!((a.point_velocity - Vec2::new(0.06, 0.08)).norm() < 1e-15);
 }
+
+proptest! {
+    #[test]
+    fn below_the_unsaturated_speed_no_limit_changes_a_command(
+        angle in 0.0f64..std::f64::consts::TAU,
+        theta in -10.0f64..10.0,
+        fraction in 0.0f64..1.0,
+        per_wheel in any::<bool>(),
+    ) {
+        let params = DynamicsParams {
+            saturation: if per_wheel { Saturation::PerWheel } else { Saturation::Scale },
+            max_turn_rate: Some(3.0),
+            ..DynamicsParams::gritsbot()
+        };
+        let bound = coverage_dynamics::unsaturated_speed(&params).unwrap();
+        let u = Vec2::new(angle.cos(), angle.sin()) * bound * fraction;
+        let pose = Pose { x: 0.0, y: 0.0, theta };
+        let (v, w) = to_unicycle(&params, pose, u);
+        let (lv, lw) = limit(&params, v, w);
+        prop_assert!((lv - v).abs() <= 1e-12 && (lw - w).abs() <= 1e-9, "{v} {w} -> {lv} {lw}");
+        // And the bound is tight: 1% above it, some direction saturates.
+        let over = |a: f64| {
+            let u = Vec2::new(a.cos(), a.sin()) * bound * 1.01;
+            let (v, w) = to_unicycle(&params, Pose { x: 0.0, y: 0.0, theta: 0.0 }, u);
+            limit(&params, v, w) != (v, w)
+        };
+        prop_assert!((0..360).any(|k| over(k as f64 * std::f64::consts::TAU / 360.0)));
+    }
+}
+
+#[test]
+fn a_single_integrator_has_no_unsaturated_speed() {
+    assert_eq!(
+        coverage_dynamics::unsaturated_speed(&DynamicsParams::single_integrator()),
+        None
+    );
+}

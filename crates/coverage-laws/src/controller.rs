@@ -5,8 +5,8 @@ use coverage_integrals::CellIntegrals;
 use crate::lee::{lee_neumann, lee_w};
 use crate::swarm_law;
 use crate::{
-    min_energy_closed_form, safety_rows, CoverageQp, Heard, LawKind, LawParams, QpLayout, QpStatus,
-    SafeQp, SafetyInput, SafetyParams, Vec2,
+    min_energy_closed_form, obstacle_rows, safety_rows, CoverageQp, Heard, LawKind, LawParams,
+    ObstacleParams, QpLayout, QpStatus, SafeQp, SafetyInput, SafetyParams, SafetyRows, Vec2,
 };
 
 /// How a step ended.
@@ -60,13 +60,36 @@ impl LawOutput {
     }
 }
 
+/// The hard constraints on a robot's command, and their QP.
+#[derive(Debug)]
+struct Guard {
+    /// Walls, pairs and the speed bound (the `[safety]` table).
+    safety: Option<SafetyParams>,
+    /// The obstacles' barriers.
+    obstacles: Option<ObstacleParams>,
+    qp: SafeQp,
+}
+
+impl Guard {
+    fn rows(&self, input: &SafetyInput<'_>) -> SafetyRows {
+        let mut rows = match &self.safety {
+            Some(p) => safety_rows(p, input),
+            None => SafetyRows { rows: Vec::new() },
+        };
+        if let Some(o) = &self.obstacles {
+            obstacle_rows(o, input.obstacles, &mut rows);
+        }
+        rows
+    }
+}
+
 /// A robot's law with its persistent state (the QPs of the minimum-energy
 /// laws and of the safety constraints), reused every tick.
 #[derive(Debug)]
 pub struct Controller {
     params: LawParams,
     qp: Option<CoverageQp>,
-    safety: Option<(SafetyParams, SafeQp)>,
+    guard: Option<Guard>,
 }
 
 impl Controller {
@@ -92,25 +115,54 @@ impl Controller {
         Self {
             params,
             qp: layout.and_then(CoverageQp::new),
-            safety: None,
+            guard: None,
         }
     }
 
     /// A controller whose commands also satisfy the safety constraints of
     /// `safety` (see [`crate::SafeQp`]).
     pub fn with_safety(params: LawParams, safety: SafetyParams) -> Self {
+        Self::guarded(params, Some(safety), None)
+    }
+
+    /// A controller whose commands satisfy the constraints of `safety` (if
+    /// any) and keep from the obstacles (if any: their barrier parameters
+    /// and how many obstacles the arena has, for the QP's rows). With
+    /// neither, the law alone ([`Controller::new`]).
+    pub fn guarded(
+        params: LawParams,
+        safety: Option<SafetyParams>,
+        obstacles: Option<(ObstacleParams, usize)>,
+    ) -> Self {
         let slack = match params.kind {
             LawKind::MinEnergyNoSlack => None,
             _ => Some(params.slack_weight),
         };
         let mut c = Self::new(params);
-        c.safety = SafeQp::new(slack, safety.max_speed).map(|qp| (safety, qp));
+        let obstacles = obstacles.filter(|o| o.1 > 0);
+        if safety.is_none() && obstacles.is_none() {
+            return c;
+        }
+        let rows = obstacles.map_or(0, |o| o.1);
+        let speed = [
+            safety.and_then(|s| s.max_speed),
+            obstacles.and_then(|o| o.0.max_speed),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min);
+        c.guard = SafeQp::with_obstacle_rows(slack, speed, rows).map(|qp| Guard {
+            safety,
+            obstacles: obstacles.map(|o| o.0),
+            qp,
+        });
         c
     }
 
-    /// Whether safety constraints are in force.
+    /// Whether safety constraints (a `[safety]` table or obstacles) are in
+    /// force.
     pub fn has_safety(&self) -> bool {
-        self.safety.is_some()
+        self.guard.is_some()
     }
 
     /// The parameters.
@@ -220,10 +272,10 @@ impl Controller {
         neighbor_w: &[Heard],
         input: &SafetyInput<'_>,
     ) -> LawOutput {
-        let Some((params, _)) = self.safety.as_ref() else {
+        let Some(guard) = self.guard.as_ref() else {
             return self.step(g, neighbor_w);
         };
-        let rows = safety_rows(params, input);
+        let rows = guard.rows(input);
         let coverage = match self.params.kind {
             LawKind::MinEnergy | LawKind::MinEnergyNoSlack if !(g.empty || g.has_tie) => {
                 Some(self.constraint(g))
@@ -248,10 +300,10 @@ impl Controller {
         } else {
             nominal
         };
-        let Some((_, qp)) = self.safety.as_mut() else {
+        let Some(guard) = self.guard.as_mut() else {
             return LawOutput::new(nominal, 0.0, nominal_status);
         };
-        let s = qp.solve(u_ref, coverage, &rows);
+        let s = guard.qp.solve(u_ref, coverage, &rows);
         let status = match s.status {
             QpStatus::Solved | QpStatus::AlmostSolved => nominal_status,
             QpStatus::Infeasible => LawStatus::Unsafe,
@@ -262,6 +314,28 @@ impl Controller {
             delta: s.delta,
             status,
             nominal,
+        })
+    }
+
+    /// Passes a command computed elsewhere (Lee's centralized law) through
+    /// the safety constraints of `input` as a minimally invasive filter;
+    /// `nominal` unchanged without constraints.
+    pub fn filter(&mut self, nominal: LawOutput, input: &SafetyInput<'_>) -> LawOutput {
+        let Some(guard) = self.guard.as_mut() else {
+            return nominal;
+        };
+        let rows = guard.rows(input);
+        let s = guard.qp.solve(nominal.u, None, &rows);
+        let status = match s.status {
+            QpStatus::Solved | QpStatus::AlmostSolved => nominal.status,
+            QpStatus::Infeasible => LawStatus::Unsafe,
+            QpStatus::Failed => LawStatus::Failed,
+        };
+        finite(LawOutput {
+            u: s.u,
+            delta: 0.0,
+            status,
+            nominal: nominal.u,
         })
     }
 }

@@ -36,7 +36,8 @@ pub use params::{
 };
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{
-    safety_rows, SafeQp, SafetyError, SafetyInput, SafetyParams, SafetyRows, MAX_PAIRS,
+    obstacle_rows, safety_rows, Clearance, ObstacleParams, SafeQp, SafetyError, SafetyInput,
+    SafetyParams, SafetyRows, MAX_OBSTACLE_ROWS, MAX_PAIRS,
 };
 
 /// A point or vector in the plane.

@@ -9,8 +9,15 @@
 //! s.t. coverage (min_energy only):  aᵀu - σ/√w ≤ -b
 //!      walls:   u_x ≥ -γ_w (x - x_min - m),  -u_x ≥ -γ_w (x_max - m - x),  same in y
 //!      pairs:   -Δ_ijᵀ u ≤ (γ/4) D² h_ij³,   h_ij = (||Δ_ij||² - D²) / D²,  Δ_ij = x_i - x_j
+//!      obstacles: -n_kᵀ u ≤ γ_w (d_k - m),  d_k the distance to obstacle k, n_k its gradient
 //!      speed:   ||u|| ≤ v_max
 //! ```
+//!
+//! The obstacle rows are the wall rows' generalisation (a wall is a
+//! half-plane, an obstacle a convex polygon, whose distance is convex and
+//! differentiable outside it): `h_k = d_k - m ≥ 0` with `ḣ_k = n_kᵀ u ≥ -γ_w h_k`,
+//! the same margin and rate as the walls. They are in force with or without
+//! a `[safety]` table ([`crate::Controller::guarded`]).
 //!
 //! With `u_ref = 0` and the coverage row this is eq. (18) with safety; for
 //! the other laws the coverage row is switched off and `u_ref` is the law's
@@ -119,6 +126,75 @@ impl SafetyParams {
 /// The pair rows the QP has room for (the nearest robots first).
 pub const MAX_PAIRS: usize = 10;
 
+/// The obstacle rows the QP has room for (the nearest obstacles first).
+pub const MAX_OBSTACLE_ROWS: usize = 8;
+
+/// One obstacle as a robot's barrier sees it: the distance from the
+/// controlled point (negative inside) and the unit vector along which it
+/// grows fastest (away from the obstacle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Signed distance (m).
+    pub distance: f64,
+    /// Unit gradient of the distance.
+    pub normal: Vec2,
+}
+
+/// How the controlled points keep from the obstacles: the walls' margin and
+/// rate (`wall_margin`, `wall_gamma` of `[safety]`, or their defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleParams {
+    /// Distance the controlled points keep from every obstacle (m).
+    pub margin: f64,
+    /// `γ_w` of the barrier `ḣ ≥ -γ_w h` (1/s).
+    pub gamma: f64,
+    /// A bound on `‖u‖` while obstacles are in force: the speed below which
+    /// the world's actuator limits leave the command as it is (a wheel limit
+    /// that bent a command could bend it into an obstacle). `None`: the
+    /// limits keep the command's direction.
+    pub max_speed: Option<f64>,
+}
+
+impl ObstacleParams {
+    /// The walls' margin and rate of `safety`, or their defaults.
+    pub fn from_safety(safety: Option<&SafetyParams>) -> Self {
+        match safety {
+            Some(s) => Self {
+                margin: s.wall_margin,
+                gamma: s.wall_gamma,
+                max_speed: None,
+            },
+            None => Self {
+                margin: defaults::wall_margin(),
+                gamma: defaults::wall_gamma(),
+                max_speed: None,
+            },
+        }
+    }
+}
+
+/// Appends the obstacle rows (`row · u ≤ rhs`) of the nearest
+/// [`MAX_OBSTACLE_ROWS`] obstacles in `clearances` to `rows`.
+pub fn obstacle_rows(p: &ObstacleParams, clearances: &[Clearance], rows: &mut SafetyRows) {
+    let mut near: Vec<&Clearance> = clearances
+        .iter()
+        .filter(|c| c.distance.is_finite())
+        .collect();
+    // By distance, ties by the normal: rows do not depend on input order.
+    near.sort_by(|a, b| {
+        a.distance
+            .total_cmp(&b.distance)
+            .then(a.normal.x.total_cmp(&b.normal.x))
+            .then(a.normal.y.total_cmp(&b.normal.y))
+    });
+    for c in near.into_iter().take(MAX_OBSTACLE_ROWS) {
+        rows.rows.push((
+            [-c.normal.x, -c.normal.y],
+            p.gamma * (c.distance - p.margin),
+        ));
+    }
+}
+
 /// What one robot's safety constraints see.
 #[derive(Debug, Clone, Copy)]
 pub struct SafetyInput<'a> {
@@ -128,6 +204,8 @@ pub struct SafetyInput<'a> {
     pub others: &'a [Vec2],
     /// Arena corners `[x_min, y_min]`, `[x_max, y_max]`.
     pub arena: [Vec2; 2],
+    /// The obstacles, as seen from the controlled point.
+    pub obstacles: &'a [Clearance],
 }
 
 /// The constraint rows of one solve, in the layout of [`SafeQp`].
@@ -174,6 +252,9 @@ pub fn safety_rows(p: &SafetyParams, input: &SafetyInput<'_>) -> SafetyRows {
 /// The per-robot QP with safety rows, built once and updated every tick.
 pub struct SafeQp {
     solver: DefaultSolver<f64>,
+    /// Rows of the layout: coverage, 4 walls, `MAX_PAIRS` pairs, the
+    /// obstacle rows (then the cone).
+    linear_rows: usize,
     slack_scale: f64,
     /// Eq. (19): the coverage row is hard (no slack).
     hard_coverage: bool,
@@ -191,14 +272,27 @@ impl std::fmt::Debug for SafeQp {
     }
 }
 
-/// Rows of the layout: coverage, 4 walls, `MAX_PAIRS` pairs (then the cone).
-const LINEAR_ROWS: usize = 1 + 4 + MAX_PAIRS;
+/// Rows of the layout without obstacles: coverage, 4 walls, `MAX_PAIRS`
+/// pairs (then the cone).
+const BASE_ROWS: usize = 1 + 4 + MAX_PAIRS;
 
 impl SafeQp {
     /// A QP with the coverage slack weight `w` (`None`: the coverage row is
     /// hard, eq. (19)) and an optional speed bound. `None` if clarabel
     /// refuses the set-up (non-positive `w` or bound).
     pub fn new(slack_weight: Option<f64>, max_speed: Option<f64>) -> Option<Self> {
+        Self::with_obstacle_rows(slack_weight, max_speed, 0)
+    }
+
+    /// As [`SafeQp::new`], with room for `obstacles` obstacle rows (at
+    /// most [`MAX_OBSTACLE_ROWS`]; without any, the layout and so every
+    /// solution is that of [`SafeQp::new`]).
+    pub fn with_obstacle_rows(
+        slack_weight: Option<f64>,
+        max_speed: Option<f64>,
+        obstacles: usize,
+    ) -> Option<Self> {
+        let linear = BASE_ROWS + obstacles.min(MAX_OBSTACLE_ROWS);
         let hard_coverage = slack_weight.is_none();
         let slack_weight = slack_weight.unwrap_or(1.0);
         if !(slack_weight.is_finite() && slack_weight > 0.0)
@@ -207,19 +301,19 @@ impl SafeQp {
             return None;
         }
         let n = 3;
-        let m = LINEAR_ROWS + if max_speed.is_some() { 3 } else { 0 };
+        let m = linear + if max_speed.is_some() { 3 } else { 0 };
         let p = CscMatrix::new(n, n, vec![0, 1, 2, 3], vec![0, 1, 2], vec![2.0; 3]);
         // Columns u_x, u_y: every linear row, then the cone row; σ: row 0.
         let mut colptr = vec![0];
         let mut rowval = Vec::new();
         let mut a_values = Vec::new();
         for col in 0..2 {
-            for r in 0..LINEAR_ROWS {
+            for r in 0..linear {
                 rowval.push(r);
                 a_values.push(0.0);
             }
             if max_speed.is_some() {
-                rowval.push(LINEAR_ROWS + 1 + col);
+                rowval.push(linear + 1 + col);
                 a_values.push(-1.0);
             }
             colptr.push(rowval.len());
@@ -230,11 +324,11 @@ impl SafeQp {
         colptr.push(rowval.len());
         let a = CscMatrix::new(m, n, colptr, rowval, a_values.clone());
         let mut b_values = vec![1.0; m];
-        let mut cones: Vec<SupportedConeT<f64>> = vec![NonnegativeConeT(LINEAR_ROWS)];
+        let mut cones: Vec<SupportedConeT<f64>> = vec![NonnegativeConeT(linear)];
         if let Some(v) = max_speed {
-            b_values[LINEAR_ROWS] = v;
-            b_values[LINEAR_ROWS + 1] = 0.0;
-            b_values[LINEAR_ROWS + 2] = 0.0;
+            b_values[linear] = v;
+            b_values[linear + 1] = 0.0;
+            b_values[linear + 2] = 0.0;
             cones.push(SecondOrderConeT(3));
         }
         let q = vec![0.0; n];
@@ -242,6 +336,7 @@ impl SafeQp {
             DefaultSolver::new(&p, &q, &a, &b_values, &cones, settings(CONE_QP_TOLERANCE)).ok()?;
         Some(Self {
             solver,
+            linear_rows: linear,
             slack_scale,
             hard_coverage,
             speed: max_speed,
@@ -278,9 +373,10 @@ impl SafeQp {
         if !finite {
             return safe(QpStatus::Failed);
         }
-        let stride = LINEAR_ROWS + if self.speed.is_some() { 1 } else { 0 };
+        let linear = self.linear_rows;
+        let stride = linear + if self.speed.is_some() { 1 } else { 0 };
         // Every linear row off (0 ≤ 1) unless set below.
-        for r in 0..LINEAR_ROWS {
+        for r in 0..linear {
             self.a_values[r] = 0.0;
             self.a_values[stride + r] = 0.0;
             self.b_values[r] = 1.0;
@@ -298,7 +394,7 @@ impl SafeQp {
             }
             None => self.a_values[2 * stride] = 0.0,
         }
-        for (k, (row, rhs)) in safety.rows.iter().take(LINEAR_ROWS - 1).enumerate() {
+        for (k, (row, rhs)) in safety.rows.iter().take(linear - 1).enumerate() {
             self.a_values[1 + k] = row[0];
             self.a_values[stride + 1 + k] = row[1];
             self.b_values[1 + k] = *rhs;
@@ -320,8 +416,18 @@ impl SafeQp {
             // The least-violating command: every safety row relaxed to "no
             // worse than now" (right-hand side at least 0, which u = 0
             // meets), so the robot still moves where it safely can.
-            for k in 0..safety.rows.len().min(LINEAR_ROWS - 1) {
+            for k in 0..safety.rows.len().min(linear - 1) {
                 self.b_values[1 + k] = self.b_values[1 + k].max(0.0);
+            }
+            // Eq. (19)'s hard coverage row may be what cannot hold (with a
+            // speed bound it asks more than the bound allows): it takes the
+            // slack for this solve, so the robot still goes the coverage
+            // row's way as far as the safety rows let it.
+            if coverage.is_some() && self.hard_coverage {
+                self.a_values[2 * stride] = -self.slack_scale;
+                if self.solver.update_A(&self.a_values).is_err() {
+                    return safe(QpStatus::Failed);
+                }
             }
             if self.solver.update_b(&self.b_values).is_err() {
                 return safe(QpStatus::Failed);

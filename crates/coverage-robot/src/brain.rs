@@ -1,11 +1,12 @@
 use coverage_density::{Density, DensityFrame};
 use coverage_dynamics::{to_unicycle, Command, DynamicsParams, Model, Pose};
 use coverage_geometry::{
-    required_radius, Cell, CellBuilder, CellError, GeometryTolerances, Rect, Vec2,
+    required_radius, Cell, CellBuilder, CellError, GeometryTolerances, Obstacle, Rect, Vec2,
 };
 use coverage_integrals::{CellIntegrals, Integrator};
 use coverage_laws::{
-    Controller, Heard, LawOutput, LawParams, LawStatus, SafetyInput, SafetyParams,
+    Clearance, Controller, Heard, LawOutput, LawParams, LawStatus, ObstacleParams, SafetyInput,
+    SafetyParams,
 };
 use coverage_scenario::Scenario;
 
@@ -53,6 +54,8 @@ pub struct RobotBrain {
     integrals: CellIntegrals,
     others: Vec<Vec2>,
     safety: Option<SafetyParams>,
+    obstacles: Vec<Obstacle>,
+    clearances: Vec<Clearance>,
     /// Integrals already computed in this process (see [`IntegralsMemo`]).
     memo: Option<Arc<IntegralsMemo>>,
 }
@@ -62,7 +65,9 @@ impl RobotBrain {
     pub fn new(id: u32, scenario: &Scenario, law: LawParams) -> Self {
         let domain = scenario.rect();
         let mut builder = CellBuilder::new(GeometryTolerances::default());
-        let mut integrator = Integrator::new(scenario.quadrature_settings());
+        let mut integrator =
+            Integrator::new(scenario.quadrature_settings()).with_free_space(scenario.free_space());
+        let obstacles = scenario.obstacles();
         let site = domain.center();
         // Prime the buffers with a whole-domain cell (no robot outside, no error).
         let cell = builder
@@ -76,13 +81,16 @@ impl RobotBrain {
             dynamics: scenario.dynamics,
             builder,
             integrator,
-            controller: match scenario.safety {
-                Some(safety) => Controller::with_safety(
-                    law,
-                    Self::for_controlled_points(safety, &scenario.dynamics),
-                ),
-                None => Controller::new(law),
-            },
+            controller: Controller::guarded(
+                law,
+                scenario
+                    .safety
+                    .map(|s| Self::for_controlled_points(s, &scenario.dynamics)),
+                Some((
+                    Self::obstacle_barrier(scenario.safety.as_ref(), &scenario.dynamics),
+                    obstacles.len(),
+                )),
+            ),
             frame,
             known: Vec::new(),
             cell,
@@ -91,7 +99,31 @@ impl RobotBrain {
             safety: scenario
                 .safety
                 .map(|s| Self::for_controlled_points(s, &scenario.dynamics)),
+            obstacles,
+            clearances: Vec::new(),
             memo: None,
+        }
+    }
+
+    /// The obstacles' barrier on the controlled point: the walls' margin
+    /// (grown by `l` for a unicycle, as the walls', so that the axle centre
+    /// keeps the configured margin) and rate, and the speed below which the
+    /// world's limits apply the command unchanged (so that what the barrier
+    /// allowed is what happens).
+    fn obstacle_barrier(
+        safety: Option<&SafetyParams>,
+        d: &coverage_dynamics::DynamicsParams,
+    ) -> ObstacleParams {
+        let p = ObstacleParams {
+            max_speed: coverage_dynamics::unsaturated_speed(d),
+            ..ObstacleParams::from_safety(safety)
+        };
+        match d.model {
+            Model::SingleIntegrator => p,
+            Model::Unicycle => ObstacleParams {
+                margin: p.margin + d.projection_distance,
+                ..p
+            },
         }
     }
 
@@ -234,19 +266,45 @@ impl RobotBrain {
     /// (or terms).
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[Heard]) -> Decision {
         let out = if self.controller.has_safety() {
-            self.others.clear();
-            self.others.extend(self.known.iter().map(|k| k.1));
-            let input = SafetyInput {
-                position: self.cell.site,
-                others: &self.others,
-                arena: [self.domain.min, self.domain.max],
-            };
-            self.controller
-                .step_safe(&self.integrals, neighbor_w, &input)
+            self.with_surroundings(|c, g, input| c.step_safe(g, neighbor_w, input))
         } else {
             self.controller.step(&self.integrals, neighbor_w)
         };
         self.command_for(pose, out)
+    }
+
+    /// Runs `f` on the controller with what the safety constraints see:
+    /// the known robots and the obstacles from the controlled point of the
+    /// last observation.
+    fn with_surroundings<R>(
+        &mut self,
+        f: impl FnOnce(&mut Controller, &CellIntegrals, &SafetyInput<'_>) -> R,
+    ) -> R {
+        self.others.clear();
+        self.others.extend(self.known.iter().map(|k| k.1));
+        let site = self.cell.site;
+        self.clearances.clear();
+        self.clearances.extend(self.obstacles.iter().map(|o| {
+            let (distance, normal) = o.clearance(site);
+            Clearance { distance, normal }
+        }));
+        let input = SafetyInput {
+            position: site,
+            others: &self.others,
+            arena: [self.domain.min, self.domain.max],
+            obstacles: &self.clearances,
+        };
+        f(&mut self.controller, &self.integrals, &input)
+    }
+
+    /// Passes a command computed elsewhere (Lee centralized) through this
+    /// robot's safety constraints (walls, pairs, obstacles), as every other
+    /// law's command is (see [`Controller::filter`]).
+    pub fn guard(&mut self, out: LawOutput) -> LawOutput {
+        if !self.controller.has_safety() {
+            return out;
+        }
+        self.with_surroundings(|c, _, input| c.filter(out, input))
     }
 
     /// The command for an externally computed law output (Lee centralized).

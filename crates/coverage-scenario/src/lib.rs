@@ -28,12 +28,14 @@
 //! Robots whose controlled point leaves the arena (the world does not stop
 //! them at the walls) are **projected** onto the arena for the tessellation,
 //! consistently by every robot and by the observer; initial positions must
-//! lie inside the arena.
+//! lie inside the arena and outside its obstacles (`[[arena.obstacle]]`,
+//! convex polygons inside the arena that do not overlap).
 
 mod error;
 mod spec;
 
 pub use error::ScenarioError;
 pub use spec::{
-    Arena, QuadratureSpec, Robots, Scenario, TimeSpec, LEE_CENTRALIZED_MAX_ROBOTS, MAX_ROBOTS,
+    Arena, ObstacleSpec, QuadratureSpec, Robots, Scenario, TimeSpec, LEE_CENTRALIZED_MAX_ROBOTS,
+    MAX_OBSTACLES, MAX_OBSTACLE_VERTICES, MAX_ROBOTS,
 };

@@ -2,7 +2,7 @@ use serde::{Deserialize, Serialize};
 
 use coverage_density::Density;
 use coverage_dynamics::{DynamicsParams, Pose};
-use coverage_geometry::Rect;
+use coverage_geometry::{FreeSpace, GeometryTolerances, Obstacle, Rect};
 use coverage_integrals::QuadratureSettings;
 use coverage_laws::{LawParams, SafetyParams};
 
@@ -18,14 +18,34 @@ pub const MAX_ROBOTS: usize = 10_000;
 /// this size), and its cost per tick grows faster than N².
 pub const LEE_CENTRALIZED_MAX_ROBOTS: usize = 1_000;
 
-/// `[arena]`: the rectangle `x × y` (m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// The most obstacles an arena may have (each is a constraint row for the
+/// robots near it and a clip of every cell it meets).
+pub const MAX_OBSTACLES: usize = 256;
+
+/// The most vertices an obstacle may have.
+pub const MAX_OBSTACLE_VERTICES: usize = 64;
+
+/// `[arena]`: the rectangle `x × y` (m), and the obstacles in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Arena {
     /// `[x_min, x_max]`.
     pub x: [f64; 2],
     /// `[y_min, y_max]`.
     pub y: [f64; 2],
+    /// `[[arena.obstacle]]`: convex polygons, inside the arena, not
+    /// overlapping each other. Nothing in them is covered, and robots keep
+    /// out of them (by `safety.wall_margin`).
+    #[serde(default, rename = "obstacle", skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// One `[[arena.obstacle]]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// The vertices `[x, y]` (m) of a convex polygon, in either orientation.
+    pub polygon: Vec<[f64; 2]>,
 }
 
 /// `[time]`.
@@ -190,6 +210,7 @@ impl Scenario {
         }
         let arena =
             Rect::new(self.arena.x, self.arena.y).map_err(|e| err(format!("arena: {e}")))?;
+        let obstacles = self.check_obstacles(&arena).map_err(err)?;
         let TimeSpec { dt, duration } = self.time;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(err(format!(
@@ -230,6 +251,15 @@ impl Scenario {
                     p[0], p[1], self.arena.x, self.arena.y
                 )));
             }
+            let q = coverage_geometry::Vec2::new(p[0], p[1]);
+            if let Some(o) = obstacles.iter().find(|o| o.clearance(q).0 < 0.0) {
+                return Err(err(format!(
+                    "robots.initial[{i}]: ({}, {}) is inside arena.obstacle[{}]",
+                    p[0],
+                    p[1],
+                    o.index()
+                )));
+            }
         }
         self.dynamics.validate().map_err(|e| err(e.to_string()))?;
         self.density.validate().map_err(|e| err(e.to_string()))?;
@@ -238,6 +268,93 @@ impl Scenario {
             .validate()
             .map_err(|e| err(e.to_string()))?;
         Ok(())
+    }
+
+    /// The obstacles, each checked (see [`Obstacle::new`]), inside the
+    /// arena, not overlapping another; the message names the first at fault.
+    fn check_obstacles(&self, arena: &Rect) -> Result<Vec<Obstacle>, String> {
+        if self.arena.obstacles.len() > MAX_OBSTACLES {
+            return Err(format!(
+                "arena.obstacle: {} obstacles; at most {MAX_OBSTACLES} are supported",
+                self.arena.obstacles.len()
+            ));
+        }
+        // Areas below this (m², relative to the arena's) are rounding.
+        let overlap = 1e-12 * arena.area();
+        let mut out: Vec<Obstacle> = Vec::with_capacity(self.arena.obstacles.len());
+        let mut covered = 0.0;
+        for (k, spec) in self.arena.obstacles.iter().enumerate() {
+            let at = format!("arena.obstacle[{k}].polygon");
+            if spec.polygon.len() > MAX_OBSTACLE_VERTICES {
+                return Err(format!(
+                    "{at}: {} vertices; at most {MAX_OBSTACLE_VERTICES} are supported",
+                    spec.polygon.len()
+                ));
+            }
+            let points: Vec<coverage_geometry::Vec2> = spec
+                .polygon
+                .iter()
+                .map(|p| coverage_geometry::Vec2::new(p[0], p[1]))
+                .collect();
+            let o = Obstacle::new(k as u32, &points).map_err(|e| format!("{at}: {e}"))?;
+            if let Some((v, p)) = spec
+                .polygon
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !arena.contains(coverage_geometry::Vec2::new(p[0], p[1]), 0.0))
+            {
+                return Err(format!(
+                    "{at}: outside the arena (vertex {v}, ({}, {}), is not in x = {:?}, y = {:?})",
+                    p[0], p[1], self.arena.x, self.arena.y
+                ));
+            }
+            if let Some(other) = out.iter().find(|p| o.overlaps(p, overlap)) {
+                return Err(format!("{at}: overlaps arena.obstacle[{}]", other.index()));
+            }
+            covered += o.area();
+            out.push(o);
+        }
+        if covered >= arena.area() * (1.0 - 1e-9) {
+            return Err("arena.obstacle: the obstacles cover the whole arena".into());
+        }
+        Ok(out)
+    }
+
+    /// The obstacles (those of a scenario that passed
+    /// [`Scenario::validate`]; an invalid one is left out).
+    pub fn obstacles(&self) -> Vec<Obstacle> {
+        self.arena
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter_map(|(k, spec)| {
+                let points: Vec<coverage_geometry::Vec2> = spec
+                    .polygon
+                    .iter()
+                    .map(|p| coverage_geometry::Vec2::new(p[0], p[1]))
+                    .collect();
+                Obstacle::new(k as u32, &points).ok()
+            })
+            .collect()
+    }
+
+    /// The obstacles' polygons as written in the scenario.
+    pub fn obstacle_polygons(&self) -> Vec<Vec<[f64; 2]>> {
+        self.arena
+            .obstacles
+            .iter()
+            .map(|o| o.polygon.clone())
+            .collect()
+    }
+
+    /// The free space: the arena around its obstacles, with the cells'
+    /// tolerances.
+    pub fn free_space(&self) -> FreeSpace {
+        FreeSpace::new(
+            &self.rect(),
+            self.obstacles(),
+            &GeometryTolerances::default(),
+        )
     }
 
     /// The arena as a validated rectangle.

@@ -100,3 +100,80 @@ fn overrides_apply_before_validation() {
     assert!(e.contains("kapa"), "{e}");
     assert!(Scenario::from_toml_with(PAPER, "paper", &set(&["nonsense"])).is_err());
 }
+
+const OBSTACLES: &str = include_str!("../../../configs/obstacles.toml");
+
+/// `configs/obstacles.toml` with its obstacles replaced by `tables`.
+fn with_obstacles(tables: &str) -> String {
+    let start = OBSTACLES.find("# The shelf").unwrap();
+    let end = OBSTACLES.find("[time]").unwrap();
+    format!("{}{tables}\n{}", &OBSTACLES[..start], &OBSTACLES[end..])
+}
+
+#[test]
+fn the_obstacle_scenario_parses_and_round_trips() {
+    let s = Scenario::from_toml(OBSTACLES, "obstacles").unwrap();
+    assert_eq!(s.robot_count(), 10);
+    assert_eq!(s.obstacles().len(), 3);
+    let back = Scenario::from_toml(&s.to_toml(), "again").unwrap();
+    assert_eq!(s, back);
+    // Without obstacles nothing new is written.
+    assert!(!Scenario::from_toml(PAPER, "paper")
+        .unwrap()
+        .to_toml()
+        .contains("obstacle"));
+}
+
+#[test]
+fn bad_obstacles_name_the_obstacle_and_the_problem() {
+    let square = "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.3], [0.0, 0.3]]\n";
+    let cases = [
+        (
+            "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.5, 0.0], [0.1, 0.1], [0.0, 0.5]]"
+                .to_string(),
+            "arena.obstacle[0].polygon: not convex",
+        ),
+        (
+            format!("{square}[[arena.obstacle]]\npolygon = [[1.0, 0.0], [1.8, 0.0], [1.2, 0.5]]"),
+            "arena.obstacle[1].polygon: outside the arena",
+        ),
+        (
+            format!("{square}[[arena.obstacle]]\npolygon = [[0.2, 0.2], [0.6, 0.2], [0.4, 0.6]]"),
+            "arena.obstacle[1].polygon: overlaps arena.obstacle[0]",
+        ),
+        (
+            "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.5, 0.0]]".to_string(),
+            "arena.obstacle[0].polygon: expected at least 3 vertices",
+        ),
+        (
+            "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.25, 0.0], [0.5, 0.0], [0.2, 0.4]]"
+                .to_string(),
+            "arena.obstacle[0].polygon: vertices 0, 1 and 2 are collinear",
+        ),
+        (
+            "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.5, nan], [0.2, 0.4]]".to_string(),
+            "arena.obstacle[0].polygon: vertex 1 is not finite",
+        ),
+        (
+            "[[arena.obstacle]]\npolygon = [[-1.5, -0.9], [-1.0, -0.9], [-1.2, -0.5]]".to_string(),
+            "robots.initial[0]: (-1.35, -0.8) is inside arena.obstacle[0]",
+        ),
+        (
+            "[[arena.obstacle]]\npolygon = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]\ncolour = \"red\""
+                .to_string(),
+            "colour",
+        ),
+    ];
+    for (tables, want) in cases {
+        let e = err(&with_obstacles(&tables));
+        assert!(e.starts_with("bad.toml: "), "{e}");
+        assert!(e.contains(want), "expected `{want}` in: {e}");
+    }
+    // Either orientation; touching (a shared edge, a vertex on the wall) is
+    // not overlapping.
+    let ok = with_obstacles(&format!(
+        "{square}[[arena.obstacle]]\npolygon = [[0.3, 0.3], [0.3, 0.0], [0.6, 0.0]]\n[[arena.obstacle]]\npolygon = [[1.6, 0.0], [1.2, 0.2], [1.2, -0.2]]"
+    ));
+    let s = Scenario::from_toml(&ok, "ok").unwrap();
+    assert_eq!(s.obstacles().len(), 3);
+}

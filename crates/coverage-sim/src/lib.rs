@@ -19,6 +19,7 @@ mod log;
 mod metrics;
 mod simulate;
 mod snapshot;
+mod starts;
 
 pub use bus::PARALLEL_NODES as PARALLEL_THRESHOLD;
 pub use coverage_core::world::{min_pairwise_distance, Observer};
@@ -27,3 +28,4 @@ pub use log::{LogOptions, NetFile, RunLog, RECOVERY_MARGIN, SNAPSHOT_FRACTIONS, 
 pub use metrics::{LawMetrics, Metrics, TickRow};
 pub use simulate::{simulate, SimOptions, SimRun, StatusCounts};
 pub use snapshot::{Snapshot, SnapshotRobot};
+pub use starts::{free_start, SplitMix64, StartSpacing};

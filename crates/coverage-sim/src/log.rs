@@ -198,6 +198,7 @@ impl RunLog {
     fn record_state(&mut self, s: &TickState, world: &WorldCore) {
         self.metrics
             .record_state(s.k as usize, s.j, s.h, s.min_distance, s.outside);
+        self.metrics.record_clearance(s.min_obstacle_clearance);
         self.robot_counts.push(s.ids.len());
         self.last_tick = Some(s.k);
         for (i, id) in s.ids.iter().enumerate() {

@@ -49,6 +49,11 @@ pub struct LawMetrics {
     pub min_pairwise_distance: f64,
     /// Ticks at which some robot's centre was outside the arena.
     pub ticks_outside_arena: usize,
+    /// The smallest signed distance from a robot's centre to an obstacle
+    /// over the run (m; negative if one was inside). Absent without
+    /// obstacles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_obstacle_clearance: Option<f64>,
     /// Share of robot-ticks at which the safety constraints changed the
     /// command by more than [`SAFETY_CHANGE`] (0 without safety).
     pub safety_changed_share: f64,
@@ -73,6 +78,7 @@ pub struct Metrics {
     max_j: f64,
     min_distance: f64,
     outside: usize,
+    clearance: f64,
     safety_changed: usize,
     safety_total: usize,
     safety_deviation: f64,
@@ -90,6 +96,7 @@ impl Metrics {
             max_j: f64::NEG_INFINITY,
             min_distance: f64::INFINITY,
             outside: 0,
+            clearance: f64::INFINITY,
             safety_changed: 0,
             safety_total: 0,
             safety_deviation: 0.0,
@@ -114,6 +121,12 @@ impl Metrics {
         if any_outside {
             self.outside += 1;
         }
+    }
+
+    /// Records the smallest distance from a robot's centre to an obstacle
+    /// at the tick last recorded (infinite without obstacles).
+    pub fn record_clearance(&mut self, clearance: f64) {
+        self.clearance = self.clearance.min(clearance);
     }
 
     /// Records the commands of the tick last recorded (`k < K`):
@@ -154,6 +167,7 @@ impl Metrics {
             final_h: last.map(|r| r.h).unwrap_or(f64::NAN),
             min_pairwise_distance: self.min_distance,
             ticks_outside_arena: self.outside,
+            min_obstacle_clearance: (self.clearance != f64::INFINITY).then_some(self.clearance),
             safety_changed_share: self.safety_changed as f64 / self.safety_total.max(1) as f64,
             safety_mean_deviation: self.safety_deviation / self.safety_total.max(1) as f64,
             steps: self.rows.len().saturating_sub(1),

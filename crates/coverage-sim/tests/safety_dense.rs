@@ -21,15 +21,8 @@ const STARTS: u64 = 100;
 const SECONDS: f64 = 8.0;
 
 fn dense_start(seed: u64, s: &Scenario) -> Vec<[f64; 3]> {
-    // A small deterministic generator (no dependency): splitmix64.
-    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(1);
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = coverage_sim::SplitMix64::new(seed);
+    let mut next = move || rng.next_f64();
     // A 5 × 4 block, 0.3 m between centres, jittered by ±1.5 cm, placed
     // at random in the arena, every robot facing about the same way (±0.05
     // rad) so that the controlled points, 5 cm ahead, start outside each

@@ -158,6 +158,7 @@ function drawFrame(f) {
     ctx.closePath();
     ctx.stroke();
   }
+  drawObstacles();
   for (const r of f.robots) {
     const trail = state.trails.get(r.id) || [];
     ctx.strokeStyle = "rgba(120,220,255,0.8)";
@@ -171,6 +172,20 @@ function drawFrame(f) {
     ctx.beginPath(); ctx.moveTo(cx - 4, cy - 4); ctx.lineTo(cx + 4, cy + 4);
     ctx.moveTo(cx - 4, cy + 4); ctx.lineTo(cx + 4, cy - 4); ctx.stroke();
     drawRobot(r);
+  }
+}
+
+// Obstacles: nothing in them is covered, and no robot enters one.
+const OBSTACLE_FILL = "#404040";
+function drawObstacles() {
+  ctx.fillStyle = OBSTACLE_FILL;
+  ctx.strokeStyle = "#bbb";
+  for (const poly of state.info.obstacles || []) {
+    ctx.beginPath();
+    poly.forEach((v, i) => { const [x, y] = toPx(v); i ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
+    ctx.closePath();
+    ctx.fill();
+    ctx.stroke();
   }
 }
 
@@ -234,7 +249,7 @@ function drawChart(canvas, title, column) {
 function draw() {
   if (!state.info) return;
   if (state.frame) drawFrame(state.frame);
-  else { ctx.fillStyle = "#000"; ctx.fillRect(0, 0, arena.width, arena.height); }
+  else { ctx.fillStyle = "#000"; ctx.fillRect(0, 0, arena.width, arena.height); drawObstacles(); }
   drawHandles();
   drawChart($("chart-j"), "J(t)", 1);
   drawChart($("chart-effort"), "cumulative effort", 2);

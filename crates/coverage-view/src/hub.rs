@@ -25,6 +25,8 @@ pub struct ViewInfo {
     pub arena_x: [f64; 2],
     /// The arena `[y_min, y_max]`.
     pub arena_y: [f64; 2],
+    /// The obstacles' polygons `[[x, y], ...]` (empty without obstacles).
+    pub obstacles: Vec<Vec<[f64; 2]>>,
     /// `"live"` or `"replay"` (a replay takes no edits).
     pub mode: String,
 }

@@ -147,6 +147,7 @@ impl WorldCore {
             // The world's figures need only the costs, unless robots of
             // this process take the integrals from it.
             observer: Observer::new(s.rect(), s.quadrature_settings())
+                .with_free_space(s.free_space())
                 .costs_only(true)
                 .share_integrals(config.memo.clone()),
             scenario: config.scenario,

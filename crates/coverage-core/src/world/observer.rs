@@ -52,6 +52,18 @@ impl Observer {
         }
     }
 
+    /// Integrates over the free space around `free`'s obstacles (see
+    /// [`Integrator::with_free_space`]).
+    pub fn with_free_space(mut self, free: coverage_geometry::FreeSpace) -> Self {
+        self.integrator = self.integrator.with_free_space(free);
+        self
+    }
+
+    /// The free space the cells are integrated over.
+    pub fn free_space(&self) -> &coverage_geometry::FreeSpace {
+        self.integrator.free_space()
+    }
+
     /// Computes only what the world's figures need: mass, centroid, `J_i`
     /// and `H_i` (the derivatives are left zero; the same bits for what is
     /// computed). Ignored with a memo, whose robots need everything.

@@ -64,6 +64,9 @@ pub struct TickState {
     pub min_distance: f64,
     /// Whether some robot's centre is outside the arena.
     pub outside: bool,
+    /// The smallest signed distance from a robot's centre to an obstacle
+    /// (negative inside one; infinite without obstacles).
+    pub min_obstacle_clearance: f64,
     /// The density version in force at `t`.
     pub density_version: u32,
     /// `Σ dt ‖u‖²` of the commands applied so far.

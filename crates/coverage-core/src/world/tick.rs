@@ -207,6 +207,13 @@ impl WorldCore {
             h,
             min_distance: min_pairwise_distance(&centres),
             outside: centres.iter().any(|c| !domain.contains(*c, 0.0)),
+            min_obstacle_clearance: {
+                let free = self.observer.free_space();
+                centres
+                    .iter()
+                    .map(|c| free.clearance(*c))
+                    .fold(f64::INFINITY, f64::min)
+            },
             density_version: self.scenario.density.version_at(t),
             effort_total: self.effort_total,
         };

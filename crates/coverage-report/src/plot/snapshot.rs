@@ -18,6 +18,9 @@ struct SnapshotFigure<'a> {
     y: [f64; 2],
     density: &'a Density,
     snap: &'a Snapshot,
+    /// The obstacles' polygons, drawn over the density (nothing in them is
+    /// covered).
+    obstacles: Vec<Vec<(f64, f64)>>,
     title: String,
 }
 
@@ -101,6 +104,14 @@ impl Figure for SnapshotFigure<'_> {
                     }),
             )
             .map_err(e)?;
+        for poly in &self.obstacles {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    poly.clone(),
+                    RGBColor(70, 70, 70).filled(),
+                )))
+                .map_err(e)?;
+        }
         for (i, r) in self.snap.robots.iter().enumerate() {
             let c = colour(i);
             let mut ring: Vec<(f64, f64)> = r.cell.iter().map(|v| (v[0], v[1])).collect();
@@ -157,6 +168,12 @@ pub fn snapshot_plot(
         y: scenario.arena.y,
         density: &scenario.density,
         snap,
+        obstacles: scenario
+            .arena
+            .obstacles
+            .iter()
+            .map(|o| o.polygon.iter().map(|p| (p[0], p[1])).collect())
+            .collect(),
         title,
     };
     let w = 900u32;

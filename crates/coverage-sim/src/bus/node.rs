@@ -317,8 +317,8 @@ impl Central {
         } else {
             LawStatus::Failed
         };
-        for (i, b) in self.brains.iter().enumerate() {
-            let o = LawOutput::new(sol.u[i], 0.0, status);
+        for (i, b) in self.brains.iter_mut().enumerate() {
+            let o = b.guard(LawOutput::new(sol.u[i], 0.0, status));
             let d = b.command_for(poses[i].0, o);
             let command = match d.command {
                 coverage_dynamics::Command::Velocity(u) => WireCommand::Velocity([u.x, u.y]),

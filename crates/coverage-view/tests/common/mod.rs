@@ -11,6 +11,7 @@ pub fn info(mode: &str) -> ViewInfo {
         name: "paper".into(),
         arena_x: [-1.6, 1.6],
         arena_y: [-1.0, 1.0],
+        obstacles: Vec::new(),
         mode: mode.into(),
     }
 }
