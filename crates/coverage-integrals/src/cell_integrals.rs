@@ -260,8 +260,12 @@ impl Integrator {
         } else {
             self.holes.clear();
         }
-        let covered: f64 = self.holes.iter().map(Cell::area).sum();
-        if cell.is_empty() || cell.area() - covered <= EMPTY_FREE_FRACTION * cell.area() {
+        let all_covered = !self.holes.is_empty() && {
+            let area = cell.area();
+            let covered: f64 = self.holes.iter().map(Cell::area).sum();
+            area - covered <= EMPTY_FREE_FRACTION * area
+        };
+        if cell.is_empty() || all_covered {
             let keep = std::mem::take(&mut out.dg_dx_neighbors);
             *out = CellIntegrals::empty_at(cell.id, site);
             out.dg_dx_neighbors = keep;

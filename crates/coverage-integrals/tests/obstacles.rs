@@ -163,7 +163,10 @@ fn reference_integrals(
     for piece in partition(cell, obstacles) {
         let mut c = cell.clone();
         c.vertices = piece;
-        let a = reference::area_integrals(&c, frame, 2, 12);
+        // Level 3 (64 sub-triangles per fan triangle): at level 2 the
+        // reference itself erred by 1e-8 on a cell spanning most of the
+        // arena under the 0.05-wide bump (a saved regression case).
+        let a = reference::area_integrals(&c, frame, 3, 12);
         acc.mass += a.mass;
         acc.first += a.first;
         acc.h += a.h;
@@ -178,7 +181,7 @@ fn cell_in(sites: &[Vec2], i: usize) -> Cell {
 }
 
 proptest! {
-    #![proptest_config(common::config(300))]
+    #![proptest_config(common::config(2000))]
 
     #[test]
     fn free_regions_tile_the_free_space_and_leave_the_obstacles_out((sites, obs) in scene()) {
@@ -240,6 +243,11 @@ proptest! {
             }
         }
     }
+
+}
+
+proptest! {
+    #![proptest_config(common::config(300))]
 
     #[test]
     fn integrals_match_the_partitioned_reference((sites, obs) in scene(), t in 0.0f64..60.0) {
