@@ -34,6 +34,16 @@ fn clearance(p: Vec2) -> Clearance {
     }
 }
 
+/// What the barrier sees at `x`: no other robot, a wide arena, `seen`.
+fn input<'a>(x: Vec2, seen: &'a [Clearance]) -> SafetyInput<'a> {
+    SafetyInput {
+        position: x,
+        others: &[],
+        arena: [Vec2::new(-2.0, -2.0), Vec2::new(2.0, 2.0)],
+        obstacles: seen,
+    }
+}
+
 const BARRIER: ObstacleParams = ObstacleParams {
     margin: 0.06,
     gamma: 2.0,
@@ -58,12 +68,7 @@ fn every_law_stops_at_the_margin_without_a_safety_table() {
         let mut moved = 0.0;
         for _ in 0..600 {
             let seen = [clearance(x)];
-            let input = SafetyInput {
-                position: x,
-                others: &[],
-                arena: [Vec2::new(-2.0, -2.0), Vec2::new(2.0, 2.0)],
-                obstacles: &seen,
-            };
+            let input = input(x, &seen);
             let out = c.step_safe(&integrals(x, goal), &[], &input);
             assert!(out.u.x.is_finite() && out.u.y.is_finite());
             x += out.u * dt;
@@ -89,12 +94,7 @@ fn a_command_computed_elsewhere_is_filtered_too() {
     let mut c = Controller::guarded(params, None, Some((BARRIER, 1)));
     let x = Vec2::new(0.4, 0.0);
     let seen = [clearance(x)];
-    let input = SafetyInput {
-        position: x,
-        others: &[],
-        arena: [Vec2::new(-2.0, -2.0), Vec2::new(2.0, 2.0)],
-        obstacles: &seen,
-    };
+    let input = input(x, &seen);
     let nominal = coverage_laws::LawOutput::new(Vec2::new(3.0, 1.0), 0.0, LawStatus::Ok);
     let out = c.filter(nominal, &input);
     // u_x ≤ γ (d - m) = 2 · 0.04.
@@ -118,12 +118,7 @@ fn a_speed_bound_softens_eq_19_instead_of_stopping_the_robot() {
     // Far from the obstacle, a goal whose decay rate asks more than 0.1 m/s.
     let x = Vec2::new(-1.0, 0.0);
     let seen = [clearance(x)];
-    let input = SafetyInput {
-        position: x,
-        others: &[],
-        arena: [Vec2::new(-2.0, -2.0), Vec2::new(2.0, 2.0)],
-        obstacles: &seen,
-    };
+    let input = input(x, &seen);
     let out = c.step_safe(&integrals(x, Vec2::new(0.3, 0.0)), &[], &input);
     assert!(out.u.norm() <= 0.1 + 1e-6, "{:?}", out.u);
     assert!(
