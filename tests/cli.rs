@@ -296,6 +296,27 @@ fn sweep_writes_the_table_and_the_plot() {
     let csv = std::fs::read_to_string(dir.join("s2/sweep.csv")).unwrap();
     assert!(csv.contains("decay_rate=3,min_energy_swarm,"), "{csv}");
     assert_eq!(csv.lines().count(), 9, "{csv}");
+    // Its pull, in the last column; a negative one is refused by name.
+    let pulled = [
+        "--law",
+        "min_energy_swarm",
+        "--param",
+        "law.pull_gain=0,0.25",
+    ];
+    ok(&sweep(&pulled, Some("s3")));
+    let csv = std::fs::read_to_string(dir.join("s3/sweep.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",pull_gain"), "{csv}");
+    assert!(
+        csv.lines()
+            .any(|l| l.starts_with("pull_gain=0.25,min_energy_swarm,") && l.ends_with(",0.25")),
+        "{csv}"
+    );
+    let negative = sweep(
+        &["--law", "min_energy_swarm", "--param", "law.pull_gain=-1"],
+        None,
+    );
+    assert_eq!(negative.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&negative.stderr).contains("pull_gain"));
     let central = sweep(
         &["--law", "lee_centralized", "--param", "law.alpha_gain=1"],
         None,

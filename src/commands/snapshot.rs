@@ -230,7 +230,7 @@ fn laws_at(params: &LawParams, ints: &[CellIntegrals]) -> Vec<(LawKind, Vec<Vec2
                     ints.iter()
                         .filter_map(|gj| {
                             let to_i = c.neighbour_terms(gj).into_iter().find(|t| t.0 == gi.id);
-                            to_i.map(|(_, v)| Heard::new(gj.id, v).with_rate(gj.dg_dt))
+                            to_i.map(|(_, v)| Heard::new(gj.id, v).with_rate(c.shared_rate(gj)))
                         })
                         .collect()
                 })

@@ -17,8 +17,8 @@ pub struct Args {
     #[arg(long)]
     pub scenario: PathBuf,
     /// `law.FIELD=v1,v2,...` with FIELD one of slack_weight, alpha_power,
-    /// alpha_gain, decay_rate, relative_slack, neighbour_feed_forward (repeat
-    /// for a grid).
+    /// alpha_gain, decay_rate, relative_slack, neighbour_feed_forward,
+    /// pull_gain (repeat for a grid).
     #[arg(long = "param", required = true)]
     pub params: Vec<String>,
     /// The law swept (a decentralized one).
@@ -38,13 +38,14 @@ pub struct Args {
 }
 
 /// The parameters a sweep may vary.
-pub const SWEEPABLE: [&str; 6] = [
+pub const SWEEPABLE: [&str; 7] = [
     "slack_weight",
     "alpha_power",
     "alpha_gain",
     "decay_rate",
     "relative_slack",
     "neighbour_feed_forward",
+    "pull_gain",
 ];
 
 /// The effort on the plot's axis.
@@ -96,6 +97,7 @@ fn set(p: &mut LawParams, field: &str, v: f64) {
         "decay_rate" => p.decay_rate = v,
         "relative_slack" => p.relative_slack = v,
         "neighbour_feed_forward" => p.neighbour_feed_forward = v,
+        "pull_gain" => p.pull_gain = v,
         _ => p.alpha_gain = v,
     }
 }
@@ -141,7 +143,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .collect();
     }
     let mut points = Vec::new();
-    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack,neighbour_feed_forward\n");
+    let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack,neighbour_feed_forward,pull_gain\n");
     let effort = |m: &coverage_sim::LawMetrics| match args.effort {
         Effort::Asked => m.integral_effort,
         Effort::Applied => m.integral_effort_applied,
@@ -161,7 +163,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .join(" ");
         let m = &run.metrics;
         table.push_str(&format!(
-            "{label},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{label},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             kind.name(),
             p.slack_weight,
             p.alpha_power,
@@ -172,7 +174,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             m.final_j,
             p.decay_rate,
             p.relative_slack,
-            p.neighbour_feed_forward
+            p.neighbour_feed_forward,
+            p.pull_gain
         ));
         points.push(SweepPoint {
             label,
@@ -190,7 +193,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let m = &run.metrics;
         let p = run.law;
         table.push_str(&format!(
-            "{0},{0},{1},{2},{3},{4},{5},{6},{7},{8},{9},{10}\n",
+            "{0},{0},{1},{2},{3},{4},{5},{6},{7},{8},{9},{10},{11}\n",
             p.kind.name(),
             p.slack_weight,
             p.alpha_power,
@@ -201,7 +204,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             m.final_j,
             p.decay_rate,
             p.relative_slack,
-            p.neighbour_feed_forward
+            p.neighbour_feed_forward,
+            p.pull_gain
         ));
         points.push(SweepPoint {
             label: p.kind.name().into(),

@@ -191,6 +191,12 @@ impl Controller {
         swarm_law::neighbour_terms(g).collect()
     }
 
+    /// What a `min_energy_swarm` robot sends its neighbours as its rate:
+    /// `∂G_i/∂t - κ_f e_i` ([`swarm_law::shared_rate`]).
+    pub fn shared_rate(&self, g: &CellIntegrals) -> Vec2 {
+        swarm_law::shared_rate(g, self.params.pull_gain)
+    }
+
     /// One step of the law for the robot whose cell integrals are `g`.
     /// `neighbor_w` holds what each Delaunay neighbour sent (see [`Heard`];
     /// ignored by the laws that need nothing).

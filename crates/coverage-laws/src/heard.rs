@@ -11,7 +11,8 @@ pub struct Heard {
     /// Lee–Neumann: the neighbour's `w_j`. `min_energy_swarm`: its term for
     /// this robot, `(∂G_j/∂x_i)ᵀ e_j`.
     pub v: Vec2,
-    /// `min_energy_swarm`: the neighbour's `∂G_j/∂t` (zero otherwise).
+    /// `min_energy_swarm`: the neighbour's shared rate `∂G_j/∂t - κ_f e_j`
+    /// ([`crate::swarm_law::shared_rate`]; zero otherwise).
     pub dg_dt: Vec2,
 }
 
@@ -25,7 +26,7 @@ impl Heard {
         }
     }
 
-    /// The same share with the neighbour's `∂G_j/∂t`.
+    /// The same share with the neighbour's shared rate.
     pub fn with_rate(self, dg_dt: Vec2) -> Self {
         Self { dg_dt, ..self }
     }

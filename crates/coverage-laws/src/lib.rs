@@ -5,7 +5,7 @@
 //! | --- | --- |
 //! | [`LawKind::Lloyd`], [`LawKind::QuasiStatic`], [`LawKind::MinEnergy`], [`LawKind::MinEnergyNoSlack`] | its cell's integrals (own position, Delaunay neighbours, `phi`, `t`) |
 //! | [`LawKind::LeeNeumann`] | the above plus `w_j` from each Delaunay neighbour |
-//! | [`LawKind::MinEnergySwarm`] | the above plus `(∂G_j/∂x_i)ᵀ e_j` and `∂G_j/∂t` from each Delaunay neighbour ([`swarm_law`]) |
+//! | [`LawKind::MinEnergySwarm`] | the above plus `(∂G_j/∂x_i)ᵀ e_j` and the rate `∂G_j/∂t − κ_f e_j` from each Delaunay neighbour ([`swarm_law`]) |
 //! | [`LawKind::LeeCentralized`] | every robot's integrals: [`lee_centralized`] runs on the whole swarm |
 //!
 //! The minimum-energy laws solve eq. (18)/(19) with clarabel in a
@@ -32,7 +32,7 @@ pub use heard::Heard;
 pub use lee::{lee_centralized, lee_neumann, lee_w, LeeCentralizedOutcome, LEE_SOLVE_TOLERANCE};
 pub use params::{
     LawError, LawKind, LawParams, DEFAULT_DECAY_RATE, DEFAULT_NEIGHBOUR_FEED_FORWARD,
-    DEFAULT_RELATIVE_SLACK, MAX_NEIGHBOUR_FEED_FORWARD,
+    DEFAULT_PULL_GAIN, DEFAULT_RELATIVE_SLACK, MAX_NEIGHBOUR_FEED_FORWARD,
 };
 pub use qp::{CoverageQp, QpLayout, QpSolution, QpStatus, CONE_QP_TOLERANCE, QP_TOLERANCE};
 pub use safety::{

@@ -108,17 +108,25 @@ pub struct LawParams {
     /// default 1).
     #[serde(default = "defaults::neighbour_feed_forward")]
     pub neighbour_feed_forward: f64,
+    /// `min_energy_swarm`: κ_f (1/s, ≥ 0), the pull toward the centroid in
+    /// the preferred command: each robot's rate `w_i = ∂G_i/∂t - κ_f e_i`
+    /// takes the place of `∂G_i/∂t` in the feed-forward and its series
+    /// (0: the density's motion alone; default 0.6).
+    #[serde(default = "defaults::pull_gain")]
+    pub pull_gain: f64,
 }
 
 /// `min_energy_swarm`'s default γ (1/s); see README for how it was chosen.
-pub const DEFAULT_DECAY_RATE: f64 = 4.0;
+pub const DEFAULT_DECAY_RATE: f64 = 3.5;
 /// `min_energy_swarm`'s default ρ; see README for how it was chosen.
-pub const DEFAULT_RELATIVE_SLACK: f64 = 0.3;
+pub const DEFAULT_RELATIVE_SLACK: f64 = 0.6;
 /// `min_energy_swarm`'s default β: the whole first-order term (README says
-/// how the three defaults were chosen).
+/// how the four defaults were chosen).
 pub const DEFAULT_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
 /// The largest β: 1 is the whole first-order term of the series.
 pub const MAX_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
+/// `min_energy_swarm`'s default κ_f (1/s); README says how it was chosen.
+pub const DEFAULT_PULL_GAIN: f64 = 0.6;
 
 mod defaults {
     pub fn one() -> f64 {
@@ -135,6 +143,9 @@ mod defaults {
     }
     pub fn neighbour_feed_forward() -> f64 {
         super::DEFAULT_NEIGHBOUR_FEED_FORWARD
+    }
+    pub fn pull_gain() -> f64 {
+        super::DEFAULT_PULL_GAIN
     }
 }
 
@@ -162,6 +173,7 @@ impl LawParams {
             decay_rate: DEFAULT_DECAY_RATE,
             relative_slack: DEFAULT_RELATIVE_SLACK,
             neighbour_feed_forward: DEFAULT_NEIGHBOUR_FEED_FORWARD,
+            pull_gain: DEFAULT_PULL_GAIN,
         }
     }
 
@@ -200,6 +212,13 @@ impl LawParams {
                 field: "neighbour_feed_forward",
                 expected: "a number from 0 to 1",
                 got: beta,
+            });
+        }
+        if !(self.pull_gain.is_finite() && self.pull_gain >= 0.0) {
+            return Err(LawError {
+                field: "pull_gain",
+                expected: "a finite number ≥ 0",
+                got: self.pull_gain,
             });
         }
         Ok(())

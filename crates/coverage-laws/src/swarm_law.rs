@@ -31,14 +31,22 @@
 //!
 //! The centroid also moves because the robot and its neighbours do; with
 //! `neighbour_feed_forward` β > 0 the preferred command is a share of the
-//! first-order series of `(I - ∂G/∂x)⁻¹ ∂G/∂t` (the centroids' motion when
-//! every robot follows its own), from the neighbours' `∂G_j/∂t`:
+//! first-order series of `(I - ∂G/∂x)⁻¹ w` (the centroids' motion when
+//! every robot follows its own), from the neighbours' shared rates `w_j`:
 //!
 //! ```text
-//! f_i = ∂G_i/∂t + β (∂G_i/∂x_i ∂G_i/∂t + Σ_{j ∈ N_i} ∂G_i/∂x_j ∂G_j/∂t)
+//! w_i = ∂G_i/∂t - κ_f e_i
+//! f_i = w_i + β (∂G_i/∂x_i w_i + Σ_{j ∈ N_i} ∂G_i/∂x_j w_j)
 //! ```
 //!
-//! and the QP is the same with `f_i` in place of `∂G_i/∂t`.
+//! and the QP is the same with `f_i` in place of `∂G_i/∂t`. The pull
+//! `pull_gain` κ_f adds a feedback toward the centroid to what is fed
+//! forward, so that far from the centroids (a scattered start) the robots
+//! do not wait for the constraint alone to move them. With β = 1, `f_i` is
+//! Lee–Neumann's eq. (9) at gain κ_f: the law is that gentler Lee–Neumann,
+//! corrected by the least change that makes the robot's share of
+//! `dJ/dt ≤ -γ J` hold (or pays for it with the slack). With κ_f = 0 the
+//! rate is `∂G_i/∂t` to the bit.
 
 use coverage_integrals::CellIntegrals;
 
@@ -73,19 +81,31 @@ pub fn swarm_gradient(g: &CellIntegrals, heard: &[Heard]) -> (Vec2, bool) {
     (grad, complete)
 }
 
-/// The preferred command `f_i` for feed-forward weight `beta` (see the
-/// module's text); a neighbour not heard from adds nothing.
-pub fn feed_forward(g: &CellIntegrals, heard: &[Heard], beta: f64) -> Vec2 {
-    if beta == 0.0 {
+/// The rate a robot feeds forward and sends its neighbours (in
+/// `TermsMsg::dg_dt`): `w_i = ∂G_i/∂t - κ_f e_i`, with `pull` κ_f; exactly
+/// `∂G_i/∂t` when κ_f = 0.
+pub fn shared_rate(g: &CellIntegrals, pull: f64) -> Vec2 {
+    if pull == 0.0 {
         return g.dg_dt;
     }
-    let mut series = g.dg_dx_self * g.dg_dt;
+    g.dg_dt - g.error() * pull
+}
+
+/// The preferred command `f_i` for feed-forward weight `beta` and pull
+/// κ_f (see the module's text), the neighbours' `dg_dt` being their
+/// [`shared_rate`]s; a neighbour not heard from adds nothing.
+pub fn feed_forward(g: &CellIntegrals, heard: &[Heard], beta: f64, pull: f64) -> Vec2 {
+    let own = shared_rate(g, pull);
+    if beta == 0.0 {
+        return own;
+    }
+    let mut series = g.dg_dx_self * own;
     for (j, block) in &g.dg_dx_neighbors {
         if let Some(h) = Heard::find(heard, *j) {
             series += block * h.dg_dt;
         }
     }
-    g.dg_dt + series * beta
+    own + series * beta
 }
 
 /// The QP's data in `u_c = u - f_i`: the row `a = ∂J/∂x_i`, the demand
@@ -108,7 +128,7 @@ pub struct SwarmRow {
 pub fn swarm_row(g: &CellIntegrals, grad: Vec2, params: &LawParams, heard: &[Heard]) -> SwarmRow {
     let e = g.error();
     let (gamma, rho) = (params.decay_rate, params.relative_slack);
-    let ff = feed_forward(g, heard, params.neighbour_feed_forward);
+    let ff = feed_forward(g, heard, params.neighbour_feed_forward, params.pull_gain);
     SwarmRow {
         a: grad,
         b: gamma * g.j - e.dot(&g.dg_dt) + grad.dot(&ff),

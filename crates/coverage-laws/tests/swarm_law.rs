@@ -5,10 +5,12 @@
 use coverage_density::Density;
 use coverage_geometry::{tessellate, CellBuilder, Rect, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator};
-use coverage_laws::swarm_law::{feed_forward, neighbour_terms, swarm_gradient, swarm_row};
+use coverage_laws::swarm_law::{
+    feed_forward, neighbour_terms, shared_rate, swarm_gradient, swarm_row,
+};
 use coverage_laws::{
-    min_energy_closed_form, Controller, CoverageQp, Heard, LawKind, LawParams, LawStatus, QpLayout,
-    QpStatus,
+    lee_neumann, lee_w, min_energy_closed_form, Controller, CoverageQp, Heard, LawKind, LawParams,
+    LawStatus, QpLayout, QpStatus,
 };
 use proptest::prelude::*;
 
@@ -56,15 +58,20 @@ fn swarm_cost(sites: &[Vec2], t: f64) -> f64 {
     integrals(sites, t).iter().map(|g| g.j).sum()
 }
 
-/// What robot `i` hears: `(∂G_j/∂x_i)ᵀ e_j` and `∂G_j/∂t` from each
-/// neighbour `j`.
+/// What robot `i` hears: `(∂G_j/∂x_i)ᵀ e_j` and the shared rate
+/// `∂G_j/∂t - κ_f e_j` from each neighbour `j`, with the default pull κ_f.
 fn heard(cells: &[CellIntegrals], i: u32) -> Vec<Heard> {
+    heard_with(cells, i, coverage_laws::DEFAULT_PULL_GAIN)
+}
+
+/// [`heard`] with pull `pull`.
+fn heard_with(cells: &[CellIntegrals], i: u32, pull: f64) -> Vec<Heard> {
     cells
         .iter()
         .filter_map(|gj| {
             neighbour_terms(gj)
                 .find(|(to, _)| *to == i)
-                .map(|(_, v)| Heard::new(gj.id, v).with_rate(gj.dg_dt))
+                .map(|(_, v)| Heard::new(gj.id, v).with_rate(shared_rate(gj, pull)))
         })
         .collect()
 }
@@ -153,25 +160,46 @@ proptest! {
         }
     }
 
-    /// The feed-forward is the robot's `∂G_i/∂t` plus β times row `i` of
-    /// `∂G/∂x ∂G/∂t`, computed densely over every robot (a non-neighbour's
-    /// block is zero), and a neighbour not heard from adds nothing.
+    /// The feed-forward is the robot's shared rate `w_i = ∂G_i/∂t - κ_f e_i`
+    /// plus β times row `i` of `∂G/∂x w`, computed densely over every robot
+    /// (a non-neighbour's block is zero), and a neighbour not heard from
+    /// adds nothing; with κ_f = 0 the rate is `∂G_i/∂t` to the bit.
     #[test]
-    fn the_feed_forward_is_the_first_order_series(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0, beta in 0.0f64..=1.0) {
+    fn the_feed_forward_is_the_first_order_series(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0, beta in 0.0f64..=1.0, pull in prop::sample::select(vec![0.0, 0.6, 2.0])) {
         let sites = sites_of(&pts);
         prop_assume!(apart(&sites, 0.05));
         let cells = integrals(&sites, t);
+        let w = |g: &CellIntegrals| g.dg_dt - g.error() * pull;
         for (i, g) in cells.iter().enumerate() {
             let mut series = Vec2::zeros();
             for gk in &cells {
-                series += g.dg_dx(gk.id) * gk.dg_dt;
+                series += g.dg_dx(gk.id) * w(gk);
             }
-            let expected = g.dg_dt + series * beta;
-            let got = feed_forward(g, &heard(&cells, i as u32), beta);
+            let expected = w(g) + series * beta;
+            let got = feed_forward(g, &heard_with(&cells, i as u32, pull), beta, pull);
             prop_assert!((got - expected).norm() <= 1e-12 * (1.0 + expected.norm()), "robot {i}: {got:?} vs {expected:?}");
-            prop_assert_eq!(feed_forward(g, &heard(&cells, i as u32), 0.0), g.dg_dt);
-            let alone = g.dg_dt + g.dg_dx_self * g.dg_dt * beta;
-            prop_assert!((feed_forward(g, &[], beta) - alone).norm() <= 1e-12 * (1.0 + alone.norm()));
+            prop_assert_eq!(feed_forward(g, &heard_with(&cells, i as u32, pull), 0.0, pull), w(g));
+            prop_assert_eq!(shared_rate(g, 0.0), g.dg_dt);
+            let alone = w(g) + g.dg_dx_self * w(g) * beta;
+            prop_assert!((feed_forward(g, &[], beta, pull) - alone).norm() <= 1e-12 * (1.0 + alone.norm()));
+        }
+    }
+}
+
+proptest! {
+    /// With β = 1 the preferred command is Lee–Neumann's eq. (9) at gain
+    /// κ_f: `(I + ∂G/∂x)(∂G/∂t - κ_f e)`, row `i`, from the same neighbours.
+    #[test]
+    fn the_preferred_command_is_lee_neumanns_at_the_pull(pts in prop::collection::vec((-1.5f64..1.5, -0.9f64..0.9), 2..9), t in 0.0f64..20.0, pull in 0.0f64..3.0) {
+        let sites = sites_of(&pts);
+        prop_assume!(apart(&sites, 0.05));
+        let cells = integrals(&sites, t);
+        let ws: Vec<Heard> = cells.iter().map(|g| Heard::new(g.id, lee_w(g, pull))).collect();
+        for (i, g) in cells.iter().enumerate() {
+            let (lee, complete) = lee_neumann(g, pull, &ws);
+            prop_assert!(complete);
+            let ff = feed_forward(g, &heard_with(&cells, i as u32, pull), 1.0, pull);
+            prop_assert!((ff - lee).norm() <= 1e-12 * (1.0 + lee.norm()), "robot {i}: {ff:?} vs {lee:?}");
         }
     }
 }
@@ -282,6 +310,8 @@ fn invalid_parameters_are_named() {
         ("neighbour_feed_forward", |p: &mut LawParams| {
             p.neighbour_feed_forward = f64::NAN
         }),
+        ("pull_gain", |p: &mut LawParams| p.pull_gain = -0.5),
+        ("pull_gain", |p: &mut LawParams| p.pull_gain = f64::INFINITY),
     ] {
         let mut p = LawParams::paper(LawKind::MinEnergySwarm);
         set(&mut p);

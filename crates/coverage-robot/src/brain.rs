@@ -262,6 +262,12 @@ impl RobotBrain {
         self.controller.neighbour_terms(&self.integrals)
     }
 
+    /// `min_energy_swarm`: the rate this robot sends with its terms
+    /// (`∂G_i/∂t - κ_f e_i`).
+    pub fn shared_rate(&self) -> Vec2 {
+        self.controller.shared_rate(&self.integrals)
+    }
+
     /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`
     /// (or terms).
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[Heard]) -> Decision {

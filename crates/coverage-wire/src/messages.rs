@@ -115,7 +115,9 @@ pub struct NeighbourTerm {
 /// Robot → its neighbourhood (`min_energy_swarm`'s second exchange): for
 /// each Delaunay neighbour `j` of the sender `i`, the part of `∂J/∂x_j`
 /// that only `i` can compute, `-(∂G_i/∂x_j)ᵀ (x_i - G_i)` without its sign,
-/// and the sender's `∂G_i/∂t` (for the neighbours' feed-forward).
+/// and the rate the sender feeds forward, `∂G_i/∂t - κ_f (x_i - G_i)` (for
+/// the neighbours' feed-forward; `∂G_i/∂t` alone when `law.pull_gain` κ_f
+/// is 0).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct TermsMsg {
@@ -123,7 +125,8 @@ pub struct TermsMsg {
     pub id: u32,
     /// Tick.
     pub tick: u64,
-    /// The sender's `∂G_i/∂t`.
+    /// The sender's shared rate `∂G_i/∂t - κ_f (x_i - G_i)` (the field keeps
+    /// its name: with κ_f = 0 it is `∂G_i/∂t`).
     pub dg_dt: [f64; 2],
     /// One per Delaunay neighbour of the sender, at most [`MAX_TERMS`].
     pub terms: Vec<NeighbourTerm>,

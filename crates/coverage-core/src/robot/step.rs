@@ -164,7 +164,7 @@ impl Robot {
                     .take(MAX_TERMS)
                     .map(|(j, v)| NeighbourTerm::new(j, [v.x, v.y]))
                     .collect();
-                let rate = self.brain.integrals().dg_dt;
+                let rate = self.brain.shared_rate();
                 Message::Terms(TermsMsg::new(self.id, tick, [rate.x, rate.y], terms))
             } else {
                 let w = self.brain.w();
