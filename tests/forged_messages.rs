@@ -138,11 +138,13 @@ fn forged_ticks_leave_a_real_time_run_on_time() {
     let metrics = json(&world.out.join("metrics.json"));
     assert_eq!(robots_final(&metrics, "min_energy"), 6, "{metrics}");
     let law = &metrics["laws"]["min_energy"];
-    // The machine is shared: a tick or two may be late for its own
-    // reasons; the forgeries once cost every tick after them.
+    // The machine is shared, and this file's other test runs beside this
+    // one: some ticks may be late for reasons of their own (9 of 121 in a
+    // CI run of 2026-12-20, ticks 19-33 and 92); the forgeries once cost
+    // every tick after them, which is most of the run.
     let late = law["late_ticks"].as_u64().unwrap_or(u64::MAX);
     let steps = scenario.steps() as u64;
-    assert!(late * 20 <= steps, "{late} of {steps} ticks late: {law}");
+    assert!(late * 4 <= steps, "{late} of {steps} ticks late: {law}");
     // The late ticks are named, ascending, as many as were late (up to 32).
     let named: Vec<u64> = law["late_ticks_first"]
         .as_array()
