@@ -11,10 +11,13 @@ use std::time::Duration;
 use common::*;
 
 fn run_and_compare(law: &str) {
-    run_and_compare_with(law, &[]);
+    run_and_compare_with(law, &[], DEFAULT_TRANSPORT);
 }
 
-fn run_and_compare_with(law: &str, sets: &[&str]) {
+/// `swarm run`'s own transport (a Unix socket); the other is checked too.
+const DEFAULT_TRANSPORT: &str = "unix";
+
+fn run_and_compare_with(law: &str, sets: &[&str], transport: &str) {
     let dir = tmp(&format!("lockstep-{law}"));
     let scenario = root().join("configs/paper.toml");
     let out = dir.join("run");
@@ -26,6 +29,8 @@ fn run_and_compare_with(law: &str, sets: &[&str]) {
             law,
             "--poses",
             "--no-plots",
+            "--transport",
+            transport,
             "--out",
         ])
         .arg(&out)
@@ -88,15 +93,20 @@ fn lockstep_min_energy_reproduces_the_in_process_run() {
 }
 
 #[test]
-fn lockstep_lee_neumann_reproduces_the_in_process_run() {
-    run_and_compare("lee_neumann");
+fn lockstep_lee_neumann_reproduces_the_in_process_run_over_tcp_too() {
+    // Bit for bit whatever the transport: this one over TCP on loopback.
+    run_and_compare_with("lee_neumann", &[], "tcp");
 }
 
 /// With the neighbours' feed-forward (the default, set here so that the
 /// test keeps covering it), whose `∂G_j/∂t` must travel too.
 #[test]
 fn lockstep_min_energy_swarm_reproduces_the_in_process_run() {
-    run_and_compare_with("min_energy_swarm", &["law.neighbour_feed_forward=1"]);
+    run_and_compare_with(
+        "min_energy_swarm",
+        &["law.neighbour_feed_forward=1"],
+        DEFAULT_TRANSPORT,
+    );
 }
 
 /// `configs/<config>` cut to `seconds`, written into `dir`, run by `swarm

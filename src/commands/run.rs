@@ -90,6 +90,43 @@ pub struct Args {
     /// robots' own, 0.35).
     #[arg(long, value_name = "FRACTION", value_parser = flags::open_fraction)]
     pub realtime_wait: Option<f64>,
+    /// How the run's processes reach the world's router on this host: a
+    /// Unix socket (`unix`, the default: less work per message than TCP on
+    /// loopback; BENCHMARKS.md) or TCP on loopback (`tcp`).
+    #[arg(long, value_parser = ["unix", "tcp"], default_value = DEFAULT_TRANSPORT)]
+    pub transport: String,
+}
+
+/// The transport `swarm run` uses unless told otherwise.
+pub const DEFAULT_TRANSPORT: &str = "unix";
+
+/// Longest Unix socket path `swarm run` uses (Linux allows 107 bytes).
+const MAX_SOCKET_PATH: usize = 100;
+
+/// Where the run's router listens and its clients connect, and the socket
+/// file to remove afterwards (Unix sockets): `router.sock` in the run
+/// folder, else in the temporary folder when the run folder's path is too
+/// long or holds what an endpoint cannot (`?`, `#`, not UTF-8), else TCP.
+fn router_endpoint(
+    transport: &str,
+    dir: &Path,
+    tag: &str,
+) -> Result<(String, Option<PathBuf>), CliError> {
+    if transport == "unix" {
+        let in_dir = std::path::absolute(dir.join("router.sock")).ok();
+        let in_tmp = std::env::temp_dir().join(format!("coverage-{tag}.sock"));
+        let usable = |p: &PathBuf| {
+            p.to_str()
+                .filter(|s| s.len() <= MAX_SOCKET_PATH && !s.contains(['?', '#']))
+                .map(str::to_owned)
+        };
+        for socket in in_dir.into_iter().chain([in_tmp]) {
+            if let Some(text) = usable(&socket) {
+                return Ok((format!("unixsock-stream/{text}"), Some(socket)));
+            }
+        }
+    }
+    Ok((format!("tcp/127.0.0.1:{}", free_port()?), None))
 }
 
 /// The view's address: `--view`, else the documented default if it is
@@ -140,6 +177,19 @@ pub fn parse_kills(list: &str, robots: usize) -> Result<Vec<(u32, f64)>, CliErro
         out.push((id, t));
     }
     Ok(out)
+}
+
+/// Removes the router's socket and Zenoh's lock file beside it when
+/// dropped, however the run ends (a killed world leaves them).
+struct RemoveOnDrop(PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+        let mut lock = self.0.clone().into_os_string();
+        lock.push(".lock");
+        let _ = std::fs::remove_file(lock);
+    }
 }
 
 /// A free TCP port on loopback (bound, read, released).
@@ -226,13 +276,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .map_err(|e| CliError::failure(format!("{}: {e}", logs.display())))?;
     let world_bin = sibling("sim-world")?;
     let robot_bin = sibling("robot-node")?;
-    let port = free_port()?;
-    let endpoint = format!("tcp/127.0.0.1:{port}");
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos())
         .unwrap_or(0);
-    let prefix = format!("coverage/run-{}-{nanos}", std::process::id());
+    let tag = format!("run-{}-{nanos}", std::process::id());
+    let prefix = format!("coverage/{tag}");
+    let (endpoint, socket) = router_endpoint(&args.transport, &dir, &tag)?;
+    let _socket = socket.map(RemoveOnDrop);
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
@@ -429,4 +480,48 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     );
     crate::say_line!("outputs in {}", dir.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_router_socket_is_in_the_run_folder_when_its_path_fits() {
+        let dir = std::env::temp_dir().join("run-a");
+        let (endpoint, socket) = router_endpoint("unix", &dir, "t1").unwrap();
+        assert_eq!(socket.as_deref(), Some(dir.join("router.sock").as_path()));
+        assert_eq!(
+            endpoint,
+            format!("unixsock-stream/{}", dir.join("router.sock").display())
+        );
+    }
+
+    #[test]
+    fn a_run_folder_an_endpoint_cannot_name_puts_the_socket_in_the_temporary_folder() {
+        let long = std::env::temp_dir().join("x".repeat(MAX_SOCKET_PATH));
+        let odd = std::env::temp_dir().join("run#1");
+        for dir in [long, odd] {
+            let (endpoint, socket) = router_endpoint("unix", &dir, "t2").unwrap();
+            let expected = std::env::temp_dir().join("coverage-t2.sock");
+            assert_eq!(
+                socket.as_deref(),
+                Some(expected.as_path()),
+                "{}",
+                dir.display()
+            );
+            assert!(endpoint.starts_with("unixsock-stream/"), "{endpoint}");
+        }
+    }
+
+    #[test]
+    fn tcp_listens_on_a_free_loopback_port() {
+        let (endpoint, socket) = router_endpoint("tcp", Path::new("anywhere"), "t3").unwrap();
+        assert!(socket.is_none());
+        let port: u16 = endpoint
+            .strip_prefix("tcp/127.0.0.1:")
+            .and_then(|p| p.parse().ok())
+            .unwrap_or_else(|| panic!("{endpoint}"));
+        assert!(port > 0);
+    }
 }

@@ -63,6 +63,9 @@ const FORGET_AFTER: u64 = 30;
 const DECLARE_PER_TICK: usize = 32;
 /// Senders' keys declared at once at most (a robot hears a few dozen).
 const MAX_SENDERS: usize = 512;
+/// Keys a link declares for its own puts at most (the world puts on one
+/// pose key per robot; past this, puts name their key by string).
+const MAX_PUT_KEYS: usize = 4096;
 /// Senders' keys undeclared per tick at most (undeclaring costs the router,
 /// as dropping a subscription does).
 const UNDECLARE_PER_TICK: usize = 4;
@@ -164,6 +167,9 @@ pub struct Link {
     /// Declare the exact key of each robot heard in a watched cell (see
     /// [`Link::declare_senders`]).
     senders: Option<Senders>,
+    /// The keys this link puts on, declared to the session (see
+    /// [`Link::put`]).
+    put_keys: HashMap<Topic, KeyExpr<'static>>,
 }
 
 impl std::fmt::Debug for Link {
@@ -190,6 +196,7 @@ impl Link {
             incoming: Arc::default(),
             next_incoming: Arc::default(),
             senders: None,
+            put_keys: HashMap::new(),
         }
     }
 
@@ -296,6 +303,10 @@ impl Link {
             }
             Net::Unserve(topic) => {
                 self.queryables.remove(&topic);
+                // A robot leaving a grid cell puts on its old key no more.
+                if let Some(ke) = self.put_keys.remove(&topic) {
+                    let _ = self.session.undeclare(ke).await;
+                }
             }
             Net::Query {
                 query,
@@ -332,7 +343,12 @@ impl Link {
         Ok(())
     }
 
-    async fn put(&self, topic: Topic, message: Message) -> Result<(), ProcessError> {
+    /// Puts `message` on `topic`'s key, declared to the session on its
+    /// first put: a put on a declared key travels with a numeric id, which
+    /// the router resolves by a table look-up and a cached route instead
+    /// of parsing the key and walking its tree of resources, and which
+    /// spares the sender formatting and checking the key each time.
+    async fn put(&mut self, topic: Topic, message: Message) -> Result<(), ProcessError> {
         let mut message = message;
         if let Message::Command(c) = &mut message {
             // The transport's counters ride on the command.
@@ -348,16 +364,35 @@ impl Link {
             topic,
             Topic::Clock | Topic::Density | Topic::View | Topic::Edit | Topic::Claim
         );
-        let put = self
-            .session
-            .put(self.keys.key(&topic), bytes)
-            .priority(SWARM_PRIORITY);
+        let put = match self.put_key(topic).await {
+            Some(ke) => self.session.put(ke, bytes),
+            None => self.session.put(self.keys.key(&topic), bytes),
+        }
+        .priority(SWARM_PRIORITY);
         let put = if local {
             put
         } else {
             put.allowed_destination(Locality::Remote)
         };
         put.await.map_err(failed)
+    }
+
+    /// `topic`'s key, declared on first use while fewer than
+    /// [`MAX_PUT_KEYS`] are (`None`: put it by string).
+    async fn put_key(&mut self, topic: Topic) -> Option<KeyExpr<'static>> {
+        if let Some(ke) = self.put_keys.get(&topic) {
+            return Some(ke.clone());
+        }
+        if self.put_keys.len() >= MAX_PUT_KEYS {
+            return None;
+        }
+        let ke = self
+            .session
+            .declare_keyexpr(self.keys.key(&topic))
+            .await
+            .ok()?;
+        self.put_keys.insert(topic, ke.clone());
+        Some(ke)
     }
 
     async fn subscribe(&self, p: Pattern) -> Result<Subscriber<()>, ProcessError> {
