@@ -11,13 +11,12 @@ use std::time::Duration;
 use common::*;
 
 fn run_and_compare(law: &str) {
-    run_and_compare_with(law, &[], DEFAULT_TRANSPORT);
+    run_and_compare_with(law, &[], None);
 }
 
-/// `swarm run`'s own transport (a Unix socket); the other is checked too.
-const DEFAULT_TRANSPORT: &str = "unix";
-
-fn run_and_compare_with(law: &str, sets: &[&str], transport: &str) {
+/// `transport`: `swarm run --transport`, or `None` for its default (a Unix
+/// socket).
+fn run_and_compare_with(law: &str, sets: &[&str], transport: Option<&str>) {
     let dir = tmp(&format!("lockstep-{law}"));
     let scenario = root().join("configs/paper.toml");
     let out = dir.join("run");
@@ -29,12 +28,11 @@ fn run_and_compare_with(law: &str, sets: &[&str], transport: &str) {
             law,
             "--poses",
             "--no-plots",
-            "--transport",
-            transport,
             "--out",
         ])
         .arg(&out)
         .args(sets.iter().flat_map(|s| ["--set", s]))
+        .args(transport.iter().flat_map(|t| ["--transport", t]))
         .output()
         .unwrap();
     assert!(
@@ -95,18 +93,14 @@ fn lockstep_min_energy_reproduces_the_in_process_run() {
 #[test]
 fn lockstep_lee_neumann_reproduces_the_in_process_run_over_tcp_too() {
     // Bit for bit whatever the transport: this one over TCP on loopback.
-    run_and_compare_with("lee_neumann", &[], "tcp");
+    run_and_compare_with("lee_neumann", &[], Some("tcp"));
 }
 
 /// With the neighbours' feed-forward (the default, set here so that the
 /// test keeps covering it), whose `∂G_j/∂t` must travel too.
 #[test]
 fn lockstep_min_energy_swarm_reproduces_the_in_process_run() {
-    run_and_compare_with(
-        "min_energy_swarm",
-        &["law.neighbour_feed_forward=1"],
-        DEFAULT_TRANSPORT,
-    );
+    run_and_compare_with("min_energy_swarm", &["law.neighbour_feed_forward=1"], None);
 }
 
 /// `configs/<config>` cut to `seconds`, written into `dir`, run by `swarm

@@ -93,12 +93,18 @@ pub struct Args {
     /// How the run's processes reach the world's router on this host: a
     /// Unix socket (`unix`, the default: less work per message than TCP on
     /// loopback; BENCHMARKS.md) or TCP on loopback (`tcp`).
-    #[arg(long, value_parser = ["unix", "tcp"], default_value = DEFAULT_TRANSPORT)]
-    pub transport: String,
+    #[arg(long, value_enum, default_value_t = Transport::Unix)]
+    pub transport: Transport,
 }
 
-/// The transport `swarm run` uses unless told otherwise.
-pub const DEFAULT_TRANSPORT: &str = "unix";
+/// How `swarm run`'s processes reach the router on this host.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Transport {
+    /// A Unix socket (`router.sock` in the run folder).
+    Unix,
+    /// TCP on loopback, on a free port.
+    Tcp,
+}
 
 /// Longest Unix socket path `swarm run` uses (Linux allows 107 bytes).
 const MAX_SOCKET_PATH: usize = 100;
@@ -108,11 +114,11 @@ const MAX_SOCKET_PATH: usize = 100;
 /// folder, else in the temporary folder when the run folder's path is too
 /// long or holds what an endpoint cannot (`?`, `#`, not UTF-8), else TCP.
 fn router_endpoint(
-    transport: &str,
+    transport: Transport,
     dir: &Path,
     tag: &str,
 ) -> Result<(String, Option<PathBuf>), CliError> {
-    if transport == "unix" {
+    if transport == Transport::Unix {
         let in_dir = std::path::absolute(dir.join("router.sock")).ok();
         let in_tmp = std::env::temp_dir().join(format!("coverage-{tag}.sock"));
         let usable = |p: &PathBuf| {
@@ -282,7 +288,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .unwrap_or(0);
     let tag = format!("run-{}-{nanos}", std::process::id());
     let prefix = format!("coverage/{tag}");
-    let (endpoint, socket) = router_endpoint(&args.transport, &dir, &tag)?;
+    let (endpoint, socket) = router_endpoint(args.transport, &dir, &tag)?;
     let _socket = socket.map(RemoveOnDrop);
 
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -489,7 +495,7 @@ mod tests {
     #[test]
     fn the_router_socket_is_in_the_run_folder_when_its_path_fits() {
         let dir = std::env::temp_dir().join("run-a");
-        let (endpoint, socket) = router_endpoint("unix", &dir, "t1").unwrap();
+        let (endpoint, socket) = router_endpoint(Transport::Unix, &dir, "t1").unwrap();
         assert_eq!(socket.as_deref(), Some(dir.join("router.sock").as_path()));
         assert_eq!(
             endpoint,
@@ -502,7 +508,7 @@ mod tests {
         let long = std::env::temp_dir().join("x".repeat(MAX_SOCKET_PATH));
         let odd = std::env::temp_dir().join("run#1");
         for dir in [long, odd] {
-            let (endpoint, socket) = router_endpoint("unix", &dir, "t2").unwrap();
+            let (endpoint, socket) = router_endpoint(Transport::Unix, &dir, "t2").unwrap();
             let expected = std::env::temp_dir().join("coverage-t2.sock");
             assert_eq!(
                 socket.as_deref(),
@@ -516,7 +522,8 @@ mod tests {
 
     #[test]
     fn tcp_listens_on_a_free_loopback_port() {
-        let (endpoint, socket) = router_endpoint("tcp", Path::new("anywhere"), "t3").unwrap();
+        let (endpoint, socket) =
+            router_endpoint(Transport::Tcp, Path::new("anywhere"), "t3").unwrap();
         assert!(socket.is_none());
         let port: u16 = endpoint
             .strip_prefix("tcp/127.0.0.1:")
