@@ -488,7 +488,19 @@ impl Robot {
             return None;
         }
         self.last_world = cx.now;
+        let was_lockstep = self.timing.is_lockstep();
         self.timing.follow(c.lockstep);
+        if was_lockstep && !self.timing.is_lockstep() {
+            // A pose taken before the first clock waits as lockstep does,
+            // for counts that no real-time clock brings: from now on it
+            // waits as real time does, from the pose's arrival (before,
+            // the robot skipped that tick).
+            if let (Stage::Gathering(_), Some((_, arrived)), None) =
+                (&self.stage, self.pose, self.stage_wake)
+            {
+                self.stage_wake = Some(arrived + self.realtime_wait);
+            }
+        }
         // Counts older than the robot's pose are stale, and no genuine
         // count runs further ahead than a neighbour's position.
         let current =

@@ -135,6 +135,22 @@ fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_
 }
 
 #[test]
+fn a_pose_before_the_first_real_time_clock_is_computed_at_its_deadline() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    // The pose overtakes the clock: the robot waits as lockstep does ...
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    assert!(r.is_lockstep());
+    hear(&mut r, 5, 0, 0);
+    // ... until the clock says real time: then for its deadline, counted
+    // from the pose.
+    let out = msg(&mut r, 10, Topic::Clock, &clock(0, false, Vec::new()));
+    assert_eq!(wake(&out), Some(at(35)));
+    let c = command(&r.handle_vec(at(35), Input::Wake)).expect("at the deadline");
+    assert_eq!(c.tick, 0);
+}
+
+#[test]
 fn real_time_positions_up_to_three_ticks_old_count() {
     let t = Timing::Realtime(Realtime::default());
     assert!(t.fresh(7, 10));
