@@ -153,6 +153,7 @@ fn no_numeric_flag_panics_whatever_its_value() {
         (world, "", "--start-timeout"),
         (world, "", "--tick-timeout"),
         (world, "", "--hold-ticks"),
+        (world, "", "--first-tick-wait"),
         (world, "", "--pace"),
         (world, "", "--view-linger"),
         (world, "", "--expect"),

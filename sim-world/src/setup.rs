@@ -66,7 +66,12 @@ impl Setup {
                     tick_timeout: secs(self.args.tick_timeout),
                     pace: self.args.pace.filter(|p| *p > 0.0),
                 }),
-                Mode::Realtime => Clocking::Realtime(RealtimeClock::new(self.args.hold_ticks)),
+                Mode::Realtime => Clocking::Realtime(
+                    RealtimeClock::new(self.args.hold_ticks).with_first_tick_wait(
+                        Duration::try_from_secs_f64(self.args.first_tick_wait)
+                            .unwrap_or(Duration::ZERO),
+                    ),
+                ),
             },
             memo: None,
         }

@@ -38,6 +38,16 @@ pub fn wait_secs(s: &str) -> Result<f64, String> {
     within(number(s)?, 0.0, MAX_SECONDS, "seconds")
 }
 
+/// `--first-tick-wait`: from 0 (no wait) to [`MAX_FIRST_TICK_WAIT`]
+/// seconds.
+pub fn first_tick_wait(s: &str) -> Result<f64, String> {
+    within(number(s)?, 0.0, MAX_FIRST_TICK_WAIT, "seconds")
+}
+
+/// The longest first-tick wait: under a robot's silence timeout (1 s),
+/// after which a robot waiting for tick 1 would give the world up for lost.
+pub const MAX_FIRST_TICK_WAIT: f64 = 0.9;
+
 /// A multiple of real time: 0 (as fast as possible) or from 1/[`MAX_RATE`]
 /// to [`MAX_RATE`].
 pub fn pace(s: &str) -> Result<f64, String> {
@@ -117,7 +127,14 @@ mod tests {
     #[test]
     fn every_absurd_value_is_refused_with_its_range() {
         for bad in ["NaN", "inf", "-inf", "1e300", "-1", "x", ""] {
-            for parse in [timeout_secs, wait_secs, pace, speed, open_fraction] {
+            for parse in [
+                timeout_secs,
+                wait_secs,
+                pace,
+                speed,
+                open_fraction,
+                first_tick_wait,
+            ] {
                 assert!(parse(bad).is_err(), "{bad}");
             }
         }
@@ -131,6 +148,7 @@ mod tests {
         assert!(hold_ticks("10001").is_err());
         assert!(hold_ticks("-1").is_err());
         assert!(robot_count("100000").is_err());
+        assert!(first_tick_wait("1").is_err());
         let e = timeout_secs("1e300").unwrap_err();
         assert!(e.contains("0.001") && e.contains("86400"), "{e}");
     }
@@ -144,6 +162,8 @@ mod tests {
         assert_eq!(speed("0.5"), Ok(0.5));
         assert_eq!(open_fraction("0.35"), Ok(0.35));
         assert_eq!(hold_ticks("3"), Ok(3));
+        assert_eq!(first_tick_wait("0"), Ok(0.0));
+        assert_eq!(first_tick_wait("0.5"), Ok(0.5));
         assert_eq!(robot_count("6"), Ok(6));
         assert!(host_port("127.0.0.1:0").is_ok());
         assert!(host_port("[::1]:8080").is_ok());

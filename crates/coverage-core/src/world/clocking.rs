@@ -19,10 +19,25 @@ pub struct LockstepClock {
 
 /// A fixed-rate clock at `dt`; late commands are reused for
 /// `hold_ticks` ticks, then zero.
+///
+/// The clock starts at the first tick's last answer: tick 0's poses go
+/// out, the world waits until every member has sent its command for it (at
+/// most `first_tick_wait`), and tick `k` then begins `k - 1` steps after
+/// that moment. A robot's first tick is its slowest by far (its first
+/// neighbours, routes and subscriptions settle, all robots at once), and a
+/// fixed rate from the poses' first moment on would count that start-up
+/// against the run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RealtimeClock {
     /// Ticks a late robot's last command is reused before zero.
     pub hold_ticks: u64,
+    /// How long tick 0 may wait for every member's first command
+    /// ([`FIRST_TICK_WAIT`] unless set; zero: not at all, tick 1 begins
+    /// `dt` after tick 0 whatever came).
+    pub first_tick_wait: Duration,
+    /// The tick the fixed rate counts from, and when it began (`None`:
+    /// tick 0, when the run started).
+    pub(crate) origin: Option<(u64, Time)>,
     /// When each tick's poses went out.
     pub(crate) published: BTreeMap<u64, Time>,
     /// When each tick's last command arrived.
@@ -34,11 +49,26 @@ impl RealtimeClock {
     pub fn new(hold_ticks: u64) -> Self {
         Self {
             hold_ticks,
+            first_tick_wait: FIRST_TICK_WAIT,
+            origin: None,
             published: BTreeMap::new(),
             arrivals: BTreeMap::new(),
         }
     }
+
+    /// The same, with tick 0 waiting at most `wait` for every member's
+    /// first command (zero: not at all).
+    pub fn with_first_tick_wait(mut self, wait: Duration) -> Self {
+        self.first_tick_wait = wait;
+        self
+    }
 }
+
+/// How long a real-time world's tick 0 waits, at most, for every member's
+/// first command. Under a robot's silence timeout (one second), so that no
+/// robot gives the world up for lost meanwhile; long enough for a swarm of
+/// a few hundred processes starting on two cores.
+pub const FIRST_TICK_WAIT: Duration = Duration::from_millis(500);
 
 /// How the world keeps time.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +85,13 @@ impl Clocking {
     pub fn begin_of(&self, k: u64, started: Time, dt: f64, now: Time) -> Time {
         let at = |secs: f64| started + Duration::try_from_secs_f64(secs).unwrap_or(Duration::MAX);
         match self {
+            Clocking::Realtime(RealtimeClock {
+                origin: Some((k0, t0)),
+                ..
+            }) => {
+                *t0 + Duration::try_from_secs_f64(k.saturating_sub(*k0) as f64 * dt)
+                    .unwrap_or(Duration::MAX)
+            }
             Clocking::Realtime(_) => at(k as f64 * dt),
             Clocking::Lockstep(LockstepClock { pace: Some(p), .. }) if *p > 0.0 => {
                 at(k as f64 * dt / p).max(now)

@@ -59,7 +59,7 @@ impl WorldCore {
                         self.answers += 1;
                     }
                     if self.answered(tick) {
-                        self.end_tick(now, tick, out);
+                        self.tick_answered(now, tick, out);
                     }
                 }
             }
@@ -129,13 +129,13 @@ impl WorldCore {
                 detected_at: None,
             });
             out.push(WorldOutput::Notice(WorldNotice::Gone(id)));
-            // Lockstep: nobody waits for a lost robot. Its neighbours, who
+            // Nobody waits for a lost robot. In lockstep its neighbours, who
             // may be waiting for its position, get the tick's counts again
             // without it.
             if let Phase::Awaiting { tick, .. } = self.phase {
                 if self.answered(tick) {
-                    self.end_tick(now, tick, out);
-                } else {
+                    self.tick_answered(now, tick, out);
+                } else if self.is_lockstep() {
                     self.recount(tick, out);
                 }
             }

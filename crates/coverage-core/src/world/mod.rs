@@ -31,7 +31,7 @@ use coverage_scenario::Scenario;
 use coverage_wire::{CommandMsg, EditMsg, HelloMsg, NeighbourGrid, Pattern, Topic};
 use std::sync::Arc;
 
-pub use clocking::{Clocking, LockstepClock, RealtimeClock};
+pub use clocking::{Clocking, LockstepClock, RealtimeClock, FIRST_TICK_WAIT};
 pub use frame::view_frame;
 pub use observer::{min_pairwise_distance, Observer, PARALLEL_THRESHOLD};
 pub use output::{
@@ -81,8 +81,9 @@ enum Phase {
         tick: u64,
         at: Time,
     },
-    /// Lockstep: tick `k`'s poses are out; waiting for the commands until
-    /// the deadline.
+    /// Tick `k`'s poses are out; waiting for the commands until the
+    /// deadline (lockstep: every tick; real time: tick 0, before the clock
+    /// starts).
     Awaiting {
         tick: u64,
         deadline: Time,
@@ -257,7 +258,9 @@ impl WorldCore {
                 self.begin_run(now, out);
             }
             Phase::Before { tick, at } if now >= at => self.begin_tick(now, tick, out),
-            Phase::Awaiting { tick, deadline } if now >= deadline => self.end_tick(now, tick, out),
+            Phase::Awaiting { tick, deadline } if now >= deadline => {
+                self.tick_answered(now, tick, out);
+            }
             _ => {}
         }
     }

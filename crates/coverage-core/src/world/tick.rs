@@ -10,6 +10,8 @@ use super::{
     min_pairwise_distance, Applied, Clocking, Phase, RobotRecord, TickState, TickStep, WorldCore,
     WorldEnd, WorldError, WorldNotice, WorldOutput,
 };
+use std::time::Duration;
+
 use crate::io::Net;
 use crate::time::Time;
 
@@ -64,10 +66,40 @@ impl WorldCore {
                     self.end_tick(now, k, out);
                 }
             }
+            // The first tick waits for every member's first command (see
+            // [`RealtimeClock`]).
+            Clocking::Realtime(rt)
+                if k == 0 && rt.origin.is_none() && rt.first_tick_wait > Duration::ZERO =>
+            {
+                let deadline = now + rt.first_tick_wait;
+                self.phase = Phase::Awaiting { tick: k, deadline };
+                if self.answered(k) {
+                    self.tick_answered(now, k, out);
+                }
+            }
             Clocking::Realtime(_) => {
                 let at = self
                     .clocking
                     .begin_of(k + 1, self.started, self.scenario.time.dt, now);
+                self.phase = Phase::Before { tick: k + 1, at };
+            }
+        }
+    }
+
+    /// Every member answered tick `k` the world waits on, or its time is
+    /// up. Lockstep: the tick ends. Real time (tick 0): the fixed-rate
+    /// clock starts, with tick 1 now or `dt` after tick 0, whichever is
+    /// later: a tick is never shorter than `dt`, so the neighbours'
+    /// positions of tick 0 have the time they have at every tick.
+    pub(super) fn tick_answered(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
+        let due = self
+            .clocking
+            .begin_of(k + 1, self.started, self.scenario.time.dt, now);
+        match &mut self.clocking {
+            Clocking::Lockstep(_) => self.end_tick(now, k, out),
+            Clocking::Realtime(rt) => {
+                let at = due.max(now);
+                rt.origin = Some((k + 1, at));
                 self.phase = Phase::Before { tick: k + 1, at };
             }
         }

@@ -102,6 +102,8 @@ pub(crate) struct Checker {
     j_ref: Option<f64>,
     js: Vec<(Time, f64)>,
     poses: BTreeMap<u32, Pose>,
+    /// The members of the last tick observed.
+    members: Vec<u32>,
     ticks: u64,
     violations: Vec<Violation>,
     seen: BTreeSet<Invariant>,
@@ -118,6 +120,7 @@ impl Checker {
             j_ref: None,
             js: Vec::new(),
             poses: BTreeMap::new(),
+            members: Vec::new(),
             ticks: 0,
             violations: Vec::new(),
             seen: BTreeSet::new(),
@@ -243,10 +246,19 @@ impl Checker {
 
     fn observed(&mut self, now: Time, s: &coverage_core::TickState, world: &WorldCore) {
         self.ticks += 1;
-        if s.k == 0 {
-            // A world's first tick: the robots have just found it.
+        // A world's first tick, or a robot admitted at this one: they have
+        // just found each other, and the newcomer's neighbours hear its
+        // first position only now. (A real-time world's tick 0 waits for
+        // every member's first command, so its tick 1 may come long after
+        // tick 0, and robots that said hello meanwhile are admitted then.)
+        let joined = s
+            .ids
+            .iter()
+            .any(|id| self.members.binary_search(id).is_err());
+        if s.k == 0 || joined {
             self.disturbed(now);
         }
+        self.members.clone_from(&s.ids);
         let finite = s.j.is_finite()
             && s.h.is_finite()
             && s.poses
