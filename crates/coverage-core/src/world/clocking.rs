@@ -66,8 +66,9 @@ impl RealtimeClock {
 
 /// How long a real-time world's tick 0 waits, at most, for every member's
 /// first command. Under a robot's silence timeout (one second), so that no
-/// robot gives the world up for lost meanwhile; long enough for a swarm of
-/// a few hundred processes starting on two cores.
+/// robot gives the world up for lost meanwhile, and about ten times the
+/// slowest first command measured at N = 75 on two cores (54 ms after the
+/// clock, in eight traced runs; BENCHMARKS.md, 2026-12-22).
 pub const FIRST_TICK_WAIT: Duration = Duration::from_millis(500);
 
 /// How the world keeps time.

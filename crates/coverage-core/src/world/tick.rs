@@ -1,5 +1,7 @@
 //! One tick: the poses out, the observation, the commands applied.
 
+use std::time::Duration;
+
 use coverage_dynamics::{apply, Command, Pose};
 use coverage_geometry::Vec2;
 use coverage_wire::{
@@ -10,8 +12,6 @@ use super::{
     min_pairwise_distance, Applied, Clocking, Phase, RobotRecord, TickState, TickStep, WorldCore,
     WorldEnd, WorldError, WorldNotice, WorldOutput,
 };
-use std::time::Duration;
-
 use crate::io::Net;
 use crate::time::Time;
 
