@@ -1,0 +1,147 @@
+//! Who is in: hellos, joins, claimed ids, places.
+
+use super::*;
+
+#[test]
+fn a_robot_that_says_hello_later_joins_at_the_next_tick_where_it_stands() {
+    let (mut w, _) = started();
+    arrive(&mut w, 2, 7, Some([2.0, 0.2, 1.0]));
+    for id in 0..3 {
+        answer(&mut w, 2, id, 0, [0.0, 0.0]);
+    }
+    let out = w.handle_vec(at(3), Input::Wake);
+    assert!(out.iter().any(|o| matches!(
+        o,
+        WorldOutput::Notice(WorldNotice::Joined { id: 7, tick: 1 })
+    )));
+    let s = &observed(&out)[0];
+    assert_eq!(s.ids, vec![0, 1, 2, 7]);
+    assert_eq!(s.poses[3].x, 2.0);
+    assert!(puts(&world_nets(&out))
+        .iter()
+        .any(|(t, _)| *t == Topic::Pose(7)));
+}
+
+#[test]
+fn claims_grant_the_lowest_free_id_once_each() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 0, 0, None);
+    assert_eq!(grant(&mut w, 1, 1), Some(1));
+    assert_eq!(grant(&mut w, 2, 1), Some(2));
+    assert_eq!(grant(&mut w, 3, 1), Some(3));
+}
+
+/// Asks the world for an id at `ms`; the id granted, if any.
+fn grant(w: &mut WorldCore, q: u64, ms: u64) -> Option<u32> {
+    let out = w.handle_vec(
+        at(ms),
+        Input::Query {
+            query: QueryId(q),
+            topic: Topic::Claim,
+        },
+    );
+    let n = world_nets(&out);
+    assert_eq!(n.last(), Some(&&Net::ReplyEnd(QueryId(q))));
+    n.iter().find_map(|n| match n {
+        Net::Reply {
+            message: Message::Claim(c),
+            ..
+        } => Some(c.id),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_claimed_id_is_given_back_when_its_robot_goes_or_never_comes() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    assert_eq!(grant(&mut w, 1, 1), Some(0));
+    arrive(&mut w, 2, 0, None);
+    assert_eq!(
+        grant(&mut w, 2, 3),
+        Some(1),
+        "1 is claimed and never shows up"
+    );
+    lose(&mut w, 4, 0);
+    assert_eq!(
+        grant(&mut w, 3, 5),
+        Some(0),
+        "0's robot is gone: 0 is free again"
+    );
+    // Neither 0's second claim nor 1's was taken up by a robot's token.
+    let later = 5 + crate::world::members::CLAIM_TTL.as_millis() as u64;
+    assert_eq!(grant(&mut w, 4, later), Some(0), "both claims expired");
+    assert_eq!(grant(&mut w, 5, later), Some(1));
+}
+
+#[test]
+fn a_flood_of_claims_is_capped() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    let granted = (0..crate::world::members::MAX_PENDING_CLAIMS as u64 + 10)
+        .filter(|q| grant(&mut w, *q, 1).is_some())
+        .count();
+    assert_eq!(granted, crate::world::members::MAX_PENDING_CLAIMS);
+}
+
+#[test]
+fn robots_the_world_places_get_distinct_free_spots() {
+    let mut s = scenario(1.0, "lloyd");
+    s.robots.initial.truncate(1); // robots 1.. have no scenario pose
+    let mut w = lockstep(s);
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, None);
+    answer(&mut w, 2, 0, 0, [0.0, 0.0]);
+    for id in 1..6 {
+        arrive(&mut w, 2, id, None);
+    }
+    let out = w.handle_vec(at(3), Input::Wake);
+    let poses = &observed(&out)[0].poses;
+    assert_eq!(poses.len(), 6);
+    for (a, p) in poses.iter().enumerate() {
+        assert!(w.scenario().rect().contains(Vec2::new(p.x, p.y), 0.0));
+        for q in &poses[a + 1..] {
+            let d = ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt();
+            assert!(d > 0.2, "two robots placed {d} m apart");
+        }
+    }
+}
+
+#[test]
+fn a_hello_pose_outside_the_arena_is_no_place_to_start_and_hellos_are_capped() {
+    let mut s = scenario(1.0, "lloyd");
+    s.robots.initial.truncate(1);
+    let mut w = lockstep(s);
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, Some([1e300, -1e300, 0.0]));
+    let o = observed(&w.handle_vec(at(2), Input::Wake));
+    let p = o
+        .first()
+        .map(|s| s.poses[0])
+        .or_else(|| w.members().next().map(|m| m.1));
+    let p = p.expect("robot 0 is a member");
+    assert!(
+        w.scenario().rect().contains(Vec2::new(p.x, p.y), 0.0),
+        "{p:?}"
+    );
+    let before = w
+        .rejected()
+        .get(&crate::Rejection::TooMany)
+        .copied()
+        .unwrap_or(0);
+    for id in 1..=(2 * coverage_scenario::MAX_ROBOTS as u32 + 5) {
+        msg(
+            &mut w,
+            3,
+            Topic::Hello(id),
+            &Message::Hello(HelloMsg::new(id, None)),
+        );
+    }
+    let after = w
+        .rejected()
+        .get(&crate::Rejection::TooMany)
+        .copied()
+        .unwrap_or(0);
+    assert!(after >= before + 5, "the flood of hellos was kept");
+}
