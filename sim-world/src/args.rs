@@ -51,11 +51,16 @@ pub struct WorldArgs {
     /// (0 to 10 000).
     #[arg(long, default_value_t = 3, value_parser = flags::hold_ticks)]
     pub hold_ticks: u64,
-    /// Real time: seconds tick 0 may wait for every robot's first command
-    /// before the fixed-rate clock starts (0 to 0.9; 0: no wait, tick 1
-    /// comes dt after tick 0 whatever came).
+    /// Real time: seconds each start tick may wait for every robot's
+    /// command before the next tick (0 to 0.9; 0: no wait, the fixed-rate
+    /// clock starts with tick 0's poses whatever came).
     #[arg(long, default_value_t = coverage_core::FIRST_TICK_WAIT.as_secs_f64(), value_parser = flags::first_tick_wait)]
     pub first_tick_wait: f64,
+    /// Real time: how many ticks, from tick 0, wait for every robot's
+    /// command (at most --first-tick-wait each) before the fixed-rate
+    /// clock starts (0 to 1000; 0: none).
+    #[arg(long, default_value_t = coverage_core::START_TICKS, value_parser = flags::start_ticks)]
+    pub start_ticks: u64,
     /// Draw the PNG/SVG figures at the end.
     #[arg(long)]
     pub plots: bool,

@@ -67,10 +67,12 @@ impl Setup {
                     pace: self.args.pace.filter(|p| *p > 0.0),
                 }),
                 Mode::Realtime => Clocking::Realtime(
-                    RealtimeClock::new(self.args.hold_ticks).with_first_tick_wait(
-                        Duration::try_from_secs_f64(self.args.first_tick_wait)
-                            .unwrap_or(Duration::ZERO),
-                    ),
+                    RealtimeClock::new(self.args.hold_ticks)
+                        .with_first_tick_wait(
+                            Duration::try_from_secs_f64(self.args.first_tick_wait)
+                                .unwrap_or(Duration::ZERO),
+                        )
+                        .with_start_ticks(self.args.start_ticks),
                 ),
             },
             memo: None,

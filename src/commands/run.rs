@@ -90,6 +90,15 @@ pub struct Args {
     /// robots' own, 0.35).
     #[arg(long, value_name = "FRACTION", value_parser = flags::open_fraction)]
     pub realtime_wait: Option<f64>,
+    /// Real time: how many ticks from tick 0 wait for every robot's command
+    /// before the fixed rate (0 to 1000; passed to `sim-world
+    /// --start-ticks`; default: the world's own, 3).
+    #[arg(long, value_name = "TICKS", value_parser = flags::start_ticks)]
+    pub start_ticks: Option<u64>,
+    /// Real time: seconds each start tick may wait (0 to 0.9; passed to
+    /// `sim-world --first-tick-wait`; default: the world's own, 0.5).
+    #[arg(long, value_name = "SECONDS", value_parser = flags::first_tick_wait)]
+    pub first_tick_wait: Option<f64>,
     /// How the run's processes reach the world's router on this host: a
     /// Unix socket (`unix`, the default: less work per message than TCP on
     /// loopback; BENCHMARKS.md) or TCP on loopback (`tcp`).
@@ -326,6 +335,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         )
         .stdout(Stdio::piped())
         .stderr(log("sim-world.log")?);
+    if let Some(n) = args.start_ticks {
+        world.arg("--start-ticks").arg(n.to_string());
+    }
+    if let Some(w) = args.first_tick_wait {
+        world.arg("--first-tick-wait").arg(w.to_string());
+    }
     if !args.no_plots {
         world.arg("--plots");
     }

@@ -32,5 +32,5 @@ pub use time::Time;
 pub use world::{
     view_frame, Applied, Clocking, Failure, LockstepClock, Observer, RealtimeClock, RobotRecord,
     TickState, TickStep, WorldConfig, WorldCore, WorldEnd, WorldError, WorldNotice, WorldOutput,
-    FIRST_TICK_WAIT,
+    FIRST_TICK_WAIT, START_TICKS,
 };

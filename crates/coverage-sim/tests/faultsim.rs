@@ -34,10 +34,16 @@ fn seeded_fault_schedules_hold_every_invariant() {
 /// way as its oldest (6258, 7519, 7542). And two where an uncertified
 /// robot moving away let go of a neighbour's cell before its watch grew,
 /// and computed a tick with that neighbour's old position (7283, 9706).
+/// And two where a restarted world's tick 0 waited half a second for
+/// robots that never answered, and the tiling was checked at tick 1, when
+/// a robot had not yet heard a neighbour silent on tick 0 (533, 949: the
+/// check now wants two quiet ticks, not only 0.5 s).
 #[test]
 fn the_seeds_that_once_broke_an_invariant_hold_it() {
     let s = faults();
-    for seed in [6258, 6571, 6869, 6946, 7283, 7519, 7542, 9576, 9706] {
+    for seed in [
+        533, 949, 6258, 6571, 6869, 6946, 7283, 7519, 7542, 9576, 9706,
+    ] {
         let r = run_seed(&s, seed);
         assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
     }

@@ -48,6 +48,23 @@ pub fn first_tick_wait(s: &str) -> Result<f64, String> {
 /// after which a robot waiting for tick 1 would give the world up for lost.
 pub const MAX_FIRST_TICK_WAIT: f64 = 0.9;
 
+/// `--start-ticks`: from 0 to [`MAX_START_TICKS`] ticks.
+pub fn start_ticks(s: &str) -> Result<u64, String> {
+    let v: u64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a whole number of ticks, got {s:?}"))?;
+    if v <= MAX_START_TICKS {
+        Ok(v)
+    } else {
+        Err(format!("expected 0 to {MAX_START_TICKS} ticks, got {v}"))
+    }
+}
+
+/// The most start ticks: a thousand (a start is a few ticks; each may
+/// wait up to [`MAX_FIRST_TICK_WAIT`]).
+pub const MAX_START_TICKS: u64 = 1000;
+
 /// A multiple of real time: 0 (as fast as possible) or from 1/[`MAX_RATE`]
 /// to [`MAX_RATE`].
 pub fn pace(s: &str) -> Result<f64, String> {
@@ -149,6 +166,9 @@ mod tests {
         assert!(hold_ticks("-1").is_err());
         assert!(robot_count("100000").is_err());
         assert!(first_tick_wait("1").is_err());
+        assert!(start_ticks("1001").is_err());
+        assert!(start_ticks("-1").is_err());
+        assert!(start_ticks("x").is_err());
         let e = timeout_secs("1e300").unwrap_err();
         assert!(e.contains("0.001") && e.contains("86400"), "{e}");
     }
@@ -164,6 +184,8 @@ mod tests {
         assert_eq!(hold_ticks("3"), Ok(3));
         assert_eq!(first_tick_wait("0"), Ok(0.0));
         assert_eq!(first_tick_wait("0.5"), Ok(0.5));
+        assert_eq!(start_ticks("0"), Ok(0));
+        assert_eq!(start_ticks("3"), Ok(3));
         assert_eq!(robot_count("6"), Ok(6));
         assert!(host_port("127.0.0.1:0").is_ok());
         assert!(host_port("[::1]:8080").is_ok());

@@ -67,6 +67,11 @@ impl Robot {
             self.latest = None;
             self.density.clone_from(&self.scenario_density);
             self.hello_wake = Some(cx.now + HELLO_PERIOD);
+            // With no neighbour left, its next tick is a first one.
+            if let Timing::Realtime(rt) = &mut self.timing {
+                rt.first_tick = None;
+                rt.first_cell_until = None;
+            }
         }
     }
 

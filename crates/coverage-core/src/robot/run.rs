@@ -539,7 +539,7 @@ impl Robot {
     fn after_position(&mut self, cx: &mut Ctx<'_>) {
         match self.stage {
             Stage::Completing(k) => self.try_complete(cx, k),
-            Stage::Gathering(k) if !self.timing.is_lockstep() && self.heard_all_again(k) => {
+            Stage::Gathering(k) if self.heard_all_again(k) || self.awaits_first_cell(k, cx.now) => {
                 self.stage_wake = None;
                 self.compute(cx, k, self.watch.radius);
             }
@@ -589,6 +589,12 @@ impl Robot {
             }
             _ => {}
         }
+    }
+
+    /// Real time: whether tick `k` is the first one, still waiting for a
+    /// certified cell (each new position may bring it).
+    fn awaits_first_cell(&self, k: u64, now: Time) -> bool {
+        matches!(&self.timing, Timing::Realtime(rt) if rt.awaits_first_cell(k, now))
     }
 
     /// Real time: whether everyone heard last tick has sent tick `k`.

@@ -10,12 +10,14 @@ use coverage_wire::{
 };
 
 use super::run::{Robot, Stage};
-use super::timing::Timing;
+use super::timing::{Realtime, Timing};
 use super::tuning::{
-    GROW, GROW_AFTER, LOCKSTEP_GROWTH, RECHECK, SHRINK_ABOVE, SHRINK_AFTER, SHRINK_TO,
+    FIRST_CELL_PATIENCE, GROW, GROW_AFTER, LOCKSTEP_GROWTH, RECHECK, SHRINK_ABOVE, SHRINK_AFTER,
+    SHRINK_TO,
 };
 use super::Ctx;
 use crate::io::Net;
+use crate::time::Time;
 
 /// The status code a command carries for a law status (see
 /// [`CommandMsg::status`]).
@@ -57,7 +59,10 @@ impl Robot {
     /// watch only once cells have come out short for [`GROW_AFTER`] ticks in
     /// a row, from the next tick on, since a cell there is short mostly of
     /// positions still in flight. A watch short of the safety barriers'
-    /// reach grows at once.
+    /// reach grows at once. The first tick computed in real time waits on
+    /// for a certified cell (each new position recomputes it), up to
+    /// [`FIRST_CELL_PATIENCE`] after its pose, and grows the watch then if
+    /// it is still short.
     pub(super) fn compute(&mut self, cx: &mut Ctx<'_>, tick: u64, mut radius: f64) {
         let Some(own) = self.point() else {
             return;
@@ -69,12 +74,32 @@ impl Robot {
             if (o.certified && radius >= floor) || radius > 2.0 * self.arena_diagonal {
                 if let Timing::Realtime(rt) = &mut self.timing {
                     rt.short_ticks = 0;
+                    rt.first_tick.get_or_insert(tick);
+                    rt.first_cell_until = None;
                 }
                 break;
             }
             let asked = (GROW * o.required_radius).max(floor);
             match &mut self.timing {
                 Timing::Realtime(rt) => {
+                    // The first tick waits on for a certified cell.
+                    let arrived = self.pose.map(|(_, at)| at);
+                    if let (Some(until), true) =
+                        (first_cell_wait(rt, tick, arrived), radius >= floor)
+                    {
+                        if cx.now < until {
+                            rt.first_cell_until = Some(until);
+                            self.stage_wake = Some(until);
+                            return;
+                        }
+                        // It waited long enough for what was in flight:
+                        // the cell is short of robots beyond the watch, so
+                        // the watch grows now, while the world waits,
+                        // rather than after GROW_AFTER ticks at the rate.
+                        rt.first_cell_until = None;
+                        radius = asked;
+                        break;
+                    }
                     if radius >= floor {
                         rt.short_ticks += 1;
                         if rt.short_ticks < GROW_AFTER {
@@ -264,4 +289,15 @@ impl Robot {
             self.density.version_at(self.density_time(p.time)),
         )
     }
+}
+
+/// Until when tick `tick` may wait for a certified cell: only the first
+/// tick computed in real time does, [`FIRST_CELL_PATIENCE`] after its
+/// pose `arrived`.
+fn first_cell_wait(rt: &mut Realtime, tick: u64, arrived: Option<Time>) -> Option<Time> {
+    if *rt.first_tick.get_or_insert(tick) != tick {
+        return None;
+    }
+    rt.first_cell_until
+        .or_else(|| arrived.map(|at| at + FIRST_CELL_PATIENCE))
 }

@@ -32,6 +32,20 @@ pub struct Realtime {
     /// The robots heard for the tick before the current one (by the time
     /// the current pose came), waited for before the deadline.
     pub heard_last: Vec<u32>,
+    /// The first tick computed in real time (since the world was last
+    /// lost).
+    pub first_tick: Option<u64>,
+    /// Until when that tick waits for a certified cell, while it does
+    /// ([`super::tuning::FIRST_CELL_PATIENCE`]).
+    pub first_cell_until: Option<Time>,
+}
+
+impl Realtime {
+    /// Whether tick `k` is waiting for the positions that certify the
+    /// robot's first cell at `now`.
+    pub fn awaits_first_cell(&self, k: u64, now: Time) -> bool {
+        self.first_tick == Some(k) && self.first_cell_until.is_some_and(|u| now < u)
+    }
 }
 
 /// Which of the two a robot follows now.

@@ -25,6 +25,20 @@ pub const CLAIM_QUERY_TIMEOUT: Duration = Duration::from_secs(1);
 /// Pause between claims while no world answers.
 pub const CLAIM_RETRY: Duration = Duration::from_millis(250);
 
+/// Real time: on the first tick it computes (and the first after it lost
+/// the world, with every neighbour's position), a robot whose cell is still
+/// uncertified at its deadline goes on waiting for the positions that
+/// certify it, up to this long after its pose. Every robot starts at
+/// once, and at the deadline it had heard almost none of its neighbours
+/// (median 0 of about 10 at N = 75; BENCHMARKS.md, 2026-12-22): the cell
+/// came out as big as the arena, its far Delaunay neighbours widened the
+/// next tick's watch (about 3.8 new subscriptions per robot at tick 1 at
+/// N = 100), and the swarm spent its next ticks narrowing again. The
+/// world's start ticks wait for every command (at most half a second), so
+/// the wait costs no late tick; a robot joining a run under way loses at
+/// most its first tick.
+pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
+
 /// Ticks of comfortable slack before the watched radius shrinks.
 pub const SHRINK_AFTER: u32 = 10;
 /// Real time: ticks in a row with an uncertified cell before the watched

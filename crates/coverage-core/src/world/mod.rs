@@ -31,7 +31,7 @@ use coverage_scenario::Scenario;
 use coverage_wire::{CommandMsg, EditMsg, HelloMsg, NeighbourGrid, Pattern, Topic};
 use std::sync::Arc;
 
-pub use clocking::{Clocking, LockstepClock, RealtimeClock, FIRST_TICK_WAIT};
+pub use clocking::{Clocking, LockstepClock, RealtimeClock, FIRST_TICK_WAIT, START_TICKS};
 pub use frame::view_frame;
 pub use observer::{min_pairwise_distance, Observer, PARALLEL_THRESHOLD};
 pub use output::{

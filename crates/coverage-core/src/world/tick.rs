@@ -1,7 +1,5 @@
 //! One tick: the poses out, the observation, the commands applied.
 
-use std::time::Duration;
-
 use coverage_dynamics::{apply, Command, Pose};
 use coverage_geometry::Vec2;
 use coverage_wire::{
@@ -66,11 +64,9 @@ impl WorldCore {
                     self.end_tick(now, k, out);
                 }
             }
-            // The first tick waits for every member's first command (see
+            // A start tick waits for every member's command (see
             // [`RealtimeClock`]).
-            Clocking::Realtime(rt)
-                if k == 0 && rt.origin.is_none() && rt.first_tick_wait > Duration::ZERO =>
-            {
+            Clocking::Realtime(rt) if rt.waits_at(k) => {
                 let deadline = now + rt.first_tick_wait;
                 self.phase = Phase::Awaiting { tick: k, deadline };
                 if self.answered(k) {
@@ -87,10 +83,10 @@ impl WorldCore {
     }
 
     /// Every member answered tick `k` the world waits on, or its time is
-    /// up. Lockstep: the tick ends. Real time (tick 0): the fixed-rate
-    /// clock starts, with tick 1 now or `dt` after tick 0, whichever is
-    /// later: a tick is never shorter than `dt`, so the neighbours'
-    /// positions of tick 0 have the time they have at every tick.
+    /// up. Lockstep: the tick ends. Real time (a start tick): tick `k + 1`
+    /// begins now or `dt` after tick `k`, whichever is later (a tick is
+    /// never shorter than `dt`, so the neighbours' positions have the time
+    /// they have at every tick), and the fixed rate counts from it.
     pub(super) fn tick_answered(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
         let due = self
             .clocking

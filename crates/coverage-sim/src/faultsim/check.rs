@@ -18,6 +18,12 @@ use crate::RECOVERY_MARGIN;
 /// counts as quiet after this long: every robot has heard everyone again
 /// and its watch has settled.
 pub const QUIET: Duration = Duration::from_millis(500);
+/// ... and once this many ticks have begun in it: a real-time robot waits
+/// for the neighbours it heard on the tick before, so one silent on tick
+/// `k - 1` may be missing from its cell of tick `k`. (A real-time world's
+/// start ticks may each last up to half a second, so time alone is not
+/// enough: seeds 533 and 949, whose restarted world's tick 0 lasted 0.5 s.)
+pub const QUIET_TICKS: usize = 2;
 /// A lost robot must be dropped by every survivor within this much quiet
 /// time after its loss (about 0.17 s is usual).
 pub const DETECT_BOUND: Duration = Duration::from_millis(1500);
@@ -140,16 +146,31 @@ impl Checker {
 
     /// How long the swarm has been quiet at `now`.
     fn quiet_for(&self, now: Time) -> Duration {
+        self.quiet_since(now)
+            .map_or(Duration::ZERO, |since| now.since(since))
+    }
+
+    /// Since when the swarm has been quiet at `now` (`None`: a network
+    /// spell is under way).
+    fn quiet_since(&self, now: Time) -> Option<Time> {
         let mut since = self.disturbed_at;
         for e in &self.episodes {
             if e.start <= now {
                 if now < e.end {
-                    return Duration::ZERO;
+                    return None;
                 }
                 since = since.max(e.end);
             }
         }
-        now.since(since)
+        Some(since)
+    }
+
+    /// How many observed ticks began in the quiet that lasts at `now`.
+    fn quiet_ticks(&self, now: Time) -> usize {
+        let Some(since) = self.quiet_since(now) else {
+            return 0;
+        };
+        self.js.iter().rev().take_while(|(t, _)| *t > since).count()
     }
 
     pub fn disturbed(&mut self, at: Time) {
@@ -248,9 +269,9 @@ impl Checker {
         self.ticks += 1;
         // A world's first tick, or a robot admitted at this one: they have
         // just found each other, and the newcomer's neighbours hear its
-        // first position only now. (A real-time world's tick 0 waits for
-        // every member's first command, so its tick 1 may come long after
-        // tick 0, and robots that said hello meanwhile are admitted then.)
+        // first position only now. (A real-time world's start ticks wait
+        // for every member's command, so the next tick may come long after,
+        // and robots that said hello meanwhile are admitted then.)
         let joined = s
             .ids
             .iter()
@@ -299,7 +320,8 @@ impl Checker {
 
     fn stepped(&mut self, now: Time, s: &coverage_core::TickStep) {
         if let Some(gap) = s.partition_gap {
-            if self.quiet_for(now) >= QUIET && gap > TILING_TOLERANCE {
+            let quiet = self.quiet_for(now) >= QUIET && self.quiet_ticks(now) >= QUIET_TICKS;
+            if quiet && gap > TILING_TOLERANCE {
                 self.violate(
                     now,
                     Invariant::Tiling,

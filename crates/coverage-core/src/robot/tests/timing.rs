@@ -142,6 +142,7 @@ fn a_pose_before_the_first_real_time_clock_is_computed_at_its_deadline() {
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     assert!(r.is_lockstep());
     hear(&mut r, 5, 0, 0);
+    hear(&mut r, 6, 2, 0);
     // ... until the clock says real time: then for its deadline, counted
     // from the pose.
     let out = msg(&mut r, 10, Topic::Clock, &clock(0, false, Vec::new()));
@@ -162,23 +163,72 @@ fn real_time_positions_up_to_three_ticks_old_count() {
 }
 
 #[test]
+fn real_time_first_tick_waits_on_for_a_certified_cell() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 5, 0, 0);
+    // Robot 2 unheard: the cell [1, 3] × [0, 1] is not certified by the
+    // start watch, so the deadline brings no command ...
+    let out = r.handle_vec(at(35), Input::Wake);
+    assert!(command(&out).is_none());
+    assert_eq!(wake(&out), Some(at(0) + FIRST_CELL_PATIENCE));
+    // ... and robot 2's position, when it comes, does.
+    let c = command(&hear(&mut r, 50, 2, 0)).expect("certified now");
+    assert!(c.certified);
+    assert_eq!(c.neighbors, vec![0, 2]);
+}
+
+#[test]
+fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    assert!(command(&r.handle_vec(at(35), Input::Wake)).is_none());
+    let out = r.handle_vec(at(0) + FIRST_CELL_PATIENCE, Input::Wake);
+    let c = command(&out).expect("the patience is over");
+    assert!(!c.certified, "alone, it cannot certify its cell");
+    // Widened at once, not GROW_AFTER ticks later: to the whole arena
+    // from (1.5, 0.5), 2 · √(1.5² + 0.5²).
+    let required = 2.0 * (1.5f64.hypot(0.5));
+    let radius = r.watch_radius().unwrap();
+    assert!((radius - GROW * required).abs() < 1e-12, "{radius}");
+}
+
+#[test]
 fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     let s = scenario(1.0, "lloyd");
     let mut r = running(&s, 1);
+    // Tick 0 certified (both neighbours heard), which narrows the watch.
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 1, 0, 0);
+    hear(&mut r, 2, 2, 0);
+    assert!(
+        command(&r.handle_vec(at(35), Input::Wake))
+            .unwrap()
+            .certified
+    );
+    let narrowed = r.watch_radius().unwrap();
+    // Then the neighbours fall silent: their positions count for three
+    // ticks, and from tick 4 on the cell is short. The deadline is never
+    // waited past, and the watch grows at the third short tick.
     let mut radius = Vec::new();
-    for k in 0..GROW_AFTER as u64 {
+    for k in 1..=3 + GROW_AFTER as u64 {
         let t = 100 * k;
         msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
         let out = msg(&mut r, t, Topic::Pose(1), &pose(k, 1, 0));
-        let c = command(&r.handle_vec(wake(&out).unwrap(), Input::Wake)).unwrap();
-        assert!(!c.certified, "alone, it cannot certify its cell");
+        let deadline = wake(&out).unwrap();
+        assert_eq!(deadline, at(t + 35));
+        let c = command(&r.handle_vec(deadline, Input::Wake)).unwrap();
+        assert_eq!(c.certified, k <= 3, "tick {k}");
         radius.push(r.watch_radius().unwrap());
     }
-    // The whole arena from (1.5, 0.5): 2 · √(1.5² + 0.5²).
     let required = 2.0 * (1.5f64.hypot(0.5));
-    assert_eq!(radius[0], START_RADIUS);
-    assert_eq!(radius[1], START_RADIUS);
-    assert!((radius[2] - GROW * required).abs() < 1e-12, "{radius:?}");
+    assert!(radius[..5].iter().all(|r| *r == narrowed), "{radius:?}");
+    assert!((radius[5] - GROW * required).abs() < 1e-12, "{radius:?}");
 }
 
 /// The lockstep robot with its cell of tick 0 certified (it heard both

@@ -51,12 +51,37 @@ fn a_real_time_robot_gives_the_world_up_a_second_after_its_pose() {
     let mut r = running(&s, 1);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 1, 0, 0);
+    hear(&mut r, 2, 2, 0);
     let deadline = wake(&out).unwrap();
     assert!(command(&r.handle_vec(deadline, Input::Wake)).is_some());
     let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
     assert!(out
         .iter()
         .any(|o| matches!(o, RobotOutput::Notice(RobotNotice::WorldLost { .. }))));
+}
+
+#[test]
+fn after_losing_the_world_a_real_time_robot_waits_again_for_a_certified_cell() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    // Its first tick is tick 3 of a run under way.
+    msg(&mut r, 0, Topic::Clock, &clock(3, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose(3, 1, 0));
+    hear(&mut r, 1, 0, 3);
+    hear(&mut r, 2, 2, 3);
+    assert!(command(&r.handle_vec(at(35), Input::Wake)).is_some());
+    r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    // A restarted world's tick 0, every position forgotten: the deadline
+    // alone brings no command, the neighbours' positions do.
+    let t = 1500;
+    msg(&mut r, t, Topic::Clock, &clock(0, false, Vec::new()));
+    let out = msg(&mut r, t, Topic::Pose(1), &pose(0, 1, 0));
+    let deadline = wake(&out).unwrap();
+    assert!(command(&r.handle_vec(deadline, Input::Wake)).is_none());
+    hear(&mut r, t + 40, 0, 0);
+    let c = command(&hear(&mut r, t + 41, 2, 0)).expect("certified now");
+    assert!(c.certified);
 }
 
 fn update(version: u32) -> Message {

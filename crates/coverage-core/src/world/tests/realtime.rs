@@ -1,5 +1,5 @@
-//! The real-time clock: tick 0's wait for every first command, the fixed
-//! rate after it, and late commands held.
+//! The real-time clock: the start ticks' wait for every command, the fixed
+//! rate after them, and late commands held.
 
 use std::time::Duration;
 
@@ -16,9 +16,15 @@ fn realtime(s: coverage_scenario::Scenario, clock: RealtimeClock) -> WorldCore {
 }
 
 /// A real-time world with the scenario's three robots in since `ms`, at
-/// tick 0 (its poses out, its wait for the first commands begun).
+/// tick 0 (its poses out, its wait for the first commands begun); tick 0
+/// is its only start tick.
 fn realtime_started(hold: u64, ms: u64) -> WorldCore {
-    let mut w = realtime(scenario(2.0, "lloyd"), RealtimeClock::new(hold));
+    realtime_with(RealtimeClock::new(hold).with_start_ticks(1), ms)
+}
+
+/// The same with `clock`.
+fn realtime_with(clock: RealtimeClock, ms: u64) -> WorldCore {
+    let mut w = realtime(scenario(2.0, "lloyd"), clock);
     w.handle_vec(at(0), Input::Start);
     for id in 0..3 {
         arrive(&mut w, ms, id, None);
@@ -90,6 +96,67 @@ fn real_time_tick_0_lasts_dt_when_every_member_answers_within_it() {
     assert!(stepped(&w.handle_vec(at(22), Input::Wake)).is_empty());
     let out = w.handle_vec(at(107), Input::Wake);
     assert_eq!(stepped(&out)[0].late, 0);
+    assert_eq!(last_wake(&out), Some(at(207)));
+}
+
+#[test]
+fn real_time_start_ticks_each_wait_for_every_member_then_the_rate_is_fixed() {
+    assert_eq!(RealtimeClock::new(3).start_ticks, START_TICKS);
+    let mut w = realtime_with(RealtimeClock::new(3).with_start_ticks(3), 7);
+    // Tick 0: every answer within dt, so tick 1 comes dt after it.
+    for (id, ms) in [(0, 20), (1, 30), (2, 45)] {
+        answer(&mut w, ms, id, 0, [0.0, 0.0]);
+    }
+    let out = w.handle_vec(at(107), Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (0, 0));
+    // Tick 1 waits for its slowest member, long past dt.
+    answer(&mut w, 120, 0, 1, [0.0, 0.0]);
+    answer(&mut w, 130, 1, 1, [0.0, 0.0]);
+    assert!(stepped(&w.handle_vec(at(250), Input::Wake)).is_empty());
+    let out = answer(&mut w, 260, 2, 1, [0.0, 0.0]);
+    assert_eq!(last_wake(&out), Some(at(260)));
+    let out = w.handle_vec(at(260), Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (1, 0));
+    // Tick 2, the last start tick, still lasts dt at least ...
+    for (id, ms) in [(0, 270), (1, 280), (2, 290)] {
+        answer(&mut w, ms, id, 2, [0.0, 0.0]);
+    }
+    let out = w.handle_vec(at(360), Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (2, 0));
+    // ... and the fixed rate counts from it: tick 3 does not wait.
+    assert_eq!(last_wake(&out), Some(at(460)));
+    answer(&mut w, 380, 0, 3, [0.0, 0.0]);
+    answer(&mut w, 390, 1, 3, [0.0, 0.0]);
+    let out = w.handle_vec(at(460), Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (3, 1));
+    assert_eq!(last_wake(&out), Some(at(560)));
+}
+
+#[test]
+fn a_start_tick_waits_no_longer_than_first_tick_wait() {
+    let mut w = realtime_with(RealtimeClock::new(3).with_start_ticks(2), 7);
+    for id in 0..3 {
+        answer(&mut w, 20, id, 0, [0.0, 0.0]);
+    }
+    w.handle_vec(at(107), Input::Wake);
+    // Robot 2 never answers tick 1: it ends at its own deadline.
+    answer(&mut w, 120, 0, 1, [0.0, 0.0]);
+    answer(&mut w, 130, 1, 1, [0.0, 0.0]);
+    let deadline = at(107) + FIRST_TICK_WAIT;
+    let out = w.handle_vec(deadline, Input::Wake);
+    assert_eq!(last_wake(&out), Some(deadline));
+    let out = w.handle_vec(deadline, Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (1, 1));
+    // Tick 2 is past the start: the fixed rate counts from the deadline.
+    assert_eq!(last_wake(&out), Some(deadline + Duration::from_millis(100)));
+}
+
+#[test]
+fn no_start_ticks_start_the_clock_with_the_poses() {
+    let mut w = realtime_with(RealtimeClock::new(3).with_start_ticks(0), 7);
+    assert_eq!(w.published(), Some(0));
+    let out = w.handle_vec(at(107), Input::Wake);
+    assert_eq!((stepped(&out)[0].k, stepped(&out)[0].late), (0, 3));
     assert_eq!(last_wake(&out), Some(at(207)));
 }
 
