@@ -44,21 +44,14 @@ pub fn first_tick_wait(s: &str) -> Result<f64, String> {
     within(number(s)?, 0.0, MAX_FIRST_TICK_WAIT, "seconds")
 }
 
-/// The longest first-tick wait: under a robot's silence timeout (1 s),
-/// after which a robot waiting for tick 1 would give the world up for lost.
+/// The longest wait of a start tick: under a robot's silence timeout
+/// (1 s), after which a robot waiting for the next tick would give the
+/// world up for lost.
 pub const MAX_FIRST_TICK_WAIT: f64 = 0.9;
 
 /// `--start-ticks`: from 0 to [`MAX_START_TICKS`] ticks.
 pub fn start_ticks(s: &str) -> Result<u64, String> {
-    let v: u64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("expected a whole number of ticks, got {s:?}"))?;
-    if v <= MAX_START_TICKS {
-        Ok(v)
-    } else {
-        Err(format!("expected 0 to {MAX_START_TICKS} ticks, got {v}"))
-    }
+    ticks_up_to(s, MAX_START_TICKS)
 }
 
 /// The most start ticks: a thousand (a start is a few ticks; each may
@@ -99,14 +92,19 @@ pub fn open_fraction(s: &str) -> Result<f64, String> {
 
 /// A count of ticks from 0 to [`MAX_HOLD_TICKS`].
 pub fn hold_ticks(s: &str) -> Result<u64, String> {
+    ticks_up_to(s, MAX_HOLD_TICKS)
+}
+
+/// A whole number of ticks from 0 to `max`.
+fn ticks_up_to(s: &str, max: u64) -> Result<u64, String> {
     let v: u64 = s
         .trim()
         .parse()
         .map_err(|_| format!("expected a whole number of ticks, got {s:?}"))?;
-    if v <= MAX_HOLD_TICKS {
+    if v <= max {
         Ok(v)
     } else {
-        Err(format!("expected 0 to {MAX_HOLD_TICKS} ticks, got {v}"))
+        Err(format!("expected 0 to {max} ticks, got {v}"))
     }
 }
 

@@ -32,7 +32,7 @@ pub const CLAIM_RETRY: Duration = Duration::from_millis(250);
 /// once, and at the deadline it had heard almost none of its neighbours
 /// (median 0 of about 10 at N = 75; BENCHMARKS.md, 2026-12-22): the cell
 /// came out as big as the arena, its far Delaunay neighbours widened the
-/// next tick's watch (about 3.8 new subscriptions per robot at tick 1 at
+/// next tick's watch (2.5–3.8 new subscriptions per robot at tick 1 at
 /// N = 100), and the swarm spent its next ticks narrowing again. The
 /// world's start ticks wait for every command (at most half a second), so
 /// the wait costs no late tick; a robot joining a run under way loses at

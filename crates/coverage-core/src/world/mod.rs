@@ -82,8 +82,8 @@ enum Phase {
         at: Time,
     },
     /// Tick `k`'s poses are out; waiting for the commands until the
-    /// deadline (lockstep: every tick; real time: tick 0, before the clock
-    /// starts).
+    /// deadline (lockstep: every tick; real time: the start ticks, before
+    /// the fixed rate).
     Awaiting {
         tick: u64,
         deadline: Time,

@@ -165,12 +165,14 @@ impl Checker {
         Some(since)
     }
 
-    /// How many observed ticks began in the quiet that lasts at `now`.
-    fn quiet_ticks(&self, now: Time) -> usize {
+    /// Whether [`QUIET_TICKS`] observed ticks began in the quiet that lasts
+    /// at `now` (looking back that many ticks at most).
+    fn had_quiet_ticks(&self, now: Time) -> bool {
         let Some(since) = self.quiet_since(now) else {
-            return 0;
+            return false;
         };
-        self.js.iter().rev().take_while(|(t, _)| *t > since).count()
+        let began = self.js.iter().rev().take(QUIET_TICKS);
+        began.filter(|(t, _)| *t > since).count() == QUIET_TICKS
     }
 
     pub fn disturbed(&mut self, at: Time) {
@@ -320,7 +322,7 @@ impl Checker {
 
     fn stepped(&mut self, now: Time, s: &coverage_core::TickStep) {
         if let Some(gap) = s.partition_gap {
-            let quiet = self.quiet_for(now) >= QUIET && self.quiet_ticks(now) >= QUIET_TICKS;
+            let quiet = self.quiet_for(now) >= QUIET && self.had_quiet_ticks(now);
             if quiet && gap > TILING_TOLERANCE {
                 self.violate(
                     now,

@@ -54,6 +54,15 @@ fn lockstep_robot() -> RobotNode {
     r
 }
 
+/// Robot 1 of the three-robot Lloyd scenario in real time, with the clock
+/// and its pose of tick `k` taken at 0 ms; and the pose's outputs.
+fn realtime_robot(k: u64) -> (RobotNode, Vec<RobotOutput>) {
+    let mut r = running(&scenario(1.0, "lloyd"), 1);
+    msg(&mut r, 0, Topic::Clock, &clock(k, false, Vec::new()));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose(k, 1, 0));
+    (r, out)
+}
+
 fn msg(r: &mut RobotNode, ms: u64, topic: Topic, m: &Message) -> Vec<RobotOutput> {
     r.handle_vec(at(ms), Input::Message { topic, message: m })
 }

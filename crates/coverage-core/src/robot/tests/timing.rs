@@ -164,10 +164,7 @@ fn real_time_positions_up_to_three_ticks_old_count() {
 
 #[test]
 fn real_time_first_tick_waits_on_for_a_certified_cell() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let (mut r, _) = realtime_robot(0);
     hear(&mut r, 5, 0, 0);
     // Robot 2 unheard: the cell [1, 3] × [0, 1] is not certified by the
     // start watch, so the deadline brings no command ...
@@ -182,10 +179,7 @@ fn real_time_first_tick_waits_on_for_a_certified_cell() {
 
 #[test]
 fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let (mut r, _) = realtime_robot(0);
     assert!(command(&r.handle_vec(at(35), Input::Wake)).is_none());
     let out = r.handle_vec(at(0) + FIRST_CELL_PATIENCE, Input::Wake);
     let c = command(&out).expect("the patience is over");
@@ -199,11 +193,8 @@ fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
 
 #[test]
 fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
     // Tick 0 certified (both neighbours heard), which narrows the watch.
-    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let (mut r, _) = realtime_robot(0);
     hear(&mut r, 1, 0, 0);
     hear(&mut r, 2, 2, 0);
     assert!(

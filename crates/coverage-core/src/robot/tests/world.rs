@@ -47,10 +47,7 @@ fn a_lockstep_robot_waiting_for_its_neighbours_does_not_give_the_world_up() {
 
 #[test]
 fn a_real_time_robot_gives_the_world_up_a_second_after_its_pose() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let (mut r, out) = realtime_robot(0);
     hear(&mut r, 1, 0, 0);
     hear(&mut r, 2, 2, 0);
     let deadline = wake(&out).unwrap();
@@ -63,11 +60,8 @@ fn a_real_time_robot_gives_the_world_up_a_second_after_its_pose() {
 
 #[test]
 fn after_losing_the_world_a_real_time_robot_waits_again_for_a_certified_cell() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
     // Its first tick is tick 3 of a run under way.
-    msg(&mut r, 0, Topic::Clock, &clock(3, false, Vec::new()));
-    msg(&mut r, 0, Topic::Pose(1), &pose(3, 1, 0));
+    let (mut r, _) = realtime_robot(3);
     hear(&mut r, 1, 0, 3);
     hear(&mut r, 2, 2, 3);
     assert!(command(&r.handle_vec(at(35), Input::Wake)).is_some());
