@@ -28,6 +28,13 @@ pub struct RobotArgs {
     /// positions before computing, as a fraction of dt (between 0 and 1).
     #[arg(long, default_value_t = 0.35, value_parser = flags::open_fraction)]
     pub realtime_wait: f64,
+    /// Real time: publish the robot's position every this many ticks (1 to
+    /// 3; lockstep publishes every tick), on the ticks its id puts it on.
+    /// More than 1 carries fewer messages per tick, and neighbours' cells
+    /// then tile the arena only up to the motion of the ticks between. All
+    /// robots of a swarm should use the same.
+    #[arg(long, value_name = "TICKS", default_value_t = coverage_core::robot::tuning::POSITION_EVERY, value_parser = flags::position_every)]
+    pub position_every: u64,
     /// Zenoh settings.
     #[command(flatten)]
     pub zenoh: ZenohArgs,

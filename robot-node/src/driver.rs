@@ -23,6 +23,7 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         scenario: setup.scenario,
         pose: setup.pose,
         realtime_wait: setup.realtime_wait,
+        position_every: setup.position_every,
         memo: None,
     });
     let origin = tokio::time::Instant::now();

@@ -16,6 +16,7 @@ pub(crate) struct Setup {
     /// `--pose`, if given.
     pub(crate) pose: Option<[f64; 3]>,
     pub(crate) realtime_wait: f64,
+    pub(crate) position_every: u64,
 }
 
 impl Setup {
@@ -36,6 +37,7 @@ impl Setup {
             None => None,
         };
         check_realtime_wait(args.realtime_wait)?;
+        coverage_core::check_position_every(args.position_every)?;
         let config = args.zenoh.to_config("client")?;
         Ok(Self {
             id: match args.id {
@@ -47,6 +49,7 @@ impl Setup {
             config,
             pose,
             realtime_wait: args.realtime_wait,
+            position_every: args.position_every,
         })
     }
 }

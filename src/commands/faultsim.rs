@@ -90,8 +90,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     reports.sort_by_key(|r| r.seed);
     let mut faults: BTreeMap<&str, usize> = BTreeMap::new();
     let mut ticks = 0;
+    let (mut deliveries, mut subscriptions) = (0u64, 0u64);
     for r in &reports {
         ticks += r.ticks;
+        deliveries += r.traffic.deliveries;
+        subscriptions += r.traffic.subscriptions;
         for (_, f) in &r.schedule.faults {
             *faults.entry(kind(f)).or_default() += 1;
         }
@@ -135,6 +138,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         summary.join(", "),
         started.elapsed().as_secs_f64()
     );
+    // The same for every run of the same seeds: the network load a change
+    // of the protocol adds or saves, free of the machine's noise.
+    crate::say_line!("network: {deliveries} deliveries, {subscriptions} subscriptions");
     if failing.is_empty() {
         crate::say_line!("every invariant held");
         Ok(())

@@ -90,6 +90,12 @@ pub struct Args {
     /// robots' own, 0.35).
     #[arg(long, value_name = "FRACTION", value_parser = flags::open_fraction)]
     pub realtime_wait: Option<f64>,
+    /// Real time: each robot publishes its position every this many ticks
+    /// (1 to 3; passed to every `robot-node --position-every`; default:
+    /// the robots' own, 1). More than 1 carries fewer messages, at the cost
+    /// of cells that tile the arena only up to the motion between.
+    #[arg(long, value_name = "TICKS", value_parser = flags::position_every)]
+    pub position_every: Option<u64>,
     /// Real time: how many ticks from tick 0 wait for every robot's command
     /// before the fixed rate (0 to 1000; passed to `sim-world
     /// --start-ticks`; default: the world's own, 3).
@@ -378,6 +384,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let mut robot = Command::new(&robot_bin);
         if let Some(w) = args.realtime_wait {
             robot.arg("--realtime-wait").arg(w.to_string());
+        }
+        if let Some(k) = args.position_every {
+            robot.arg("--position-every").arg(k.to_string());
         }
         let child = robot
             .arg("--id")

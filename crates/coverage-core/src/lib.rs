@@ -26,7 +26,8 @@ pub mod world;
 
 pub use io::{Input, Net, QueryId, Rejection};
 pub use robot::{
-    check_realtime_wait, RobotConfig, RobotError, RobotNode, RobotNotice, RobotOutput, Timing,
+    check_position_every, check_realtime_wait, RobotConfig, RobotError, RobotNode, RobotNotice,
+    RobotOutput, Timing,
 };
 pub use time::Time;
 pub use world::{

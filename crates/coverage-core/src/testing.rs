@@ -48,6 +48,7 @@ pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
         scenario: s.clone(),
         pose: None,
         realtime_wait: 0.35,
+        position_every: crate::robot::tuning::POSITION_EVERY,
         memo: None,
     }
 }

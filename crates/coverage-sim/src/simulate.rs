@@ -155,6 +155,7 @@ fn simulate_on(
                 scenario: scenario.clone(),
                 pose: None,
                 realtime_wait: 0.35,
+                position_every: coverage_core::robot::tuning::POSITION_EVERY,
                 memo: memo.clone(),
             })));
         }

@@ -90,6 +90,14 @@ pub fn open_fraction(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--position-every`: a whole number of ticks from 1 to
+/// [`coverage_core::robot::tuning::MAX_POSITION_EVERY`].
+pub fn position_every(s: &str) -> Result<u64, String> {
+    let v = ticks_up_to(s, coverage_core::robot::tuning::MAX_POSITION_EVERY)?;
+    coverage_core::check_position_every(v)?;
+    Ok(v)
+}
+
 /// A count of ticks from 0 to [`MAX_HOLD_TICKS`].
 pub fn hold_ticks(s: &str) -> Result<u64, String> {
     ticks_up_to(s, MAX_HOLD_TICKS)

@@ -52,6 +52,9 @@ pub struct RobotConfig {
     /// Real time: how long after its pose the robot waits for its
     /// neighbours' positions, as a fraction of dt (see [`check_realtime_wait`]).
     pub realtime_wait: f64,
+    /// Real time: the robot publishes its position every this many ticks
+    /// (see [`check_position_every`] and [`tuning::POSITION_EVERY`]).
+    pub position_every: u64,
     /// In one process with the world's core: where the world's observer
     /// left this tick's integrals (`None` over a network; see
     /// [`coverage_robot::IntegralsMemo`]).
@@ -81,6 +84,22 @@ pub fn check_realtime_wait(w: f64) -> Result<(), String> {
     } else {
         Err(format!(
             "--realtime-wait {w}: must be a fraction of dt between 0 and 1 (exclusive)"
+        ))
+    }
+}
+
+/// `--position-every` must be a whole number of ticks from 1 to
+/// [`tuning::MAX_POSITION_EVERY`].
+///
+/// # Errors
+/// A message naming the flag and what is expected.
+pub fn check_position_every(every: u64) -> Result<(), String> {
+    if (1..=tuning::MAX_POSITION_EVERY).contains(&every) {
+        Ok(())
+    } else {
+        Err(format!(
+            "--position-every {every}: must be a whole number of ticks from 1 to {} (a neighbour's position older than that no longer counts)",
+            tuning::MAX_POSITION_EVERY
         ))
     }
 }

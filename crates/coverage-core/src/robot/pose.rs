@@ -153,6 +153,11 @@ impl Robot {
             return; // sent while it fetched the density
         }
         self.latest = Some(msg);
+        if let Timing::Realtime(rt) = &self.timing {
+            if !rt.publishes(self.id, tick, self.position_every) {
+                return; // not its tick: queries still get it
+            }
+        }
         if let Some(own) = self.watch.own_topic(self.id) {
             cx.net(Net::Put(own, Message::Position(msg)));
         }
@@ -201,11 +206,12 @@ impl Robot {
         // Positions of this tick that arrived before the pose count too.
         self.count_tick(p.tick);
         if let Timing::Realtime(rt) = &mut self.timing {
-            // Everyone heard for the tick before, even after this robot
-            // computed it: a neighbour back from an outage, whose first
-            // positions come late, is waited for from then on (taken at
-            // compute time, it was left out tick after tick).
-            let previous = p.tick.saturating_sub(1);
+            // Everyone heard for the ticks before (as many as a position
+            // may be apart), even after this robot computed them: a
+            // neighbour back from an outage, whose first positions come
+            // late, is waited for from then on (taken at compute time, it
+            // was left out tick after tick).
+            let previous = p.tick.saturating_sub(self.position_every);
             rt.heard_last.clear();
             rt.heard_last.extend(
                 self.positions
@@ -219,6 +225,12 @@ impl Robot {
         self.stage_wake = None;
         match &self.timing {
             Timing::Lockstep(_) => self.start_completing(cx, p.tick),
+            // Everyone it waits for may have sent already: on a tick none
+            // of them is due ([`super::tuning::POSITION_EVERY`]), or ahead
+            // of the pose.
+            Timing::Realtime(_) if self.heard_all_again(p.tick) => {
+                self.compute(cx, p.tick, self.watch.radius);
+            }
             Timing::Realtime(_) => self.stage_wake = Some(cx.now + self.realtime_wait),
         }
     }

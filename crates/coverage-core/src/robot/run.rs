@@ -16,7 +16,7 @@ use coverage_wire::{
 };
 
 use super::plausible;
-use super::timing::{CellCounts, Timing};
+use super::timing::{last_due, CellCounts, Timing};
 use super::tuning::{HELLO_PERIOD, START_RADIUS, WORLD_TIMEOUT};
 use super::watch::Watch;
 use super::{Ctx, RobotConfig};
@@ -92,6 +92,9 @@ pub(crate) struct Robot {
     /// once the world's token is gone.
     pub finish_heard: bool,
     pub realtime_wait: Duration,
+    /// Real time: ticks between the robot's positions (1 to
+    /// [`super::tuning::MAX_POSITION_EVERY`]).
+    pub position_every: u64,
     pub watch: Watch,
     pub positions: BTreeMap<u32, PositionMsg>,
     /// What each neighbour sent in its last second exchange, and its tick.
@@ -161,6 +164,9 @@ impl Robot {
             world_gone: false,
             finish_heard: false,
             realtime_wait: config.realtime_wait_duration(),
+            position_every: config
+                .position_every
+                .clamp(1, super::tuning::MAX_POSITION_EVERY),
             watch: Watch::new(grid, START_RADIUS * grid.spacing()),
             positions: BTreeMap::new(),
             ws: BTreeMap::new(),
@@ -597,16 +603,20 @@ impl Robot {
         matches!(&self.timing, Timing::Realtime(rt) if rt.awaits_first_cell(k, now))
     }
 
-    /// Real time: whether everyone heard last tick has sent tick `k`.
+    /// Real time: whether everyone heard on the ticks before has sent what
+    /// its schedule puts on tick `k` or before (every tick's position, with
+    /// `position_every` 1).
     pub fn heard_all_again(&self, k: u64) -> bool {
         let Timing::Realtime(rt) = &self.timing else {
             return false;
         };
+        let every = self.position_every;
         !rt.heard_last.is_empty()
-            && rt
-                .heard_last
-                .iter()
-                .all(|j| self.positions.get(j).is_some_and(|m| m.tick >= k))
+            && rt.heard_last.iter().all(|&j| {
+                self.positions
+                    .get(&j)
+                    .is_some_and(|m| m.tick >= last_due(j, k, every))
+            })
     }
 
     pub fn all_w(&self, tick: u64) -> bool {

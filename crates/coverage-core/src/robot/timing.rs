@@ -41,11 +41,33 @@ pub struct Realtime {
 }
 
 impl Realtime {
+    /// Whether a robot publishes its position at tick `k`, if it publishes
+    /// every `every` ticks ([`super::tuning::POSITION_EVERY`]): on its
+    /// first `every` ticks computed in real time (its neighbours' first
+    /// cells wait for everyone's), then on the ticks of its
+    /// [`last_due`] schedule. Never less often than that schedule, which is
+    /// all its neighbours count on.
+    pub fn publishes(&self, id: u32, k: u64, every: u64) -> bool {
+        let starting = self
+            .first_tick
+            .is_none_or(|first| k < first.saturating_add(every));
+        starting || last_due(id, k, every) == k
+    }
+
     /// Whether tick `k` is waiting for the positions that certify the
     /// robot's first cell at `now`.
     pub fn awaits_first_cell(&self, k: u64, now: Time) -> bool {
         self.first_tick == Some(k) && self.first_cell_until.is_some_and(|u| now < u)
     }
+}
+
+/// The last tick up to `k` on which robot `id`, publishing every `every`
+/// ticks in real time, is due to publish: the ticks `t` with `(t + id)`
+/// a multiple of `every` (`every` 0 counts as 1).
+pub fn last_due(id: u32, k: u64, every: u64) -> u64 {
+    let every = every.max(1);
+    let phase = (k % every + u64::from(id) % every) % every;
+    k.saturating_sub(phase)
 }
 
 /// Which of the two a robot follows now.

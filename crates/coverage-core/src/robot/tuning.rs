@@ -39,6 +39,23 @@ pub const CLAIM_RETRY: Duration = Duration::from_millis(250);
 /// most its first tick.
 pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 
+/// Real time: by default a robot publishes its position every tick
+/// (`--position-every`, up to [`MAX_POSITION_EVERY`]; lockstep always does).
+/// With `k` > 1 each robot publishes on the ticks its id puts it on
+/// ([`super::timing::last_due`]), so a tick carries about `1/k` of the
+/// swarm's positions, and its neighbours wait only for the robots due. It
+/// is a trade: a neighbour's position is then up to `k − 1` ticks old, so
+/// the robots' cells no longer tile the arena exactly (the fault
+/// simulator's tiling invariant, which holds for 1, found gaps of about
+/// 1e-3 of the arena with 2). What it buys is capacity: messages, not the
+/// control law, are what a robot's time goes on, and at N = 100 on two
+/// cores every tick was on time with 2 in three rounds, against 0.76–0.99
+/// with 1 (BENCHMARKS.md, 2026-12-23).
+pub const POSITION_EVERY: u64 = 1;
+/// The most ticks between a robot's positions: beyond [`STALE_TICKS`], its
+/// neighbours would drop its position between two.
+pub const MAX_POSITION_EVERY: u64 = STALE_TICKS;
+
 /// Ticks of comfortable slack before the watched radius shrinks.
 pub const SHRINK_AFTER: u32 = 10;
 /// Real time: ticks in a row with an uncertified cell before the watched

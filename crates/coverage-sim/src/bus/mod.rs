@@ -217,6 +217,19 @@ pub struct Bus<L: Links = Instant> {
     deferring: bool,
     /// From how many inputs due at once they are delivered in parallel.
     parallel_deliveries: usize,
+    /// What the nodes asked of the network so far.
+    pub(crate) traffic: Traffic,
+}
+
+/// What the nodes of a bus asked of the network: the load a protocol
+/// change puts on a router, counted the same in every run of a seed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Traffic {
+    /// Messages delivered to a subscriber (a put to `k` subscribers counts
+    /// `k`; a duplicate counts again, a dropped one not).
+    pub deliveries: u64,
+    /// Subscriptions declared (each pattern a node did not hold already).
+    pub subscriptions: u64,
 }
 
 impl<L: Links> std::fmt::Debug for Bus<L> {
@@ -252,7 +265,13 @@ impl<L: Links> Bus<L> {
             part_size: 1,
             deferring: false,
             parallel_deliveries: PARALLEL_DELIVERIES,
+            traffic: Traffic::default(),
         }
+    }
+
+    /// What the nodes asked of the network so far.
+    pub fn traffic(&self) -> Traffic {
+        self.traffic
     }
 
     /// Delivers what is due at once on rayon's pool from `count` inputs on

@@ -88,9 +88,14 @@ impl Timers {
 pub(crate) struct NodeSet(Vec<NodeId>);
 
 impl NodeSet {
-    pub(crate) fn insert(&mut self, id: NodeId) {
-        if let Err(i) = self.0.binary_search(&id) {
-            self.0.insert(i, id);
+    /// Adds `id`; whether it was not there yet.
+    pub(crate) fn insert(&mut self, id: NodeId) -> bool {
+        match self.0.binary_search(&id) {
+            Err(i) => {
+                self.0.insert(i, id);
+                true
+            }
+            Ok(_) => false,
         }
     }
 

@@ -170,13 +170,15 @@ impl<L: Links> Bus<L> {
                         continue; // puts are never delivered back
                     }
                     for d in self.links.deliver(now, from, to).latencies() {
+                        self.traffic.deliveries += 1;
                         self.schedule(now + d, from, to, payload.inbound(topic));
                     }
                 }
                 self.scratch = to_all;
             }
             Net::Subscribe(p) => {
-                self.tables.subs.entry(p).or_default().insert(from);
+                let new = self.tables.subs.entry(p).or_default().insert(from);
+                self.traffic.subscriptions += u64::from(new);
             }
             Net::Unsubscribe(p) => {
                 if let Some(s) = self.tables.subs.get_mut(&p) {

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use coverage_core::robot::tuning::POSITION_EVERY;
 use coverage_core::{
     Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
 };
@@ -20,7 +21,7 @@ use coverage_wire::{
     ClockMsg, CommandMsg, Message, NeighbourGrid, Phase, PoseMsg, PositionMsg, Topic,
 };
 
-use crate::bus::{Bus, Node, NodeId};
+use crate::bus::{Bus, Node, NodeId, Traffic};
 use check::{CheckSink, Checker};
 pub use check::{Invariant, Violation};
 pub use schedule::{
@@ -49,6 +50,8 @@ pub struct SeedReport {
     pub final_j: Option<f64>,
     /// J once per simulated second.
     pub j_per_second: Vec<(f64, f64)>,
+    /// What the robots and the world asked of the network.
+    pub traffic: Traffic,
 }
 
 /// Runs schedule `seed` on `scenario` (real time, simulated) and checks
@@ -91,6 +94,7 @@ pub fn run_seed_with(
                 ticks: 0,
                 final_j: None,
                 j_per_second: Vec::new(),
+                traffic: Traffic::default(),
             }
         }
     }
@@ -144,6 +148,7 @@ impl<'a> Sim<'a> {
             scenario: self.scenario.clone(),
             pose,
             realtime_wait: REALTIME_WAIT,
+            position_every: POSITION_EVERY,
             memo: None,
         });
         (self.prepare)(&mut r);
@@ -177,6 +182,7 @@ impl<'a> Sim<'a> {
             final_j: checker.final_j(),
             j_per_second: checker.j_per_second(),
             violations: checker.violations().to_vec(),
+            traffic: self.bus.traffic(),
         }
     }
 

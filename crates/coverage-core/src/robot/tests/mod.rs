@@ -12,9 +12,10 @@ use coverage_wire::{
     CellKey, ClaimMsg, ClockMsg, DensityMsg, Message, Pattern, Phase, PoseMsg, PositionMsg, Topic,
 };
 
+use super::timing::last_due;
 use super::tuning::{
     COMPLETE_TIMEOUT, FIRST_CELL_PATIENCE, GROW, GROW_AFTER, HELLO_PERIOD, KEEP_NEIGHBOURS,
-    RECHECK, SHRINK_TO, START_RADIUS, WORLD_TIMEOUT,
+    MAX_POSITION_EVERY, RECHECK, SHRINK_TO, START_RADIUS, WORLD_TIMEOUT,
 };
 use super::*;
 use crate::testing::*;
@@ -28,7 +29,13 @@ fn cell_of(id: u32) -> CellKey {
 
 /// Robot `id`, started and announced (nobody held its id).
 fn running(s: &coverage_scenario::Scenario, id: u32) -> RobotNode {
-    let mut r = RobotNode::new(robot_config(s, id));
+    running_with(robot_config(s, id))
+}
+
+/// The robot of `config` (with an id), started and announced.
+fn running_with(config: RobotConfig) -> RobotNode {
+    let id = config.id.expect("an id");
+    let mut r = RobotNode::new(config);
     let out = r.handle_vec(at(0), Input::Start);
     let query = nets(&out)
         .into_iter()

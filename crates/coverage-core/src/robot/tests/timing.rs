@@ -113,8 +113,12 @@ fn a_fetched_position_completes_the_tick() {
 
 #[test]
 fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_have_sent() {
+    // Every robot publishes every tick.
     let s = scenario(1.0, "lloyd");
-    let mut r = running(&s, 1);
+    let mut r = running_with(RobotConfig {
+        position_every: 1,
+        ..robot_config(&s, 1)
+    });
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     assert!(!r.is_lockstep());
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
@@ -132,6 +136,107 @@ fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_
     msg(&mut r, 100, Topic::Pose(1), &pose(1, 1, 0));
     assert!(command(&hear(&mut r, 101, 0, 1)).is_none());
     assert!(command(&hear(&mut r, 102, 2, 1)).is_some());
+}
+
+/// The positions robot 1 put at tick `k`'s pose.
+fn own_positions(out: &[RobotOutput]) -> usize {
+    puts(&nets(out))
+        .iter()
+        .filter(|(t, m)| {
+            matches!(t, Topic::Neighbourhood(_, 1)) && matches!(m, Message::Position(_))
+        })
+        .count()
+}
+
+#[test]
+fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
+    // Every other tick: robot 1 publishes on its first two ticks, then on
+    // the odd ones; robots 0 and 2 on the even ones.
+    let s = scenario(1.0, "lloyd");
+    let mut r = running_with(RobotConfig {
+        position_every: 2,
+        ..robot_config(&s, 1)
+    });
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    assert_eq!(
+        own_positions(&msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0))),
+        1
+    );
+    hear(&mut r, 5, 0, 0);
+    assert!(
+        command(&hear(&mut r, 6, 2, 0)).is_none(),
+        "tick 0: the deadline"
+    );
+    assert!(
+        command(&r.handle_vec(at(35), Input::Wake))
+            .unwrap()
+            .certified
+    );
+    // Tick 1: neither neighbour is due (their tick-0 positions count), so
+    // the pose brings the command at once, certified.
+    msg(&mut r, 100, Topic::Clock, &clock(1, false, Vec::new()));
+    let out = msg(&mut r, 100, Topic::Pose(1), &pose(1, 1, 0));
+    assert_eq!(own_positions(&out), 1, "its second tick: still every tick");
+    let c = command(&out).expect("nobody due at tick 1");
+    assert!(c.certified && c.tick == 1);
+    // Tick 2: both are due, and it waits for both; it does not publish.
+    msg(&mut r, 200, Topic::Clock, &clock(2, false, Vec::new()));
+    let out = msg(&mut r, 200, Topic::Pose(1), &pose(2, 1, 0));
+    assert_eq!(own_positions(&out), 0, "tick 2 is not robot 1's");
+    assert!(command(&out).is_none());
+    assert!(
+        command(&hear(&mut r, 201, 0, 2)).is_none(),
+        "robot 2 is due"
+    );
+    assert!(command(&hear(&mut r, 202, 2, 2)).unwrap().certified);
+    // Tick 3 is robot 1's again.
+    msg(&mut r, 300, Topic::Clock, &clock(3, false, Vec::new()));
+    assert_eq!(
+        own_positions(&msg(&mut r, 300, Topic::Pose(1), &pose(3, 1, 0))),
+        1
+    );
+}
+
+#[test]
+fn lockstep_publishes_every_tick_whatever_position_every_says() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running_with(RobotConfig {
+        position_every: 3,
+        ..robot_config(&s, 1)
+    });
+    for k in 0..4 {
+        let t = 100 * k;
+        msg(&mut r, t, Topic::Clock, &clock(k, true, vec![1, 1, 1]));
+        let out = msg(&mut r, t, Topic::Pose(1), &pose(k, 1, 0));
+        assert_eq!(own_positions(&out), 1, "tick {k}");
+        hear(&mut r, t + 1, 0, k);
+        assert!(command(&hear(&mut r, t + 2, 2, k)).is_some(), "tick {k}");
+    }
+}
+
+#[test]
+fn the_schedule_puts_each_robot_on_one_tick_in_every() {
+    for every in 1..=MAX_POSITION_EVERY {
+        for id in 0..7u32 {
+            // From tick `every` on (before, the first due tick may not have
+            // come, and tick 0 stands in for it).
+            let due: Vec<u64> = (every..12)
+                .filter(|&k| last_due(id, k, every) == k)
+                .collect();
+            assert!(
+                due.windows(2).all(|w| w[1] - w[0] == every),
+                "{id} {every}: {due:?}"
+            );
+            for k in 0..12 {
+                let d = last_due(id, k, every);
+                assert!(d <= k && k - d < every, "{id} {every} {k}: {d}");
+            }
+        }
+    }
+    assert!(
+        check_position_every(0).is_err() && check_position_every(MAX_POSITION_EVERY + 1).is_err()
+    );
+    assert!((1..=MAX_POSITION_EVERY).all(|k| check_position_every(k).is_ok()));
 }
 
 #[test]
@@ -194,7 +299,13 @@ fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
 #[test]
 fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     // Tick 0 certified (both neighbours heard), which narrows the watch.
-    let (mut r, _) = realtime_robot(0);
+    // Every robot publishes every tick, so each tick waits for both.
+    let mut r = running_with(RobotConfig {
+        position_every: 1,
+        ..robot_config(&scenario(1.0, "lloyd"), 1)
+    });
+    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 1, 0, 0);
     hear(&mut r, 2, 2, 0);
     assert!(
