@@ -49,8 +49,8 @@ pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 /// simulator's tiling invariant, which holds for 1, found gaps of about
 /// 1e-3 of the arena with 2). What it buys is capacity: messages, not the
 /// control law, are what a robot's time goes on, and at N = 100 on two
-/// cores every tick was on time with 2 in three rounds, against 0.76–0.99
-/// with 1 (BENCHMARKS.md, 2026-12-23).
+/// cores 2 held a median of 0.954 of the ticks on time over five rounds,
+/// against 0.485 with 1 (BENCHMARKS.md, 2026-12-23).
 pub const POSITION_EVERY: u64 = 1;
 /// The most ticks between a robot's positions: beyond [`STALE_TICKS`], its
 /// neighbours would drop its position between two.
