@@ -98,7 +98,7 @@ pub fn check_position_every(every: u64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "--position-every {every}: must be a whole number of ticks from 1 to {} (a neighbour's position older than that no longer counts)",
+            "--position-every {every}: must be a whole number of ticks from 1 to {} (neighbours count a position for that many ticks)",
             tuning::MAX_POSITION_EVERY
         ))
     }

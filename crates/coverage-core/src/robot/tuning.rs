@@ -52,8 +52,10 @@ pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 /// cores 2 held a median of 0.954 of the ticks on time over five rounds,
 /// against 0.485 with 1 (BENCHMARKS.md, 2026-12-23).
 pub const POSITION_EVERY: u64 = 1;
-/// The most ticks between a robot's positions: beyond [`STALE_TICKS`], its
-/// neighbours would drop its position between two.
+/// The most ticks between a robot's positions, [`STALE_TICKS`]: its
+/// neighbours count a position for that many ticks, so with none lost its
+/// last one is at most two ticks old. (With 3, one lost position leaves
+/// it stale for two ticks; with 2, never.)
 pub const MAX_POSITION_EVERY: u64 = STALE_TICKS;
 
 /// Ticks of comfortable slack before the watched radius shrinks.

@@ -53,6 +53,15 @@ fn running_with(config: RobotConfig) -> RobotNode {
     r
 }
 
+/// Robot 1 of the three-robot Lloyd scenario, running, publishing its
+/// position every `every` ticks in real time.
+fn robot_every(every: u64) -> RobotNode {
+    running_with(RobotConfig {
+        position_every: every,
+        ..robot_config(&scenario(1.0, "lloyd"), 1)
+    })
+}
+
 /// Robot 1 of the three-robot Lloyd scenario, running, with the lockstep
 /// counts of tick 0 (one robot in each cell).
 fn lockstep_robot() -> RobotNode {

@@ -114,11 +114,7 @@ fn a_fetched_position_completes_the_tick() {
 #[test]
 fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_have_sent() {
     // Every robot publishes every tick.
-    let s = scenario(1.0, "lloyd");
-    let mut r = running_with(RobotConfig {
-        position_every: 1,
-        ..robot_config(&s, 1)
-    });
+    let mut r = robot_every(1);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     assert!(!r.is_lockstep());
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
@@ -152,11 +148,7 @@ fn own_positions(out: &[RobotOutput]) -> usize {
 fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
     // Every other tick: robot 1 publishes on its first two ticks, then on
     // the odd ones; robots 0 and 2 on the even ones.
-    let s = scenario(1.0, "lloyd");
-    let mut r = running_with(RobotConfig {
-        position_every: 2,
-        ..robot_config(&s, 1)
-    });
+    let mut r = robot_every(2);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     assert_eq!(
         own_positions(&msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0))),
@@ -199,11 +191,7 @@ fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
 
 #[test]
 fn lockstep_publishes_every_tick_whatever_position_every_says() {
-    let s = scenario(1.0, "lloyd");
-    let mut r = running_with(RobotConfig {
-        position_every: 3,
-        ..robot_config(&s, 1)
-    });
+    let mut r = robot_every(3);
     for k in 0..4 {
         let t = 100 * k;
         msg(&mut r, t, Topic::Clock, &clock(k, true, vec![1, 1, 1]));
@@ -300,10 +288,7 @@ fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
 fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     // Tick 0 certified (both neighbours heard), which narrows the watch.
     // Every robot publishes every tick, so each tick waits for both.
-    let mut r = running_with(RobotConfig {
-        position_every: 1,
-        ..robot_config(&scenario(1.0, "lloyd"), 1)
-    });
+    let mut r = robot_every(1);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 1, 0, 0);
