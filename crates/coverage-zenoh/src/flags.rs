@@ -93,9 +93,7 @@ pub fn open_fraction(s: &str) -> Result<f64, String> {
 /// `--position-every`: a whole number of ticks from 1 to
 /// [`coverage_core::robot::tuning::MAX_POSITION_EVERY`].
 pub fn position_every(s: &str) -> Result<u64, String> {
-    let v = ticks_up_to(s, coverage_core::robot::tuning::MAX_POSITION_EVERY)?;
-    coverage_core::check_position_every(v)?;
-    Ok(v)
+    ticks_in(s, 1, coverage_core::robot::tuning::MAX_POSITION_EVERY)
 }
 
 /// A count of ticks from 0 to [`MAX_HOLD_TICKS`].
@@ -105,14 +103,19 @@ pub fn hold_ticks(s: &str) -> Result<u64, String> {
 
 /// A whole number of ticks from 0 to `max`.
 fn ticks_up_to(s: &str, max: u64) -> Result<u64, String> {
+    ticks_in(s, 0, max)
+}
+
+/// A whole number of ticks from `lo` to `hi`.
+fn ticks_in(s: &str, lo: u64, hi: u64) -> Result<u64, String> {
     let v: u64 = s
         .trim()
         .parse()
         .map_err(|_| format!("expected a whole number of ticks, got {s:?}"))?;
-    if v <= max {
+    if (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        Err(format!("expected 0 to {max} ticks, got {v}"))
+        Err(format!("expected {lo} to {hi} ticks, got {v}"))
     }
 }
 
