@@ -57,8 +57,12 @@ fn marked(m: &Message) -> bool {
     }
 }
 
+/// How long a session may take to open, or a put to be taken.
+const NET_WAIT: Duration = Duration::from_secs(60);
+
 /// A session from one of the generated configs, on `endpoint`, waiting at
-/// most `wait_ms` for the router (`None`: as the config says, forever).
+/// most `wait_ms` for the router (`None`: as the config says, forever, but
+/// the test gives up after [`NET_WAIT`] with a message naming `name`).
 async fn open(
     certs: &std::path::Path,
     name: &str,
@@ -70,7 +74,10 @@ async fn open(
     if let Some(ms) = wait_ms {
         config.insert_json5("connect/timeout_ms", &ms.to_string())?;
     }
-    zenoh::open(config).await
+    match tokio::time::timeout(NET_WAIT, zenoh::open(config)).await {
+        Ok(session) => session,
+        Err(_) => panic!("{name}'s session did not open on {endpoint} within {NET_WAIT:?}"),
+    }
 }
 
 /// What one attacked run observed.
@@ -244,7 +251,11 @@ fn attacked_run(
             for attacker in std::iter::once(&impostor).chain(intruder.as_ref()) {
                 for key in &targets {
                     for m in forged(3) {
-                        let _ = attacker.put(key.clone(), encode(&m)).await;
+                        let put = attacker.put(key.clone(), encode(&m));
+                        tokio::time::timeout(NET_WAIT, put)
+                            .await
+                            .expect("an attacker's put was not taken within NET_WAIT")
+                            .ok();
                     }
                 }
             }

@@ -3,6 +3,9 @@
 #![allow(dead_code)]
 
 pub mod cdp;
+pub mod watchdog;
+
+pub use watchdog::Watchdog;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -40,9 +43,10 @@ pub fn paper(dir: &Path, seconds: f64, law: &str) -> PathBuf {
     p
 }
 
-/// Children killed on drop.
+/// Children killed on drop (also when the test fails), and a [`Watchdog`]
+/// that ends the test binary should the test outlive [`watchdog::TEST_LIMIT`].
 #[derive(Default)]
-pub struct Procs(pub Vec<Child>);
+pub struct Procs(pub Vec<Child>, pub Watchdog);
 
 impl Drop for Procs {
     fn drop(&mut self) {
