@@ -1,7 +1,7 @@
 //! The safety QP against an independent exact solution (enumerating active
 //! sets of the linear constraints) on random small instances.
 
-use coverage_laws::{SafeQp, SafetyRows, Vec2};
+use coverage_laws::{SafeQp, SafetyRows, Vec2, CONE_QP_TOLERANCE};
 use proptest::prelude::*;
 
 /// `min ||u - u_ref||² + σ²` s.t. `rows · (u, σ) ≤ rhs`, by trying every
@@ -63,6 +63,43 @@ fn reference(u_ref: Vec2, rows: &[([f64; 3], f64)]) -> Option<[f64; 3]> {
     best
 }
 
+/// How far the solver's cost may exceed the exact minimum: its duality
+/// gap is held to [`CONE_QP_TOLERANCE`] (1e-10), and these costs are of
+/// order 1.
+const COST_TOLERANCE: f64 = 10.0 * CONE_QP_TOLERANCE;
+/// How far the solver's `(u, σ)` may lie from the exact one. The cost
+/// `||u - u_ref||² + σ²` grows by at least the squared distance from its
+/// minimum over the feasible set, so a cost within [`COST_TOLERANCE`]
+/// puts the point within its square root (3.2e-5) of the exact one; not
+/// closer, where the optimum is degenerate (property-test cases once drew
+/// σ 5.5e-6 and `u` 1.2e-6 away, their costs within 3e-11).
+const POINT_TOLERANCE: f64 = 1e-4;
+
+/// Whether the solver's answer `s` agrees with the exact one `z`.
+fn agrees(
+    s: &coverage_laws::QpSolution,
+    u_ref: Vec2,
+    w: f64,
+    coverage: bool,
+    z: [f64; 3],
+) -> Result<(), String> {
+    let zu = Vec2::new(z[0], z[1]);
+    let sigma = if coverage { s.delta * w.sqrt() } else { 0.0 };
+    let cost = |u: Vec2, sigma: f64| (u - u_ref).norm_squared() + sigma * sigma;
+    let (got, exact) = (cost(s.u, sigma), cost(zu, z[2]));
+    if (got - exact).abs() > COST_TOLERANCE {
+        return Err(format!("cost {got} vs {exact}"));
+    }
+    let off = ((s.u - zu).norm_squared() + (sigma - z[2]).powi(2)).sqrt();
+    if off > POINT_TOLERANCE {
+        return Err(format!(
+            "(u, σ) = ({:?}, {sigma}) vs {z:?}: {off:e} apart",
+            s.u
+        ));
+    }
+    Ok(())
+}
+
 fn row(v: f64) -> impl Strategy<Value = f64> {
     -v..v
 }
@@ -88,9 +125,8 @@ proptest! {
             all.push(([a.x, a.y, -1.0 / w.sqrt()], -b));
         }
         let z = reference(u_ref, &all).expect("u = 0 is feasible (every rhs ≥ 0), so a solution exists");
-        prop_assert!((s.u - Vec2::new(z[0], z[1])).norm() <= 1e-6, "u {:?} vs {:?} ({:?})", s.u, z, s.status);
-        if cov.is_some() {
-            prop_assert!((s.delta * w.sqrt() - z[2]).abs() <= 1e-6, "σ {} vs {}", s.delta * w.sqrt(), z[2]);
+        if let Err(e) = agrees(&s, u_ref, w, cov.is_some(), z) {
+            prop_assert!(false, "{} ({:?})", e, s.status);
         }
     }
 
@@ -107,6 +143,27 @@ proptest! {
             prop_assert!(r[0] * s.u.x + r[1] * s.u.y <= b + 1e-6);
         }
     }
+}
+
+/// A case the property test once drew (2026-12-24): the coverage row
+/// holds with equality at σ = 0 beside a row that reads 0 ≤ 0; the solver
+/// put σ at 5.5e-6, the cost within 3e-11 of the exact one.
+#[test]
+fn a_degenerate_coverage_row_agrees_in_cost() {
+    let w = 0.1;
+    let mut qp = SafeQp::new(Some(w), None).unwrap();
+    let rows = SafetyRows {
+        rows: vec![([0.0, 0.0], 0.0)],
+    };
+    let cov = Some((Vec2::new(0.0, -0.5608564476375738), 0.0));
+    let s = qp.solve(Vec2::zeros(), cov, &rows);
+    let all = vec![
+        ([0.0, 0.0, 0.0], 0.0),
+        ([0.0, -0.5608564476375738, -1.0 / w.sqrt()], -0.0),
+    ];
+    let z = reference(Vec2::zeros(), &all).unwrap();
+    assert_eq!(z, [0.0, 0.0, 0.0]);
+    agrees(&s, Vec2::zeros(), w, true, z).unwrap();
 }
 
 #[test]
