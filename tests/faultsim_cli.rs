@@ -18,6 +18,7 @@ fn faultsim(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn two_thousand_fault_schedules_hold_every_invariant() {
+    // With the default position every other tick.
     let n = CI_SEEDS.to_string();
     let o = faultsim(&["--seeds", &n]);
     let out = String::from_utf8_lossy(&o.stdout);
@@ -38,6 +39,26 @@ fn two_thousand_fault_schedules_hold_every_invariant() {
         "network spells",
     ] {
         assert!(out.contains(kind), "no schedule had {kind}: {out}");
+    }
+}
+
+/// A position every tick (the paper's protocol) and every third tick keep
+/// every invariant too (the default, every other tick, is the test above),
+/// the cells' tiling among them: each robot builds its own cell around the
+/// position its neighbours hold of it.
+#[test]
+fn fault_schedules_hold_every_invariant_with_a_position_every_tick_or_every_third() {
+    for (k, every) in [("1", ""), ("3", ", positions every 3 ticks")] {
+        let o = faultsim(&["--seeds", "300", "--position-every", k]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "K = {k}: {out}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let head = format!("300 schedules on faults (12 robots, lloyd{every}):");
+        assert!(out.contains(&head), "K = {k}: {out}");
+        assert!(out.contains("every invariant held"), "K = {k}: {out}");
     }
 }
 
@@ -69,6 +90,8 @@ fn bad_input_is_refused_with_status_2() {
         &["--seed", "x"],
         &["--scenario", "/nonexistent.toml"],
         &["--set", "law.kind=lee_centralized"],
+        &["--position-every", "0"],
+        &["--position-every", "4"],
     ] {
         let o = faultsim(args);
         assert_eq!(

@@ -30,9 +30,10 @@ pub struct RobotArgs {
     pub realtime_wait: f64,
     /// Real time: publish the robot's position every this many ticks (1 to
     /// 3; lockstep publishes every tick), on the ticks its id puts it on.
-    /// More than 1 carries fewer messages per tick, and neighbours' cells
-    /// then tile the arena only up to the motion of the ticks between. All
-    /// robots of a swarm should use the same.
+    /// More than 1 carries fewer messages per tick; each robot then builds
+    /// its cell around the position it last published (up to K - 1 ticks
+    /// old), so that the cells still tile the arena. All robots of a swarm
+    /// should use the same.
     #[arg(long, value_name = "TICKS", default_value_t = coverage_core::robot::tuning::POSITION_EVERY, value_parser = flags::position_every)]
     pub position_every: u64,
     /// Zenoh settings.

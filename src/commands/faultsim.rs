@@ -7,8 +7,10 @@ use std::path::PathBuf;
 
 use rayon::prelude::*;
 
+use coverage_core::robot::tuning::POSITION_EVERY;
 use coverage_scenario::Scenario;
-use coverage_sim::faultsim::{run_seed, Fault, SeedReport};
+use coverage_sim::faultsim::{run_seed_every, Fault, SeedReport};
+use coverage_zenoh::flags;
 
 use crate::{input, CliError};
 
@@ -33,6 +35,10 @@ pub struct Args {
     /// Override a scenario value (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// The robots publish their positions every this many ticks (1 to 3,
+    /// as `robot-node --position-every`).
+    #[arg(long, value_name = "TICKS", default_value_t = POSITION_EVERY, value_parser = flags::position_every)]
+    pub position_every: u64,
 }
 
 fn load(args: &Args) -> Result<Scenario, CliError> {
@@ -81,7 +87,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut reports: Vec<SeedReport> = seeds
         .par_iter()
         .map(|&s| {
-            let r = run_seed(&scenario, s);
+            let r = run_seed_every(&scenario, s, args.position_every);
             bar.inc(1);
             r
         })
@@ -129,8 +135,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
     }
     let summary: Vec<String> = faults.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    let every = match args.position_every {
+        1 => String::new(),
+        k => format!(", positions every {k} ticks"),
+    };
     crate::say_line!(
-        "{} schedules on {} ({} robots, {}): {}; {ticks} ticks in {:.1} s",
+        "{} schedules on {} ({} robots, {}{every}): {}; {ticks} ticks in {:.1} s",
         reports.len(),
         scenario.name,
         scenario.robot_count(),

@@ -92,8 +92,8 @@ pub struct Args {
     pub realtime_wait: Option<f64>,
     /// Real time: each robot publishes its position every this many ticks
     /// (1 to 3; passed to every `robot-node --position-every`; default:
-    /// the robots' own, 1). More than 1 carries fewer messages, at the cost
-    /// of cells that tile the arena only up to the motion between.
+    /// the robots' own, 2). More than 1 carries fewer messages, at the cost
+    /// of cells built around positions up to K - 1 ticks old.
     #[arg(long, value_name = "TICKS", value_parser = flags::position_every)]
     pub position_every: Option<u64>,
     /// Real time: how many ticks from tick 0 wait for every robot's command

@@ -41,14 +41,16 @@ pub fn grid(s: &Scenario) -> NeighbourGrid {
     NeighbourGrid::for_arena(s.arena.x, s.arena.y, s.robot_count())
 }
 
-/// Robot `id` of [`scenario`] with a fixed id.
+/// Robot `id` of [`scenario`] with a fixed id, publishing its position
+/// every tick in real time (the rules of a position every K ticks have
+/// tests of their own).
 pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
     RobotConfig {
         id: Some(id),
         scenario: s.clone(),
         pose: None,
         realtime_wait: 0.35,
-        position_every: crate::robot::tuning::POSITION_EVERY,
+        position_every: 1,
         memo: None,
     }
 }

@@ -272,23 +272,27 @@ impl RobotBrain {
     /// (or terms).
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[Heard]) -> Decision {
         let out = if self.controller.has_safety() {
-            self.with_surroundings(|c, g, input| c.step_safe(g, neighbor_w, input))
+            // Where it stands, which is the cell's site unless the cell was
+            // built around an older position (real time with positions
+            // every K > 1 ticks).
+            let at = self.project(pose.controlled_point(&self.dynamics));
+            self.with_surroundings(at, |c, g, input| c.step_safe(g, neighbor_w, input))
         } else {
             self.controller.step(&self.integrals, neighbor_w)
         };
         self.command_for(pose, out)
     }
 
-    /// Runs `f` on the controller with what the safety constraints see:
-    /// the known robots and the obstacles from the controlled point of the
-    /// last observation.
+    /// Runs `f` on the controller with what the safety constraints see
+    /// from the controlled point `site`: the known robots and the
+    /// obstacles.
     fn with_surroundings<R>(
         &mut self,
+        site: Vec2,
         f: impl FnOnce(&mut Controller, &CellIntegrals, &SafetyInput<'_>) -> R,
     ) -> R {
         self.others.clear();
         self.others.extend(self.known.iter().map(|k| k.1));
-        let site = self.cell.site;
         self.clearances.clear();
         self.clearances.extend(self.obstacles.iter().map(|o| {
             let (distance, normal) = o.clearance(site);
@@ -310,7 +314,8 @@ impl RobotBrain {
         if !self.controller.has_safety() {
             return out;
         }
-        self.with_surroundings(|c, _, input| c.filter(out, input))
+        let site = self.cell.site;
+        self.with_surroundings(site, |c, _, input| c.filter(out, input))
     }
 
     /// The command for an externally computed law output (Lee centralized).

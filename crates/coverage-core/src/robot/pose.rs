@@ -65,6 +65,7 @@ impl Robot {
             self.ws.clear();
             self.members = plausible::Members::default();
             self.latest = None;
+            self.published = None;
             self.density.clone_from(&self.scenario_density);
             self.hello_wake = Some(cx.now + HELLO_PERIOD);
             // With no neighbour left, its next tick is a first one.
@@ -159,6 +160,7 @@ impl Robot {
             }
         }
         if let Some(own) = self.watch.own_topic(self.id) {
+            self.published = Some(msg);
             cx.net(Net::Put(own, Message::Position(msg)));
         }
     }

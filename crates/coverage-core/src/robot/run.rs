@@ -17,7 +17,7 @@ use coverage_wire::{
 
 use super::plausible;
 use super::timing::{last_due, CellCounts, Timing};
-use super::tuning::{HELLO_PERIOD, START_RADIUS, WORLD_TIMEOUT};
+use super::tuning::{HELLO_PERIOD, STALE_TICKS, START_RADIUS, WORLD_TIMEOUT};
 use super::watch::Watch;
 use super::{Ctx, RobotConfig};
 use crate::io::{Input, Net, QueryId, Rejection};
@@ -114,6 +114,10 @@ pub(crate) struct Robot {
     pub last_world: Time,
     /// The position last published: what queries of the robot's key get.
     pub latest: Option<PositionMsg>,
+    /// The position last put on the network. In real time with positions
+    /// every K > 1 ticks, the robot's own cell is built around it, as its
+    /// neighbours' cells are (see [`Robot::generator`]).
+    pub published: Option<PositionMsg>,
     pub queries: BTreeMap<QueryId, Pending>,
     /// Position messages of this tick heard.
     pub positions_this_tick: u32,
@@ -179,6 +183,7 @@ impl Robot {
             hello_wake: None,
             last_world: Time::ZERO,
             latest: None,
+            published: None,
             queries: BTreeMap::new(),
             positions_this_tick: 0,
             heard_in: CellCounts::default(),
@@ -251,6 +256,22 @@ impl Robot {
     pub fn point(&self) -> Option<Vec2> {
         self.pose
             .map(|(p, _)| Pose::from_array(p.pose).controlled_point(&self.dynamics))
+    }
+
+    /// The point the robot's own cell is built around at `tick`: where it
+    /// stands, except in real time with positions every K > 1 ticks. There
+    /// it is the position it last put on the network, which is the one its
+    /// neighbours build their cells with, so that the cells still tile the
+    /// arena; it is at most K - 1 ticks old (where it stands, should that
+    /// position be older than [`STALE_TICKS`]).
+    pub fn generator(&self, tick: u64) -> Option<Vec2> {
+        let agreed = self.position_every > 1 && !self.timing.is_lockstep();
+        match self.published {
+            Some(m) if agreed && m.tick.saturating_add(STALE_TICKS) >= tick => {
+                Some(Vec2::new(m.point[0], m.point[1]))
+            }
+            _ => self.point(),
+        }
     }
 
     pub fn tick(&self) -> Option<u64> {

@@ -64,10 +64,10 @@ impl Robot {
     /// [`FIRST_CELL_PATIENCE`] after its pose, and grows the watch then if
     /// it is still short.
     pub(super) fn compute(&mut self, cx: &mut Ctx<'_>, tick: u64, mut radius: f64) {
-        let Some(own) = self.point() else {
+        let (Some(at), Some(own)) = (self.point(), self.generator(tick)) else {
             return;
         };
-        let site = self.brain.project(own);
+        let site = self.brain.project(at);
         let floor = GROW * self.brain.safety_reach();
         let mut obs = self.locate(own, tick, radius);
         while let Some(o) = obs {

@@ -42,15 +42,15 @@ pub struct Realtime {
 
 impl Realtime {
     /// Whether a robot publishes its position at tick `k`, if it publishes
-    /// every `every` ticks ([`super::tuning::POSITION_EVERY`]): on its
-    /// first `every` ticks computed in real time (its neighbours' first
-    /// cells wait for everyone's), then on the ticks of its
-    /// [`last_due`] schedule. Never less often than that schedule, which is
-    /// all its neighbours count on.
+    /// every `every` ticks ([`super::tuning::POSITION_EVERY`]): up to its
+    /// first tick computed in real time (its neighbours' first cells wait
+    /// for everyone's, and a robot that joins is heard at once), then on
+    /// the ticks of its [`last_due`] schedule and no others. Its neighbours
+    /// wait for its positions of those ticks only, so that an extra one
+    /// would reach some of them in time and others not, and their cells
+    /// would be built around different positions of it.
     pub fn publishes(&self, id: u32, k: u64, every: u64) -> bool {
-        let starting = self
-            .first_tick
-            .is_none_or(|first| k < first.saturating_add(every));
+        let starting = self.first_tick.is_none_or(|first| k <= first);
         starting || last_due(id, k, every) == k
     }
 

@@ -39,19 +39,25 @@ pub const CLAIM_RETRY: Duration = Duration::from_millis(250);
 /// most its first tick.
 pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 
-/// Real time: by default a robot publishes its position every tick
-/// (`--position-every`, up to [`MAX_POSITION_EVERY`]; lockstep always does).
-/// With `k` > 1 each robot publishes on the ticks its id puts it on
-/// ([`super::timing::last_due`]), so a tick carries about `1/k` of the
-/// swarm's positions, and its neighbours wait only for the robots due. It
-/// is a trade: a neighbour's position is then up to `k − 1` ticks old, so
-/// the robots' cells no longer tile the arena exactly (the fault
-/// simulator's tiling invariant, which holds for 1, found gaps of about
-/// 1e-3 of the arena with 2). What it buys is capacity: messages, not the
-/// control law, are what a robot's time goes on, and at N = 100 on two
-/// cores 2 held a median of 0.954 of the ticks on time over five rounds,
-/// against 0.485 with 1 (BENCHMARKS.md, 2026-12-23).
-pub const POSITION_EVERY: u64 = 1;
+/// Real time: a robot publishes its position every other tick by default
+/// (`--position-every`, 1 to [`MAX_POSITION_EVERY`]; lockstep publishes
+/// every tick whatever this is). With `k` > 1 each robot publishes on the
+/// ticks its id puts it on ([`super::timing::last_due`]), so a tick
+/// carries about `1/k` of the swarm's positions, and its neighbours wait
+/// only for the robots due. It is a trade: every robot's cell is then
+/// built around positions up to `k − 1` ticks old, its own included so
+/// that the cells still tile the arena (`Robot::generator`), and a
+/// position lost on a due tick is replaced `k` ticks later. What it buys
+/// is capacity: messages, not the control law, are what a robot's time goes on. Over 2000 fault
+/// schedules 2 and 3 hold every invariant (1 does too) with 38% and 50%
+/// fewer deliveries than 1; at N = 100 on two cores, five interleaved
+/// rounds held a median of 0.960 (2) and 0.970 (3) of the ticks on time
+/// against 0.947 (1), and an N = 50 run's integral of J moved by 4e-4 of
+/// itself (BENCHMARKS.md, 2026-12-24). 2 rather than 3: with 2 a position
+/// lost on its due tick leaves the one before it fresh until the next, so
+/// the robot never drops out of its neighbours' cells; with 3 it does, for
+/// two ticks.
+pub const POSITION_EVERY: u64 = 2;
 /// The most ticks between a robot's positions, [`STALE_TICKS`]: its
 /// neighbours count a position for that many ticks, so with none lost its
 /// last one is at most two ticks old. (With 3, one lost position leaves

@@ -23,7 +23,17 @@ pub const QUIET: Duration = Duration::from_millis(500);
 /// `k - 1` may be missing from its cell of tick `k`. (A real-time world's
 /// start ticks may each last up to half a second, so time alone is not
 /// enough: seeds 533 and 949, whose restarted world's tick 0 lasted 0.5 s.)
+/// With positions every K ticks, a position lost on a robot's due tick is
+/// replaced only at its next one, K ticks on: `K + 1` ticks
+/// ([`quiet_ticks`]), which is this for K = 1.
 pub const QUIET_TICKS: usize = 2;
+
+/// The ticks that must begin in a quiet spell, for robots that publish
+/// their positions every `every` ticks: [`QUIET_TICKS`] for 1, one more
+/// for each tick more.
+pub fn quiet_ticks(every: u64) -> usize {
+    QUIET_TICKS + usize::try_from(every.max(1) - 1).unwrap_or(usize::MAX)
+}
 /// A lost robot must be dropped by every survivor within this much quiet
 /// time after its loss (about 0.17 s is usual).
 pub const DETECT_BOUND: Duration = Duration::from_millis(1500);
@@ -100,6 +110,8 @@ impl std::fmt::Display for Violation {
 #[derive(Debug, Clone)]
 pub(crate) struct Checker {
     dt: f64,
+    /// [`quiet_ticks`] of the robots' `position_every`.
+    quiet_ticks: usize,
     episodes: Vec<Episode>,
     first_fault: Time,
     disturbed_at: Time,
@@ -116,9 +128,12 @@ pub(crate) struct Checker {
 }
 
 impl Checker {
-    pub fn new(scenario: &Scenario, schedule: &Schedule) -> Self {
+    /// The checker of `schedule`'s run, whose robots publish their
+    /// positions every `every` ticks.
+    pub fn new(scenario: &Scenario, schedule: &Schedule, every: u64) -> Self {
         Self {
             dt: scenario.time.dt,
+            quiet_ticks: quiet_ticks(every),
             episodes: schedule.episodes(),
             first_fault: schedule.faults.first().map_or(Time::NEVER, |f| f.0),
             disturbed_at: Time::ZERO,
@@ -165,14 +180,14 @@ impl Checker {
         Some(since)
     }
 
-    /// Whether [`QUIET_TICKS`] observed ticks began in the quiet that lasts
+    /// Whether [`quiet_ticks`] observed ticks began in the quiet that lasts
     /// at `now` (looking back that many ticks at most).
     fn had_quiet_ticks(&self, now: Time) -> bool {
         let Some(since) = self.quiet_since(now) else {
             return false;
         };
-        let began = self.js.iter().rev().take(QUIET_TICKS);
-        began.filter(|(t, _)| *t > since).count() == QUIET_TICKS
+        let began = self.js.iter().rev().take(self.quiet_ticks);
+        began.filter(|(t, _)| *t > since).count() == self.quiet_ticks
     }
 
     pub fn disturbed(&mut self, at: Time) {

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use coverage_core::robot::tuning::POSITION_EVERY;
+use coverage_core::robot::tuning::{MAX_POSITION_EVERY, POSITION_EVERY};
 use coverage_core::{
     Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
 };
@@ -58,7 +58,14 @@ pub struct SeedReport {
 /// every invariant. A panic anywhere is caught and reported as the
 /// [`Invariant::NoPanic`] violation.
 pub fn run_seed(scenario: &Scenario, seed: u64) -> SeedReport {
-    run_seed_with(scenario, seed, &|_| {})
+    run_seed_every(scenario, seed, POSITION_EVERY)
+}
+
+/// [`run_seed`] with robots that publish their positions every `every`
+/// ticks (`robot-node --position-every`; clamped to 1 to
+/// [`MAX_POSITION_EVERY`]).
+pub fn run_seed_every(scenario: &Scenario, seed: u64, every: u64) -> SeedReport {
+    run(scenario, seed, every, &|_| {})
 }
 
 /// [`run_seed`], with `prepare` applied to every robot before it starts
@@ -68,9 +75,19 @@ pub fn run_seed_with(
     seed: u64,
     prepare: &(dyn Fn(&mut RobotNode) + Sync),
 ) -> SeedReport {
+    run(scenario, seed, POSITION_EVERY, prepare)
+}
+
+fn run(
+    scenario: &Scenario,
+    seed: u64,
+    every: u64,
+    prepare: &(dyn Fn(&mut RobotNode) + Sync),
+) -> SeedReport {
     let schedule = Schedule::generate(seed, scenario);
+    let every = every.clamp(1, MAX_POSITION_EVERY);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        Sim::new(scenario, &schedule, prepare).run()
+        Sim::new(scenario, &schedule, every, prepare).run()
     }));
     match result {
         Ok(mut r) => {
@@ -109,6 +126,8 @@ struct Sim<'a> {
     /// Robot id → its node.
     robots: BTreeMap<u32, NodeId>,
     world: NodeId,
+    /// The robots' `position_every`.
+    every: u64,
     prepare: &'a (dyn Fn(&mut RobotNode) + Sync),
 }
 
@@ -116,13 +135,14 @@ impl<'a> Sim<'a> {
     fn new(
         scenario: &Scenario,
         schedule: &'a Schedule,
+        every: u64,
         prepare: &'a (dyn Fn(&mut RobotNode) + Sync),
     ) -> Self {
         let mut scenario = scenario.clone();
         scenario.time.duration = schedule.end.as_secs_f64() + 1.0;
         let links = FaultLinks::new(schedule.seed, schedule.episodes());
         let mut bus = Bus::new(links).tap();
-        let checker = Arc::new(Mutex::new(Checker::new(&scenario, schedule)));
+        let checker = Arc::new(Mutex::new(Checker::new(&scenario, schedule, every)));
         let world = bus.add(Node::world(
             world_core(&scenario, scenario.robot_count()),
             Box::new(CheckSink(checker.clone())),
@@ -134,6 +154,7 @@ impl<'a> Sim<'a> {
             checker,
             robots: BTreeMap::new(),
             world,
+            every,
             prepare,
         };
         for id in 0..sim.scenario.robot_count() as u32 {
@@ -148,7 +169,7 @@ impl<'a> Sim<'a> {
             scenario: self.scenario.clone(),
             pose,
             realtime_wait: REALTIME_WAIT,
-            position_every: POSITION_EVERY,
+            position_every: self.every,
             memo: None,
         });
         (self.prepare)(&mut r);

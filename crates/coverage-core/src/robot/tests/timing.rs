@@ -146,8 +146,8 @@ fn own_positions(out: &[RobotOutput]) -> usize {
 
 #[test]
 fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
-    // Every other tick: robot 1 publishes on its first two ticks, then on
-    // the odd ones; robots 0 and 2 on the even ones.
+    // Every other tick: robot 1 publishes on its first tick, then on the
+    // odd ones; robots 0 and 2 on the even ones.
     let mut r = robot_every(2);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     assert_eq!(
@@ -168,7 +168,7 @@ fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
     // the pose brings the command at once, certified.
     msg(&mut r, 100, Topic::Clock, &clock(1, false, Vec::new()));
     let out = msg(&mut r, 100, Topic::Pose(1), &pose(1, 1, 0));
-    assert_eq!(own_positions(&out), 1, "its second tick: still every tick");
+    assert_eq!(own_positions(&out), 1, "tick 1 is robot 1's");
     let c = command(&out).expect("nobody due at tick 1");
     assert!(c.certified && c.tick == 1);
     // Tick 2: both are due, and it waits for both; it does not publish.
@@ -187,6 +187,59 @@ fn real_time_publishes_every_other_tick_and_waits_only_for_the_robots_due() {
         own_positions(&msg(&mut r, 300, Topic::Pose(1), &pose(3, 1, 0))),
         1
     );
+}
+
+/// Robot 1's pose of tick `k`, `dx` to the right of where it starts.
+fn moved(k: u64, dx: f64) -> Message {
+    Message::Pose(PoseMsg::new(k, k as f64 * 0.1, [X[1] + dx, 0.5, 0.0], 0))
+}
+
+/// The point of the position robot 1 put in `out`, if it put one.
+fn own_point(out: &[RobotOutput]) -> Option<[f64; 2]> {
+    puts(&nets(out)).iter().find_map(|(t, m)| match (t, m) {
+        (Topic::Neighbourhood(_, 1), Message::Position(p)) => Some(p.point),
+        _ => None,
+    })
+}
+
+#[test]
+fn every_other_tick_the_own_cell_is_built_around_the_position_neighbours_hold() {
+    // Robot 1 moves 1 cm a tick. Its neighbours hold its position of the
+    // last tick it published; its own cell is built around that one too,
+    // so that their cells and its own still share their edges.
+    let mut r = robot_every(2);
+    let mut published = None;
+    for k in 0..6u64 {
+        let t = 100 * k;
+        msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
+        let out = msg(&mut r, t, Topic::Pose(1), &moved(k, 0.01 * k as f64));
+        if let Some(p) = own_point(&out) {
+            published = Some(p);
+        }
+        // Their positions of the last tick each was due.
+        hear(&mut r, t + 1, 0, last_due(0, k, 2));
+        hear(&mut r, t + 2, 2, last_due(2, k, 2));
+        r.handle_vec(at(t + 35), Input::Wake);
+        let site = r.cell().expect("a cell").site;
+        let p = published.expect("it published on its first tick");
+        assert_eq!([site.x, site.y], p, "tick {k}");
+        // On the ticks it is due (and its first) it publishes where it
+        // stands now; on the others its site is a tick behind.
+        let due = k == 0 || last_due(1, k, 2) == k;
+        assert_eq!(own_point(&out).is_some(), due, "tick {k}");
+    }
+    // With a position every tick the cell is always where it stands.
+    let mut r = robot_every(1);
+    for k in 0..3u64 {
+        let t = 100 * k;
+        msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
+        let out = msg(&mut r, t, Topic::Pose(1), &moved(k, 0.01 * k as f64));
+        let p = own_point(&out).expect("every tick");
+        hear(&mut r, t + 1, 0, k);
+        hear(&mut r, t + 2, 2, k);
+        let site = r.cell().expect("a cell").site;
+        assert_eq!([site.x, site.y], p, "tick {k}");
+    }
 }
 
 #[test]
