@@ -243,6 +243,26 @@ fn every_other_tick_the_own_cell_is_built_around_the_position_neighbours_hold() 
 }
 
 #[test]
+fn after_its_first_tick_a_robot_publishes_on_its_due_ticks_only() {
+    // Robot 1 joins at tick 1, which is its due tick, then ticks 2 and 3:
+    // tick 2 is not its own, and nobody waits for a position of it there,
+    // so it sends none (an extra one would reach some neighbours in time
+    // and not others).
+    let mut r = robot_every(2);
+    let mut sent = Vec::new();
+    for k in 1..4u64 {
+        let t = 100 * k;
+        msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
+        let out = msg(&mut r, t, Topic::Pose(1), &pose(k, 1, 0));
+        sent.push(own_positions(&out));
+        hear(&mut r, t + 1, 0, last_due(0, k, 2));
+        hear(&mut r, t + 2, 2, last_due(2, k, 2));
+        r.handle_vec(at(t + 35), Input::Wake);
+    }
+    assert_eq!(sent, vec![1, 0, 1]);
+}
+
+#[test]
 fn lockstep_publishes_every_tick_whatever_position_every_says() {
     let mut r = robot_every(3);
     for k in 0..4 {
