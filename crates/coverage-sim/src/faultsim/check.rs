@@ -32,8 +32,10 @@ pub const QUIET_TICKS: usize = 2;
 /// their positions every `every` ticks: [`QUIET_TICKS`] for 1, one more
 /// for each tick more.
 pub fn quiet_ticks(every: u64) -> usize {
-    QUIET_TICKS + usize::try_from(every.max(1) - 1).unwrap_or(usize::MAX)
+    let more = usize::try_from(every.max(1) - 1).unwrap_or(usize::MAX);
+    QUIET_TICKS.saturating_add(more)
 }
+
 /// A lost robot must be dropped by every survivor within this much quiet
 /// time after its loss (about 0.17 s is usual).
 pub const DETECT_BOUND: Duration = Duration::from_millis(1500);
