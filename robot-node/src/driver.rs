@@ -16,8 +16,23 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
     let session = coverage_zenoh::zenoh::open(setup.config.clone())
         .await
         .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))?;
-    let (tx, mut rx) = channel(EVENT_QUEUE);
-    let mut link = Link::new(session, setup.keys.clone(), Traffic::default(), tx).declare_senders();
+    let (tx, rx) = channel(EVENT_QUEUE);
+    let link = Link::new(session.clone(), setup.keys.clone(), Traffic::default(), tx);
+    let who = setup.id.map_or("auto".to_owned(), |id| id.to_string());
+    let run = drive(setup, link.declare_senders(), rx).await;
+    // The last handle: close it here, in bounded time, not in its drop.
+    if let Err(e) = coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT).await {
+        eprintln!("robot-node {who}: {e}");
+    }
+    run
+}
+
+/// The robot's loop, until its core finishes or the events end.
+async fn drive(
+    setup: Setup,
+    mut link: Link,
+    mut rx: tokio::sync::mpsc::Receiver<Event>,
+) -> Result<(), ProcessError> {
     let mut core = RobotNode::new(RobotConfig {
         id: setup.id,
         scenario: setup.scenario,

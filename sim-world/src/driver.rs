@@ -150,6 +150,11 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         )
         .await;
     }
+    drop(view);
+    // The last handle: close it here, in bounded time, not in its drop.
+    if let Err(e) = coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT).await {
+        eprintln!("sim-world: {e}");
+    }
     let run = match finished {
         Some(Ok(())) => Ok(()),
         Some(Err(e)) => Err(failed(e)),

@@ -42,7 +42,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         tokio::signal::ctrl_c()
             .await
             .map_err(|e| coverage_zenoh::failed(format!("cannot wait for Ctrl-C: {e}")))?;
-        session.close().await.map_err(coverage_zenoh::failed)
+        coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT)
+            .await
+            .map_err(coverage_zenoh::failed)
     });
     match served {
         Ok(()) | Err(coverage_zenoh::ProcessError::Terminated) => Ok(()),

@@ -5,12 +5,14 @@
 //! bytes and rejected payloads.
 
 mod args;
+mod close;
 pub mod flags;
 mod link;
 mod scenario_file;
 mod traffic;
 
 pub use args::ZenohArgs;
+pub use close::{close_session, CLOSE_WAIT};
 pub use link::{Event, Link, EVENT_QUEUE, QUERY_CONGESTION, SWARM_PRIORITY};
 pub use scenario_file::{parse_scenario, read_scenario, MAX_SCENARIO_BYTES};
 pub use traffic::{subscribe, Traffic};
