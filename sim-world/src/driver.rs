@@ -6,6 +6,7 @@ use std::time::Duration;
 use coverage_core::{Input, Time, WorldCore, WorldOutput};
 use coverage_record::Recorder;
 use coverage_wire::{ClockMsg, Message, Phase, Topic};
+use coverage_zenoh::zenoh::Session;
 use coverage_zenoh::{failed, Link, ProcessError, Traffic, EVENT_QUEUE};
 use tokio::sync::mpsc::channel;
 
@@ -22,6 +23,18 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
     let session = coverage_zenoh::zenoh::open(setup.config.clone())
         .await
         .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))?;
+    let run = drive(setup, session.clone()).await;
+    // The last handle: close it here, in bounded time, not in its drop
+    // (whatever way the run ended: its link, view and publishers are gone).
+    if let Err(e) = coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT).await {
+        eprintln!("sim-world: {e}");
+    }
+    run
+}
+
+/// The world's run on `session`: the loop, then the run's files and the
+/// last clock.
+async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
     let keys = coverage_wire::Keys::new(&setup.args.prefix);
     let traffic = Traffic::default();
     let (tx, mut rx) = channel(EVENT_QUEUE);
@@ -149,11 +162,6 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
             Duration::try_from_secs_f64(setup.args.view_linger).unwrap_or(Duration::ZERO),
         )
         .await;
-    }
-    drop(view);
-    // The last handle: close it here, in bounded time, not in its drop.
-    if let Err(e) = coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT).await {
-        eprintln!("sim-world: {e}");
     }
     let run = match finished {
         Some(Ok(())) => Ok(()),
