@@ -5,7 +5,9 @@
 //! Rust 1.90), a release build of `robot-node`:
 //! - places the functions of `robot-node/code-order.txt` (the ones a robot
 //!   runs, written by `scripts/code-order`) at the start of its code, so
-//!   that a process maps about 3 MB of code instead of 9 MB;
+//!   that a process maps about 3 MB of code instead of 9 MB: a linker
+//!   script gathers those functions into `.text.hot`, before `.text`, and
+//!   lld's symbol ordering file puts them hottest first (`order_files`);
 //! - packs its relative relocations (`-z pack-relative-relocs`, DT_RELR),
 //!   when the C library is glibc 2.36 or newer, which reads them: the
 //!   0.9 MB table every process reads at start becomes a few kB.
@@ -15,7 +17,7 @@
 //! Neither setting changes what the program does.
 
 use std::env;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn main() {
@@ -32,10 +34,16 @@ fn main() {
         }
         Ok(relr) => {
             let bin = "cargo:rustc-link-arg-bin=robot-node";
-            if order.is_file() {
-                println!("{bin}=-Wl,--symbol-ordering-file={}", order.display());
-                // A listed function that a change renamed is skipped, silently.
-                println!("{bin}=-Wl,--no-warn-symbol-ordering");
+            match order_files(&order) {
+                Ok((script, symbols)) => {
+                    println!("{bin}=-Wl,-T,{}", script.display());
+                    println!("{bin}=-Wl,--symbol-ordering-file={}", symbols.display());
+                    // A name another checkout spells otherwise is skipped, silently.
+                    println!("{bin}=-Wl,--no-warn-symbol-ordering");
+                }
+                Err(why) => {
+                    println!("cargo:warning=robot-node links without its code order: {why}")
+                }
             }
             if relr {
                 println!("{bin}=-Wl,-z,pack-relative-relocs");
@@ -80,6 +88,50 @@ fn applies() -> Result<bool, Skip> {
         .and_then(|v| version_minor(&v, "glibc 2."))
         .unwrap_or(0);
     Ok(glibc >= 36)
+}
+
+/// Writes, into `OUT_DIR`, a linker script that gathers the functions of
+/// `order` into `.text.hot` before `.text`, each by its name without LLVM's
+/// `.llvm.N` suffix (a hash of the module, file paths included, so it
+/// differs from one checkout to another), and lld's symbol ordering file of
+/// their full names, which orders them hottest first where the names still
+/// match. A line that is not a symbol name's characters is refused, so that
+/// nothing in the file can be read as a linker command.
+fn order_files(order: &Path) -> Result<(PathBuf, PathBuf), String> {
+    let text = std::fs::read_to_string(order)
+        .map_err(|e| format!("cannot read {}: {e}", order.display()))?;
+    let mut script = String::from("SECTIONS\n{\n  .text.hot : {\n");
+    let mut symbols = String::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let plain = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '$');
+        if !line.chars().all(plain) {
+            return Err(format!(
+                "{}:{}: not a symbol name: {line:?}",
+                order.display(),
+                n + 1
+            ));
+        }
+        let name = match line.rfind(".llvm.") {
+            Some(i) if line[i + 6..].chars().all(|c| c.is_ascii_digit()) => &line[..i],
+            _ => line,
+        };
+        // `#[cold]` functions (growing a Vec, a contended lock) are in
+        // `.text.unlikely.*` sections, whether or not they run.
+        script.push_str(&format!("    *(.text.{name}* .text.unlikely.{name}*)\n"));
+        symbols.push_str(line);
+        symbols.push('\n');
+    }
+    script.push_str("  }\n}\nINSERT BEFORE .text;\n");
+    let dir = PathBuf::from(env::var("OUT_DIR").map_err(|_| "cargo sets no OUT_DIR")?);
+    let (ld, sym) = (dir.join("code-order.ld"), dir.join("code-order.sym"));
+    for (path, body) in [(&ld, &script), (&sym, &symbols)] {
+        std::fs::write(path, body).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok((ld, sym))
 }
 
 fn run(cmd: &str, args: &[&str]) -> Option<String> {
