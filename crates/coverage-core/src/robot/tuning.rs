@@ -50,10 +50,11 @@ pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 /// position lost on a due tick is replaced `k` ticks later. What it buys
 /// is capacity: messages, not the control law, are what a robot's time
 /// goes on. Over 2000 fault schedules 2 and 3 hold every invariant (1
-/// does too) with 38% and 50% fewer deliveries than 1; at N = 100 on two cores, five interleaved
-/// rounds held a median of 0.960 (2) and 0.970 (3) of the ticks on time
-/// against 0.947 (1), and an N = 50 run's integral of J moved by 4e-4 of
-/// itself (BENCHMARKS.md, 2026-12-24). 2 rather than 3: with 2 a position
+/// does too) with 38% and 50% fewer deliveries than 1; at N = 100 on two
+/// cores, five interleaved rounds held a median of 0.960 (2) and 0.970
+/// (3) of the ticks on time against 0.947 (1), and an N = 50 run's
+/// integral of J moved by 4e-4 of itself (BENCHMARKS.md, 2026-12-24).
+/// 2 rather than 3: with 2 a position
 /// lost on its due tick leaves the one before it fresh until the next, so
 /// the robot never drops out of its neighbours' cells; with 3 it does, for
 /// two ticks.
