@@ -5,6 +5,7 @@ use coverage_geometry::{Cell, EdgeLabel, FreeSpace};
 
 use crate::cull::{cut_distances, segment_distance2, CellBox};
 use crate::erf::ErfRef;
+use crate::exp::exp;
 use crate::{GaussLegendre, Mat2, QuadratureSettings, Vec2};
 
 /// Everything a coverage law needs from one robot's cell at one time.
@@ -84,7 +85,10 @@ struct BumpTerms {
     c: Vec2,
     vel: Vec2,
     w: f64,
-    sqrt_w: f64,
+    /// `-1/w`, `1/sqrt(w)` and `2 weight / w`: the loop multiplies.
+    neg_inv_w: f64,
+    inv_sqrt_w: f64,
+    k: f64,
     half_sqrt_pi_w: f64,
     weight: f64,
     weight_rate: f64,
@@ -260,11 +264,10 @@ impl Integrator {
         } else {
             self.holes.clear();
         }
-        let all_covered = !self.holes.is_empty() && {
-            let area = cell.area();
-            let covered: f64 = self.holes.iter().map(Cell::area).sum();
-            area - covered <= EMPTY_FREE_FRACTION * area
-        };
+        let area = cell.area();
+        let covered: f64 = self.holes.iter().map(Cell::area).sum();
+        let free_area = area - covered;
+        let all_covered = !self.holes.is_empty() && free_area <= EMPTY_FREE_FRACTION * area;
         if cell.is_empty() || all_covered {
             let keep = std::mem::take(&mut out.dg_dx_neighbors);
             *out = CellIntegrals::empty_at(cell.id, site);
@@ -277,7 +280,8 @@ impl Integrator {
 
         self.bumps.clear();
         if self.cull {
-            cut_distances(&CellBox::of(cell), frame, &mut self.cut2);
+            let cell_box = CellBox::of(cell, free_area, self.holes.len());
+            cut_distances(&cell_box, frame, &mut self.cut2);
         } else {
             self.cut2.clear();
             self.cut2.resize(frame.bumps.len(), f64::INFINITY);
@@ -288,17 +292,23 @@ impl Integrator {
                 continue; // the whole cell is beyond the bump's reach
             }
             min_width = min_width.min(b.width);
-            let sqrt_w = b.width.sqrt();
+            let neg_inv_w = -1.0 / b.width;
+            let inv_sqrt_w = 1.0 / b.width.sqrt();
             self.bumps.push(BumpTerms {
                 c: b.center,
                 vel: b.velocity,
                 w: b.width,
-                sqrt_w,
+                neg_inv_w,
+                inv_sqrt_w,
+                k: 2.0 / b.width * b.weight,
                 half_sqrt_pi_w: 0.5 * (std::f64::consts::PI * b.width).sqrt(),
                 cut2,
                 weight: b.weight,
                 weight_rate: b.weight_rate,
-                x_ref: ErfRef::new((site.x - b.center.x) / sqrt_w),
+                x_ref: {
+                    let xx = site.x - b.center.x;
+                    ErfRef::new(xx * inv_sqrt_w, exp(xx * xx * neg_inv_w))
+                },
                 ax: b.center.x - site.x,
             });
         }
@@ -428,13 +438,13 @@ impl Pass<'_> {
                         }
                         let xx = q.x - b.c.x;
                         let yy = q.y - b.c.y;
-                        let ex = (-xx * xx / b.w).exp();
-                        let ey = (-yy * yy / b.w).exp();
+                        let ex = exp(xx * xx * b.neg_inv_w);
+                        let ey = exp(yy * yy * b.neg_inv_w);
                         phi += b.weight * ex * ey;
                         if fy == 0.0 {
                             continue;
                         }
-                        let a0 = b.half_sqrt_pi_w * b.x_ref.diff(xx / b.sqrt_w);
+                        let a0 = b.half_sqrt_pi_w * b.x_ref.diff(xx * b.inv_sqrt_w, ex);
                         let a1 = -0.5 * b.w * ex;
                         let a2 = 0.5 * b.w * (a0 - xx * ex);
                         let f = ey * fy;
@@ -446,7 +456,7 @@ impl Pass<'_> {
                         if !derivatives {
                             continue;
                         }
-                        let k = 2.0 / b.w * b.weight;
+                        let k = b.k;
                         let rate0 = b.weight_rate * a0 + k * (b.vel.x * a1 + b.vel.y * yy * a0);
                         mass_rate += rate0 * f;
                         first_rate.x += (b.weight_rate * (a1 + ax * a0)

@@ -22,8 +22,14 @@
 //!   their rates;
 //! - `P w exp(-d²/s)` times `1`, `R`, `R²` to the line moments of the edges.
 //!
+//! With obstacles the integrals are over the free region, the cell's
+//! minus its holes' (convex parts of the cell, so inside its box, each
+//! with a perimeter below `P`): the mass is bounded below on the free area,
+//! and each hole's contour adds at most as much as the cell's, so the
+//! budget below is divided by `C = 1 + holes` as well (`C = 1` without).
+//!
 //! The bump's nodes are left out from the distance `d` at which
-//! `(1 + τ ρ) S ≤ ε m_lo / B` and `P w exp(-d²/s) ≤ ε b_lo / B` (the whole
+//! `(1 + τ ρ) S ≤ ε m_lo / (B C)` and `P w exp(-d²/s) ≤ ε b_lo / (B C)` (the whole
 //! bump when the box is that far), where `ε` = [`CULL_TOLERANCE`], `τ` =
 //! [`CULL_RATE_SCALE`], `B` is the number of bumps in the frame (so that all
 //! of them together stay within `ε`), and `m_lo`, `b_lo` are lower bounds of
@@ -53,11 +59,15 @@ pub(crate) struct CellBox {
     hi: Vec2,
     area: f64,
     perimeter: f64,
+    /// The contours integrated: the cell's and one per hole.
+    contours: f64,
 }
 
 impl CellBox {
-    /// The box of `cell`'s vertices, its area and perimeter.
-    pub(crate) fn of(cell: &Cell) -> Self {
+    /// The box of `cell`'s vertices, the area of its free region (all of
+    /// it without obstacles: the mass is integrated over that), its
+    /// perimeter, and how many holes are integrated with it.
+    pub(crate) fn of(cell: &Cell, free_area: f64, holes: usize) -> Self {
         let mut lo = Vec2::repeat(f64::INFINITY);
         let mut hi = Vec2::repeat(f64::NEG_INFINITY);
         for v in &cell.vertices {
@@ -68,8 +78,9 @@ impl CellBox {
         Self {
             lo,
             hi,
-            area: cell.area(),
+            area: free_area,
             perimeter,
+            contours: (1 + holes) as f64,
         }
     }
 
@@ -111,7 +122,7 @@ pub(crate) fn cut_distances(cell: &CellBox, frame: &DensityFrame, cut2: &mut Vec
         let (_, far2) = cell.distances2(b.center);
         floor += b.weight.max(0.0) * (-far2 / b.width).exp();
     }
-    let budget = CULL_TOLERANCE / n.max(1) as f64;
+    let budget = CULL_TOLERANCE / (n.max(1) as f64 * cell.contours);
     let area_budget = budget * floor * cell.area;
     let edge_budget = budget * floor * cell.perimeter;
     let (w, h) = (cell.hi.x - cell.lo.x, cell.hi.y - cell.lo.y);

@@ -1,4 +1,22 @@
-//! A cancellation-free difference of error functions.
+//! A cancellation-free difference of error functions, from the Gaussians
+//! the integrator has already computed.
+
+use crate::erfcx::erfcx;
+
+/// Below this `|x|`, `erf(x)` is libm's, whose rational function there needs
+/// no exponential; above it, `1 - exp(-x²) erfcx(x)`, which loses nothing to
+/// the subtraction (`erfc(x) < 0.08` there).
+const ERF_BY_RATIONAL: f64 = 1.25;
+
+/// `erf(x)`, given `gauss = exp(-x²)`.
+#[inline]
+fn erf_given(x: f64, gauss: f64) -> f64 {
+    if x.abs() < ERF_BY_RATIONAL {
+        libm::erf(x)
+    } else {
+        (1.0 - gauss * erfcx(x.abs())).copysign(x)
+    }
+}
 
 /// A fixed lower limit `b` of `erf(a) - erf(b)`, with its error function and
 /// complementary error function computed once.
@@ -10,30 +28,33 @@ pub(crate) struct ErfRef {
 }
 
 impl ErfRef {
-    pub(crate) fn new(b: f64) -> Self {
+    /// The limit `b`, with `gauss = exp(-b²)` computed as the nodes' own
+    /// (so that `diff(b, gauss)` is exactly 0).
+    pub(crate) fn new(b: f64, gauss: f64) -> Self {
         Self {
             b,
-            erf_b: libm::erf(b),
-            erfc_abs_b: libm::erfc(b.abs()),
+            erf_b: erf_given(b, gauss),
+            erfc_abs_b: gauss * erfcx(b.abs()),
         }
     }
 
-    /// `erf(a) - erf(b)`, accurate also when both are close to ±1 (it then
-    /// subtracts complementary error functions instead).
-    pub(crate) fn diff(&self, a: f64) -> f64 {
+    /// `erf(a) - erf(b)`, given `gauss = exp(-a²)`; accurate also when both
+    /// are close to ±1 (it then subtracts complementary error functions).
+    #[inline]
+    pub(crate) fn diff(&self, a: f64, gauss: f64) -> f64 {
         if a > 0.0 && self.b > 0.0 {
-            self.erfc_abs_b - libm::erfc(a)
+            self.erfc_abs_b - gauss * erfcx(a)
         } else if a < 0.0 && self.b < 0.0 {
-            libm::erfc(-a) - self.erfc_abs_b
+            gauss * erfcx(-a) - self.erfc_abs_b
         } else {
-            libm::erf(a) - self.erf_b
+            erf_given(a, gauss) - self.erf_b
         }
     }
 }
 
 #[cfg(test)]
 pub(crate) fn erf_diff(a: f64, b: f64) -> f64 {
-    ErfRef::new(b).diff(a)
+    ErfRef::new(b, (-b * b).exp()).diff(a, (-a * a).exp())
 }
 
 #[cfg(test)]
@@ -42,9 +63,15 @@ mod tests {
 
     #[test]
     fn matches_plain_difference_where_that_is_accurate() {
-        for (a, b) in [(0.3, -0.2), (1.0, 0.5), (-1.0, 2.0), (0.0, 0.0)] {
+        for (a, b) in [
+            (0.3, -0.2),
+            (1.0, 0.5),
+            (-1.0, 2.0),
+            (0.0, 0.0),
+            (1.3, -1.7),
+        ] {
             let plain = libm::erf(a) - libm::erf(b);
-            assert!((erf_diff(a, b) - plain).abs() < 1e-15);
+            assert!((erf_diff(a, b) - plain).abs() < 1e-15, "{a} {b}");
         }
     }
 
@@ -53,8 +80,16 @@ mod tests {
         // erf(6) - erf(5) = erfc(5) - erfc(6) ≈ 1.5375e-12, lost by a plain difference.
         let d = erf_diff(6.0, 5.0);
         let expected = libm::erfc(5.0) - libm::erfc(6.0);
-        assert!((d - expected).abs() <= 1e-26);
+        // Each exp(-x²) is within about x² ε of the true one.
+        assert!((d - expected).abs() <= 60.0 * f64::EPSILON * expected);
         assert!(d > 1.5e-12 && d < 1.6e-12);
-        assert!((erf_diff(-5.0, -6.0) - d).abs() <= 1e-26);
+        assert_eq!(erf_diff(-5.0, -6.0), d);
+    }
+
+    #[test]
+    fn is_zero_at_its_limit() {
+        for b in [-7.0, -2.0, -0.3, 0.0, 0.9, 1.25, 3.0, 30.0] {
+            assert_eq!(erf_diff(b, b), 0.0, "{b}");
+        }
     }
 }

@@ -21,6 +21,10 @@
 //!   add (to the values, their rates and the edge integrals) is below
 //!   [`CULL_TOLERANCE`] of the cell's own mass (see the `cull` module's
 //!   bound); the cost of a cell grows with the bumps near it, not with all.
+//! * The inner loop's special functions are the crate's own: an inlined
+//!   exponential (`exp`, within 2 ulp) and `erfc(x) = exp(-x²) erfcx(x)`
+//!   from the node's Gaussian, already computed (`erfcx`, within 4e-16);
+//!   with 64 bumps they made a cell a third cheaper than libm's (BENCHMARKS).
 //!
 //! * **Obstacles**: over the free region, the cell's integrals minus those
 //!   of the parts of it obstacles cover ([`Integrator::with_free_space`]).
@@ -31,6 +35,10 @@
 mod cell_integrals;
 mod cull;
 mod erf;
+mod erfcx;
+mod erfcx_table;
+mod exp;
+mod exp_table;
 mod gauss;
 pub mod reference;
 mod settings;

@@ -288,3 +288,61 @@ fn a_cell_keeps_the_near_bumps_and_leaves_out_the_far() {
     integ.integrate(&cell, &zero.at(0.0));
     assert_eq!(integ.bumps_used(), 0);
 }
+
+/// With an obstacle over most of a cell, what culling leaves out stays
+/// within the bound of the free region's own mass (the bound counts the
+/// free area, not the cell's, and the hole's contour as well as the cell's).
+#[test]
+fn culling_over_a_free_sliver_is_within_the_bound_of_its_mass() {
+    use coverage_geometry::{FreeSpace, GeometryTolerances, Obstacle};
+    let domain = Rect::new([0.0, 1024.0], [0.0, 1024.0]).unwrap();
+    // The cell of (100, 100) is [0, 150] × [0, 100.05]; the obstacle covers
+    // y ≤ 99.99 of it, so 0.06% of the cell is free.
+    let others = [(1, Vec2::new(200.0, 100.0)), (2, Vec2::new(100.0, 100.1))];
+    let cell = CellBuilder::default()
+        .cell(&domain, 0, Vec2::new(100.0, 100.0), &others)
+        .unwrap();
+    let shelf = Obstacle::new(
+        0,
+        &[
+            Vec2::new(0.0, 0.0),
+            Vec2::new(600.0, 0.0),
+            Vec2::new(600.0, 99.99),
+            Vec2::new(0.0, 99.99),
+        ],
+    )
+    .unwrap();
+    let free = FreeSpace::new(&domain, vec![shelf], &GeometryTolerances::default());
+    let width = 2.0 * 45.0 * 45.0;
+    let mut checked = 0;
+    // A bump below the obstacle, from near to beyond culling's reach.
+    for k in 0..60 {
+        let depth = 20.0 + 8.0 * k as f64;
+        let density = Density {
+            base: 1e-3,
+            bumps: vec![Bump {
+                center: [75.0, 99.0 - depth],
+                width,
+                weight: Weight::constant(1.0),
+                orbit: None,
+            }],
+            updates: Vec::new(),
+        };
+        let frame = density.at(0.0);
+        let mut culled = Integrator::default().with_free_space(free.clone());
+        let a = culled.integrate(&cell, &frame);
+        let b = Integrator::default()
+            .with_free_space(free.clone())
+            .without_culling()
+            .integrate(&cell, &frame);
+        assert!(b.mass > 0.0);
+        let r = agree(&cell, &a, &b, 2.0 * CULL_TOLERANCE);
+        assert!(
+            r.is_ok(),
+            "bump {depth} m below the obstacle: {}",
+            r.unwrap_err()
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 60);
+}
