@@ -247,6 +247,16 @@ fn the_random_worlds_cull_bumps() {
     );
 }
 
+/// A constant bump of the wide world: weight 1, σ = 45 m (width 2σ²).
+fn wide_bump(x: f64, y: f64) -> Bump {
+    Bump {
+        center: [x, y],
+        width: 2.0 * 45.0 * 45.0,
+        weight: Weight::constant(1.0),
+        orbit: None,
+    }
+}
+
 /// On a wide world (1024 m, σ = 45 m bumps) a cell far from a bump leaves
 /// it out: culling does cull, and the bumps it keeps are the near ones.
 #[test]
@@ -256,20 +266,13 @@ fn a_cell_keeps_the_near_bumps_and_leaves_out_the_far() {
     let cell = CellBuilder::default()
         .cell(&domain, 0, Vec2::new(100.0, 100.0), &others)
         .unwrap();
-    let width = 2.0 * 45.0 * 45.0;
-    let bump = |x: f64, y: f64| Bump {
-        center: [x, y],
-        width,
-        weight: Weight::constant(1.0),
-        orbit: None,
-    };
     let density = Density {
         base: 1e-3,
         bumps: vec![
-            bump(120.0, 90.0),
-            bump(900.0, 900.0),
-            bump(1000.0, 100.0),
-            bump(300.0, 300.0),
+            wide_bump(120.0, 90.0),
+            wide_bump(900.0, 900.0),
+            wide_bump(1000.0, 100.0),
+            wide_bump(300.0, 300.0),
         ],
         updates: Vec::new(),
     };
@@ -283,7 +286,7 @@ fn a_cell_keeps_the_near_bumps_and_leaves_out_the_far() {
     let mut zero = density.clone();
     zero.bumps = vec![Bump {
         weight: Weight::constant(0.0),
-        ..bump(120.0, 90.0)
+        ..wide_bump(120.0, 90.0)
     }];
     integ.integrate(&cell, &zero.at(0.0));
     assert_eq!(integ.bumps_used(), 0);
@@ -313,19 +316,13 @@ fn culling_over_a_free_sliver_is_within_the_bound_of_its_mass() {
     )
     .unwrap();
     let free = FreeSpace::new(&domain, vec![shelf], &GeometryTolerances::default());
-    let width = 2.0 * 45.0 * 45.0;
-    let mut checked = 0;
-    // A bump below the obstacle, from near to beyond culling's reach.
+    // A bump under the obstacle, its centre 21 to 493 m below the free
+    // strip: from near to beyond culling's reach.
     for k in 0..60 {
         let depth = 20.0 + 8.0 * k as f64;
         let density = Density {
             base: 1e-3,
-            bumps: vec![Bump {
-                center: [75.0, 99.0 - depth],
-                width,
-                weight: Weight::constant(1.0),
-                orbit: None,
-            }],
+            bumps: vec![wide_bump(75.0, 99.0 - depth)],
             updates: Vec::new(),
         };
         let frame = density.at(0.0);
@@ -337,12 +334,6 @@ fn culling_over_a_free_sliver_is_within_the_bound_of_its_mass() {
             .integrate(&cell, &frame);
         assert!(b.mass > 0.0);
         let r = agree(&cell, &a, &b, 2.0 * CULL_TOLERANCE);
-        assert!(
-            r.is_ok(),
-            "bump {depth} m below the obstacle: {}",
-            r.unwrap_err()
-        );
-        checked += 1;
+        assert!(r.is_ok(), "bump {depth} m below y = 99: {}", r.unwrap_err());
     }
-    assert_eq!(checked, 60);
 }

@@ -54,10 +54,9 @@ pub const FIRST_CELL_PATIENCE: Duration = Duration::from_millis(200);
 /// cores, five interleaved rounds held a median of 0.960 (2) and 0.970
 /// (3) of the ticks on time against 0.947 (1), and an N = 50 run's
 /// integral of J moved by 4e-4 of itself (BENCHMARKS.md, 2026-12-24).
-/// 2 rather than 3: with 2 a position
-/// lost on its due tick leaves the one before it fresh until the next, so
-/// the robot never drops out of its neighbours' cells; with 3 it does, for
-/// two ticks.
+/// 2 rather than 3: with 2 a position lost on its due tick leaves the one
+/// before it fresh until the next, so the robot never drops out of its
+/// neighbours' cells; with 3 it does, for two ticks.
 pub const POSITION_EVERY: u64 = 2;
 /// The most ticks between a robot's positions, [`STALE_TICKS`]: its
 /// neighbours count a position for that many ticks, so with none lost its
