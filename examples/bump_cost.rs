@@ -2,10 +2,12 @@
 //! `N` times under `B` bumps, for instruction counting under callgrind:
 //!
 //! ```sh
-//! cargo run --release --example bump_cost -- B N [all]
+//! cargo run --release --example bump_cost -- B N [all] [costs]
 //! ```
 //!
-//! With `all`, every bump is integrated (no culling). It prints how many
+//! With `all`, every bump is integrated (no culling); with `costs`, only
+//! the mass, centroid, `J_i` and `H_i`, as a robot running Lloyd's law
+//! integrates them (`Integrator::integrate_costs_into`). It prints how many
 //! bumps a cell used on average. `scripts/bench-bumps` runs it under
 //! `valgrind --tool=callgrind` and reports instructions per cell.
 
@@ -27,10 +29,11 @@ fn main() {
         args.get(2).and_then(|n| n.parse::<u64>().ok()),
     );
     let (Some(bumps), Some(n)) = parsed else {
-        eprintln!("usage: bump_cost BUMPS N [all]");
+        eprintln!("usage: bump_cost BUMPS N [all] [costs]");
         std::process::exit(2);
     };
-    let all = args.get(3).is_some_and(|a| a == "all");
+    let flag = |f: &str| args.iter().skip(3).any(|a| a == f);
+    let (all, costs) = (flag("all"), flag("costs"));
     let (scenario, robots) = world(bumps);
     let (radius, known) = known(&robots);
     let cells: Vec<_> = robots
@@ -55,9 +58,15 @@ fn main() {
         integ.integrate(c, &frame);
         used += integ.bumps_used();
     }
+    let mut out = integ.integrate(&cells[0], &frame);
     for _ in 0..n {
         for c in &cells {
-            black_box(integ.integrate(black_box(c), &frame));
+            if costs {
+                integ.integrate_costs_into(black_box(c), &frame, &mut out);
+            } else {
+                integ.integrate_into(black_box(c), &frame, &mut out);
+            }
+            black_box(&out);
         }
     }
     println!(

@@ -62,6 +62,15 @@ impl LawKind {
         matches!(self, LawKind::LeeNeumann | LawKind::MinEnergySwarm)
     }
 
+    /// Whether the law reads the centroid's rates and derivatives
+    /// (`Ṁ_i`, `∂G_i/∂t`, `∂G_i/∂x_j`): every law but Lloyd's, which moves
+    /// toward the centroid alone. A robot running Lloyd's law integrates
+    /// only the mass, the centroid, `J_i` and `H_i`, bit-identical to what
+    /// the full integration gives (and a third of the work).
+    pub fn needs_centroid_derivatives(self) -> bool {
+        self != LawKind::Lloyd
+    }
+
     /// Whether the law can run on one robot with local knowledge.
     pub fn is_decentralized(self) -> bool {
         self != LawKind::LeeCentralized

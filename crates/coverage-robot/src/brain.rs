@@ -219,7 +219,10 @@ impl RobotBrain {
         })
     }
 
-    /// The integrals of the current cell under `density` at time `t`.
+    /// The integrals of the current cell under `density` at time `t`: for a
+    /// law that reads no rate or derivative (Lloyd's, see
+    /// [`coverage_laws::LawKind::needs_centroid_derivatives`]), only the mass, the
+    /// centroid, `J_i` and `H_i`.
     pub fn integrate(&mut self, density: &Density, t: f64) {
         if let Some(m) = &self.memo {
             if m.get(&self.cell, t, density.latest_version(), &mut self.integrals) {
@@ -227,8 +230,13 @@ impl RobotBrain {
             }
         }
         density.at_into(t, &mut self.frame);
-        self.integrator
-            .integrate_into(&self.cell, &self.frame, &mut self.integrals);
+        if self.law().kind.needs_centroid_derivatives() {
+            self.integrator
+                .integrate_into(&self.cell, &self.frame, &mut self.integrals);
+        } else {
+            self.integrator
+                .integrate_costs_into(&self.cell, &self.frame, &mut self.integrals);
+        }
     }
 
     /// The projection of a position onto the arena (non-finite stays as is,

@@ -62,3 +62,29 @@ proptest! {
         prop_assert!(d.u.x.is_finite() && d.u.y.is_finite() && d.delta.is_finite() && d.nominal.x.is_finite());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Lloyd's law integrates only what it reads (mass, centroid, `J_i`,
+    /// `H_i`): the same bits as the full integration another law's robot
+    /// makes of the same cell, with the rates and derivatives left zero.
+    #[test]
+    fn lloyd_integrates_its_centroid_as_the_full_integration_does(pts in prop::collection::vec(point(), 1..9), t in 0.0f64..100.0) {
+        let s = scenario(false);
+        let known: Vec<(u32, Vec2)> = pts[1..].iter().enumerate().map(|(i, p)| (i as u32 + 1, *p)).collect();
+        let mut lloyd = RobotBrain::new(0, &s, LawParams { kind: LawKind::Lloyd, ..s.law });
+        let mut full = RobotBrain::new(0, &s, LawParams { kind: LawKind::MinEnergy, ..s.law });
+        lloyd.observe(pts[0], &known, f64::INFINITY, &s.density, t).unwrap();
+        full.observe(pts[0], &known, f64::INFINITY, &s.density, t).unwrap();
+        let (a, b) = (lloyd.integrals(), full.integrals());
+        let bits = |g: &coverage_integrals::CellIntegrals| {
+            [g.mass, g.centroid.x, g.centroid.y, g.j, g.h].map(f64::to_bits)
+        };
+        prop_assert_eq!(bits(a), bits(b));
+        prop_assert_eq!((a.empty, a.has_tie), (b.empty, b.has_tie));
+        prop_assert_eq!(a.mass_rate, 0.0);
+        prop_assert_eq!(a.dg_dt, Vec2::zeros());
+        prop_assert!(a.dg_dx_neighbors.is_empty());
+    }
+}
