@@ -66,7 +66,8 @@ impl LawKind {
     /// (`Ṁ_i`, `∂G_i/∂t`, `∂G_i/∂x_j`): every law but Lloyd's, which moves
     /// toward the centroid alone. A robot running Lloyd's law integrates
     /// only the mass, the centroid, `J_i` and `H_i`, bit-identical to what
-    /// the full integration gives (and a third of the work).
+    /// the full integration gives, with 11–25% fewer instructions
+    /// (BENCHMARKS.md, 2026-12-24).
     pub fn needs_centroid_derivatives(self) -> bool {
         self != LawKind::Lloyd
     }

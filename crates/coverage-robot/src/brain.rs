@@ -219,10 +219,10 @@ impl RobotBrain {
         })
     }
 
-    /// The integrals of the current cell under `density` at time `t`: for a
-    /// law that reads no rate or derivative (Lloyd's, see
-    /// [`coverage_laws::LawKind::needs_centroid_derivatives`]), only the mass, the
-    /// centroid, `J_i` and `H_i`.
+    /// The integrals of the current cell under `density` at time `t`: for
+    /// a law that reads no rate or derivative (Lloyd's, see
+    /// [`coverage_laws::LawKind::needs_centroid_derivatives`]), only the
+    /// mass, the centroid, `J_i` and `H_i`.
     pub fn integrate(&mut self, density: &Density, t: f64) {
         if let Some(m) = &self.memo {
             if m.get(&self.cell, t, density.latest_version(), &mut self.integrals) {
