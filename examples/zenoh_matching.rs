@@ -1,6 +1,6 @@
 //! What Zenoh's key matching costs a receiver with many subscriptions, and
-//! what declaring the sender's exact key saves (BENCHMARKS.md, "What limits
-//! N = 100"). One process holds a router and two clients on loopback TCP:
+//! what declaring the sender's exact key saves (BENCHMARKS.md, "Zenoh's
+//! key matching"). One process holds a router and two clients on loopback TCP:
 //! the receiver subscribes to 25 grid cells (`…/nb/<c>/0/*`), as a robot
 //! does, and the sender puts 200,000 samples on one robot's key.
 //!

@@ -4,39 +4,38 @@ use std::path::Path;
 
 use coverage_scenario::Scenario;
 
-use crate::CliError;
+use crate::ProcessError;
 
 /// Reads and validates a scenario file, after the `--set KEY=VALUE`
 /// overrides.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the file and the problem.
-pub fn scenario(path: &Path, overrides: &[String]) -> Result<Scenario, CliError> {
-    coverage_zenoh::read_scenario(path, overrides, false).map_err(CliError::input)
+/// [`ProcessError`] (bad input) naming the file and the problem.
+pub fn scenario(path: &Path, overrides: &[String]) -> Result<Scenario, ProcessError> {
+    coverage_cli::read_scenario(path, overrides, false)
 }
 
 /// The scenario of a swarm run (`--scenario`, else the embedded default
 /// named `origin`): one whose law can run as separate robot processes.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the file and the problem.
+/// [`ProcessError`] (bad input) naming the file and the problem.
 pub fn distributable(
     path: Option<&Path>,
     (text, origin): (&str, &str),
     overrides: &[String],
-) -> Result<Scenario, CliError> {
+) -> Result<Scenario, ProcessError> {
     match path {
-        Some(p) => coverage_zenoh::read_scenario(p, overrides, true),
-        None => coverage_zenoh::parse_scenario(text, origin, overrides, true),
+        Some(p) => coverage_cli::read_scenario(p, overrides, true),
+        None => coverage_cli::parse_scenario(text, origin, overrides, true),
     }
-    .map_err(CliError::input)
 }
 
 /// Parses a comma-separated list of law names.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the unknown law and the known ones.
-pub fn laws(list: &str) -> Result<Vec<coverage_laws::LawKind>, CliError> {
+/// [`ProcessError`] (bad input) naming the unknown law and the known ones.
+pub fn laws(list: &str) -> Result<Vec<coverage_laws::LawKind>, ProcessError> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let kind = coverage_laws::LawKind::from_name(name).ok_or_else(|| {
@@ -44,7 +43,7 @@ pub fn laws(list: &str) -> Result<Vec<coverage_laws::LawKind>, CliError> {
                 .iter()
                 .map(|k| k.name())
                 .collect();
-            CliError::input(format!(
+            ProcessError::input(format!(
                 "--laws: unknown law `{name}`; expected one of {}",
                 known.join(", ")
             ))
@@ -54,7 +53,7 @@ pub fn laws(list: &str) -> Result<Vec<coverage_laws::LawKind>, CliError> {
         }
     }
     if out.is_empty() {
-        return Err(CliError::input("--laws: expected at least one law"));
+        return Err(ProcessError::input("--laws: expected at least one law"));
     }
     Ok(out)
 }

@@ -1,6 +1,7 @@
 //! The `swarm` command: `snapshot`, `compare`, `faultsim`, `sweep`, `run`, `router` and `replay`. Each subcommand lives in its own module under
-//! [`commands`]; this file only parses arguments and maps errors to exit
-//! codes (2 for bad input, 1 for a failure while running).
+//! [`commands`]; this file only parses arguments and hands over to
+//! [`coverage_cli::run_main`], which maps errors to the one exit-code
+//! scheme (2 for bad input, 1 for a failure while running).
 
 /// `println!` that ignores a closed standard output.
 #[macro_export]
@@ -20,10 +21,7 @@ pub mod outdir;
 
 use clap::{Parser, Subcommand};
 
-/// Exit status for bad input (a missing or invalid file, a bad flag value).
-pub const EXIT_BAD_INPUT: i32 = 2;
-/// Exit status for a failure while running.
-pub const EXIT_FAILURE: i32 = 1;
+pub use coverage_cli::{ProcessError, EXIT_BAD_INPUT, EXIT_FAILURE};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -60,66 +58,23 @@ pub fn say(text: &str) {
     let _ = std::io::stdout().write_all(text.as_bytes());
 }
 
-/// An error with the exit status it deserves.
-#[derive(Debug)]
-pub struct CliError {
-    /// 2 for bad input, 1 otherwise.
-    pub status: i32,
-    /// One clear line (or a few) for the user.
-    pub message: String,
-}
-
-impl CliError {
-    /// Bad input: names the file and the problem.
-    pub fn input(message: impl Into<String>) -> Self {
-        Self {
-            status: EXIT_BAD_INPUT,
-            message: message.into(),
-        }
-    }
-    /// A failure while running.
-    pub fn failure(message: impl Into<String>) -> Self {
-        Self {
-            status: EXIT_FAILURE,
-            message: message.into(),
-        }
-    }
-}
-
-impl From<coverage_report::ReportError> for CliError {
-    fn from(e: coverage_report::ReportError) -> Self {
-        CliError::failure(e.to_string())
-    }
-}
-
 /// Runs the command line `args`; returns the process exit status.
 pub fn main_with_args<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
-        Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    let result = match cli.command {
-        Command::Snapshot(a) => commands::snapshot::run(&a),
-        Command::Compare(a) => commands::compare::run(&a),
-        Command::Faultsim(a) => commands::faultsim::run(&a),
-        Command::Sweep(a) => commands::sweep::run(&a),
-        Command::Run(a) => commands::run::run(&a),
-        Command::Router(a) => commands::router::run(&a),
-        Command::Replay(a) => commands::replay::run(&a),
-    };
-    match result {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {}", e.message);
-            e.status
-        }
-    }
+    coverage_cli::run_main(
+        args,
+        |_: &Cli| String::new(),
+        |cli| match cli.command {
+            Command::Snapshot(a) => commands::snapshot::run(&a),
+            Command::Compare(a) => commands::compare::run(&a),
+            Command::Faultsim(a) => commands::faultsim::run(&a),
+            Command::Sweep(a) => commands::sweep::run(&a),
+            Command::Run(a) => commands::run::run(&a),
+            Command::Router(a) => commands::router::run(&a),
+            Command::Replay(a) => commands::replay::run(&a),
+        },
+    )
 }

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::CliError;
+use crate::ProcessError;
 
 /// `YYYYMMDD-HHMMSS` in UTC for a Unix time (civil-from-days).
 pub fn utc_stamp(unix_seconds: u64) -> String {
@@ -30,8 +30,8 @@ pub fn utc_stamp(unix_seconds: u64) -> String {
 /// It is created if needed.
 ///
 /// # Errors
-/// [`CliError`] if the folder cannot be created.
-pub fn prepare(explicit: Option<&Path>, kind: &str, name: &str) -> Result<PathBuf, CliError> {
+/// [`ProcessError`] if the folder cannot be created.
+pub fn prepare(explicit: Option<&Path>, kind: &str, name: &str) -> Result<PathBuf, ProcessError> {
     let dir = match explicit {
         Some(d) => d.to_owned(),
         None => {
@@ -50,7 +50,7 @@ pub fn prepare(explicit: Option<&Path>, kind: &str, name: &str) -> Result<PathBu
         }
     };
     std::fs::create_dir_all(&dir).map_err(|e| {
-        CliError::failure(format!(
+        ProcessError::failure(format!(
             "{}: cannot create the output folder: {e}",
             dir.display()
         ))

@@ -1,5 +1,7 @@
 //! The `swarm` command end to end: outputs, exit codes, error messages.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -362,12 +364,12 @@ fn every_binary_refuses_a_bad_scenario_with_status_2_naming_the_file() {
             c
         },
         {
-            let mut c = Command::new(env!("CARGO_BIN_EXE_sim-world"));
+            let mut c = Command::new(common::bin("sim-world"));
             c.arg("--scenario").arg(&p).arg("--out").arg(dir.join("w"));
             c
         },
         {
-            let mut c = Command::new(env!("CARGO_BIN_EXE_robot-node"));
+            let mut c = Command::new(common::bin("robot-node"));
             c.args(["--id", "0", "--scenario"]).arg(&p);
             c
         },
@@ -387,10 +389,7 @@ fn every_binary_refuses_a_bad_scenario_with_status_2_naming_the_file() {
 
 #[test]
 fn a_zenoh_thread_layout_zenoh_cannot_read_is_refused_with_status_2() {
-    for bin in [
-        env!("CARGO_BIN_EXE_robot-node"),
-        env!("CARGO_BIN_EXE_sim-world"),
-    ] {
+    for bin in [common::bin("robot-node"), common::bin("sim-world")] {
         let mut c = Command::new(bin);
         c.env("ZENOH_RUNTIME", "(rx: (workers: two))")
             .arg("--scenario")
@@ -416,7 +415,7 @@ fn a_view_token_too_short_or_unsafe_is_refused_with_status_2_before_anything_sta
     let dir = tmp("bad-view-token");
     let paper = root().join("configs/paper.toml");
     let world = || {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_sim-world"));
+        let mut c = Command::new(common::bin("sim-world"));
         c.arg("--scenario")
             .arg(&paper)
             .args(["--view", "127.0.0.1:0", "--out"])

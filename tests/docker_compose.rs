@@ -71,8 +71,11 @@ fn docker_ready(test: &str) -> Option<(Vec<String>, MutexGuard<'static, Built>)>
 /// Builds the image once for the whole test binary.
 fn build_images(guard: &mut Built) {
     let result = guard.get_or_insert_with(|| {
+        // From the binaries this test build made (its profile): no second
+        // build of the workspace.
         let o = Command::new(root().join("scripts/build-images"))
             .env("IMAGE", "coverage-swarm:test")
+            .env("PROFILE", "dev")
             .output()
             .map_err(|e| e.to_string())?;
         if o.status.success() {

@@ -4,8 +4,8 @@
 
 use std::process::Command;
 
-/// How many schedules CI runs (about three minutes on two cores; README's
-/// command runs 10 000).
+/// How many schedules CI runs (about three minutes on two cores;
+/// docs/fault-simulation.md's command runs 10 000).
 const CI_SEEDS: u64 = 2000;
 
 fn faultsim(args: &[&str]) -> std::process::Output {
@@ -56,10 +56,32 @@ fn fault_schedules_hold_every_invariant_with_a_position_every_tick_or_every_thir
             "K = {k}: {out}\n{}",
             String::from_utf8_lossy(&o.stderr)
         );
-        let head = format!("300 schedules on faults (12 robots, lloyd{every}):");
+        let head =
+            format!("300 schedules on faults (12 robots, lloyd{every}, tuning drawn per seed):");
         assert!(out.contains(&head), "K = {k}: {out}");
         assert!(out.contains("every invariant held"), "K = {k}: {out}");
     }
+}
+
+/// Every seed draws the robots' tuning within its ranges; with
+/// `--default-tuning` every robot runs the defaults, as processes do, and
+/// the invariants hold too.
+#[test]
+fn fault_schedules_hold_every_invariant_with_the_default_tuning() {
+    let o = faultsim(&["--seeds", "100", "--default-tuning"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains(
+            "100 schedules on faults (12 robots, lloyd, positions every 2 ticks, default tuning):"
+        ),
+        "{out}"
+    );
+    assert!(out.contains("every invariant held"), "{out}");
 }
 
 #[test]

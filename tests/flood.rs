@@ -69,7 +69,8 @@ fn log_tails(dir: &std::path::Path) -> String {
 /// queries never wait on a full queue (a router that waited stalled the
 /// run for 25 s and closed every robot's session). The same run without
 /// the flood, first, is the measure: the bound is half its rate, which a
-/// stall of seconds breaks. BENCHMARKS.md has the ratio in release builds.
+/// stall of seconds breaks. BENCHMARKS.md, "A flood of forged ids", has
+/// the ratio in release builds.
 #[test]
 fn a_flood_of_ids_in_one_cell_leaves_lockstep_at_its_pace() {
     let calm = {

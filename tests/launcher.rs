@@ -96,8 +96,8 @@ fn no_numeric_flag_panics_whatever_its_value() {
     let scenario = paper(&dir, 0.5, "min_energy");
     let s = scenario.to_string_lossy().into_owned();
     let out = dir.join("out").to_string_lossy().into_owned();
-    let world = env!("CARGO_BIN_EXE_sim-world");
-    let robot = env!("CARGO_BIN_EXE_robot-node");
+    let world = common::bin("sim-world");
+    let robot = common::bin("robot-node");
     let swarm = env!("CARGO_BIN_EXE_swarm");
     // What each binary runs with besides the flag under test (a fresh port
     // each time: a refused value exits at once, a taken one runs).
@@ -200,7 +200,7 @@ fn no_numeric_flag_panics_whatever_its_value() {
 fn a_view_port_out_of_range_is_bad_input() {
     let dir = tmp("view-port");
     let scenario = paper(&dir, 0.5, "min_energy");
-    let o = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+    let o = Command::new(common::bin("sim-world"))
         .arg("--scenario")
         .arg(&scenario)
         .args(["--view", "127.0.0.1:99999"])

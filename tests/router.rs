@@ -71,7 +71,7 @@ fn the_router_refuses_a_bad_config_with_status_2() {
 
 #[test]
 fn robot_node_rejects_a_bad_id_naming_the_flag() {
-    let o = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+    let o = Command::new(common::bin("robot-node"))
         .args(["--id", "seven", "--scenario"])
         .arg(root().join("configs/paper.toml"))
         .output()

@@ -172,7 +172,7 @@ fn attacked_run(
     procs.0.push(router);
     // The swarm starts once the observer and the attackers are in place.
     let start_swarm = |procs: &mut Procs| {
-        let world = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+        let world = Command::new(common::bin("sim-world"))
             .arg("--scenario")
             .arg(&scenario)
             .arg("--out")
@@ -186,7 +186,7 @@ fn attacked_run(
             .unwrap();
         procs.0.push(world);
         for id in 0..ROBOTS {
-            let robot = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+            let robot = Command::new(common::bin("robot-node"))
                 .args(["--id", &id.to_string()])
                 .arg("--scenario")
                 .arg(&scenario)

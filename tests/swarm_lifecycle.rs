@@ -216,7 +216,7 @@ fn a_second_process_claiming_a_running_robots_id_is_refused() {
         .recv_timeout(Duration::from_secs(60))
         .expect("the world never started");
     assert!(k < 120);
-    let out = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+    let out = Command::new(common::bin("robot-node"))
         .args(["--id", "3"])
         .arg("--scenario")
         .arg(&scenario)
@@ -272,7 +272,7 @@ fn robots_stop_when_the_world_is_lost_and_resume_when_it_returns() {
     // they stood, and its run completes.
     let port = world.endpoint.rsplit(':').next().unwrap().to_owned();
     let out2 = dir.join("out2");
-    let mut second = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+    let mut second = Command::new(common::bin("sim-world"))
         .arg("--scenario")
         .arg(&scenario)
         .arg("--out")

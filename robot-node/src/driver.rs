@@ -2,7 +2,7 @@
 
 use coverage_core::{Input, RobotConfig, RobotNode, RobotOutput, Time};
 use coverage_wire::Topic;
-use coverage_zenoh::{failed, Event, Link, ProcessError, Traffic, EVENT_QUEUE};
+use coverage_zenoh::{failed, Link, ProcessError, Traffic, EVENT_QUEUE};
 use tokio::sync::mpsc::channel;
 
 use crate::setup::Setup;
@@ -31,15 +31,13 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
 async fn drive(
     setup: Setup,
     mut link: Link,
-    mut rx: tokio::sync::mpsc::Receiver<Event>,
+    mut rx: tokio::sync::mpsc::Receiver<Input>,
 ) -> Result<(), ProcessError> {
     let mut core = RobotNode::new(RobotConfig {
-        id: setup.id,
-        scenario: setup.scenario,
         pose: setup.pose,
         realtime_wait: setup.realtime_wait,
         position_every: setup.position_every,
-        memo: None,
+        ..RobotConfig::new(setup.id, setup.scenario)
     });
     let origin = tokio::time::Instant::now();
     let now = || Time::from_duration(origin.elapsed());
@@ -84,9 +82,16 @@ async fn drive(
             }
         };
         let Some(ev) = ev else { return Ok(()) };
-        core.handle(now(), ev.as_input(), &mut out);
+        let pose = matches!(
+            ev,
+            Input::Message {
+                topic: Topic::Pose(_),
+                ..
+            }
+        );
+        core.handle(now(), ev, &mut out);
         // Once per tick, by the tick the core took (never a forged one).
-        if let (Event::Message(Topic::Pose(_), _), Some(tick)) = (&ev, core.tick()) {
+        if let (true, Some(tick)) = (pose, core.tick()) {
             link.tend_senders(tick, core.members()).await;
         }
     }

@@ -11,10 +11,7 @@ mod args;
 mod driver;
 mod setup;
 
-pub use args::{RobotArgs, RobotId};
-pub use coverage_core::check_realtime_wait;
-
-use clap::Parser;
+pub use args::{RobotArgs, RobotId, RobotTiming, REALTIME_WAIT};
 
 /// Runs the command line `args`; returns the exit status (2 for bad input).
 pub fn main_with_args<I, T>(args: I) -> i32
@@ -22,23 +19,12 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let args = match RobotArgs::try_parse_from(args) {
-        Ok(a) => a,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    let setup = match setup::Setup::new(&args) {
-        Ok(s) => s,
-        Err(msg) => {
-            eprintln!("robot-node {}: error: {msg}", args.id);
-            return 2;
-        }
-    };
-    coverage_zenoh::exit_status(
-        &format!("robot-node {}", args.id),
-        coverage_zenoh::block_on(driver::run(setup)),
+    coverage_cli::run_main(
+        args,
+        |a: &RobotArgs| format!("robot-node {}", a.id),
+        |a| {
+            let setup = setup::Setup::new(&a)?;
+            coverage_zenoh::block_on(driver::run(setup))
+        },
     )
 }

@@ -3,7 +3,9 @@
 use coverage_scenario::Scenario;
 use coverage_wire::Keys;
 
-use crate::{check_realtime_wait, RobotArgs, RobotId};
+use coverage_cli::ProcessError;
+
+use crate::{RobotArgs, RobotId};
 
 /// Everything checked before the network is touched.
 #[derive(Debug)]
@@ -20,25 +22,28 @@ pub(crate) struct Setup {
 }
 
 impl Setup {
-    pub(crate) fn new(args: &RobotArgs) -> Result<Self, String> {
-        let scenario = coverage_zenoh::read_scenario(&args.scenario, &args.set, true)?;
+    pub(crate) fn new(args: &RobotArgs) -> Result<Self, ProcessError> {
+        let scenario = coverage_cli::read_scenario(&args.scenario, &args.set, true)?;
         let pose = match &args.pose {
             Some(s) => {
                 let v: Vec<f64> = s
                     .split(',')
                     .map(|p| p.trim().parse::<f64>())
                     .collect::<Result<_, _>>()
-                    .map_err(|_| format!("--pose {s}: expected three numbers x,y,θ"))?;
+                    .map_err(|_| {
+                        ProcessError::input(format!("--pose {s}: expected three numbers x,y,θ"))
+                    })?;
                 if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-                    return Err(format!("--pose {s}: expected three finite numbers x,y,θ"));
+                    return Err(ProcessError::input(format!(
+                        "--pose {s}: expected three finite numbers x,y,θ"
+                    )));
                 }
                 Some([v[0], v[1], v[2]])
             }
             None => None,
         };
-        check_realtime_wait(args.realtime_wait)?;
-        coverage_core::check_position_every(args.position_every)?;
-        let config = args.zenoh.to_config("client")?;
+        let config =
+            coverage_zenoh::zenoh_config(&args.zenoh, "client").map_err(ProcessError::BadInput)?;
         Ok(Self {
             id: match args.id {
                 RobotId::Fixed(id) => Some(id),
@@ -48,8 +53,8 @@ impl Setup {
             scenario,
             config,
             pose,
-            realtime_wait: args.realtime_wait,
-            position_every: args.position_every,
+            realtime_wait: args.timing.realtime_wait,
+            position_every: args.timing.position_every,
         })
     }
 }

@@ -5,19 +5,13 @@ use std::time::Duration;
 
 use coverage_core::{Input, Time, WorldCore, WorldOutput};
 use coverage_record::Recorder;
-use coverage_wire::{ClockMsg, Message, Phase, Topic};
+use coverage_wire::Topic;
 use coverage_zenoh::zenoh::Session;
 use coverage_zenoh::{failed, Link, ProcessError, Traffic, EVENT_QUEUE};
 use tokio::sync::mpsc::channel;
 
 use crate::observers::Observers;
 use crate::setup::Setup;
-
-/// How many times the run's last clock (`Finished`) is sent, and how far
-/// apart: a put is best effort, and robots that miss it would wait for a
-/// world that is gone.
-const FINISHED_REPEATS: usize = 3;
-const FINISHED_GAP: Duration = Duration::from_millis(20);
 
 pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
     let session = coverage_zenoh::zenoh::open(setup.config.clone())
@@ -32,8 +26,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
     run
 }
 
-/// The world's run on `session`: the loop, then the run's files and the
-/// last clock.
+/// The world's run on `session`: the loop (until the core is done, its last
+/// clock repeated), then the run's files.
 async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
     let keys = coverage_wire::Keys::new(&setup.args.prefix);
     let traffic = Traffic::default();
@@ -71,11 +65,12 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
         }
         None => None,
     };
-    let recorder = if setup.args.no_record {
+    let recorder = if setup.args.record.no_record {
         None
     } else {
         let path = setup
             .args
+            .record
             .record
             .clone()
             .unwrap_or_else(|| setup.args.out.join("run.mcap"));
@@ -85,34 +80,29 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
         )
     };
     let mut observers = Observers::new(&setup, recorder, view_pub, traffic.clone());
-    let mut core = WorldCore::new(setup.world_config()).observe_after_poses(true);
+    let mut core = WorldCore::new(setup.world_config());
     let origin = tokio::time::Instant::now();
     let now = || Time::from_duration(origin.elapsed());
     let mut wake: Option<tokio::time::Instant> = None;
     let mut out = Vec::new();
-    let mut finished = None;
+    let mut finished = false;
     core.handle(now(), Input::Start, &mut out);
-    let mut last_clock = None;
-    while finished.is_none() {
-        let t = now();
+    while !core.is_done() || !out.is_empty() {
+        // In the order the core made them: a tick's poses go out before
+        // the record observes the tick.
         for o in out.drain(..) {
-            observers.take(t, &o, &core).await;
+            observers.take(&o).await;
             match o {
-                WorldOutput::Net(n) => {
-                    if let coverage_core::Net::Put(Topic::Clock, m) = &n {
-                        last_clock = Some(m.clone());
-                    }
-                    link.apply(n).await?;
-                }
+                WorldOutput::Net(n) => link.apply(n).await?,
                 WorldOutput::WakeAt(w) => {
                     wake = (w != Time::NEVER).then(|| origin + w.since_origin());
                 }
                 WorldOutput::Notice(n) => eprintln!("sim-world: {n}"),
-                WorldOutput::Finished(r) => finished = Some(r.map(|_| ())),
+                WorldOutput::Finished(_) => finished = true,
                 _ => {}
             }
         }
-        if finished.is_some() {
+        if core.is_done() {
             break;
         }
         // A wake-up that is due now is taken now: through tokio's timer it
@@ -124,7 +114,7 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
         }
         tokio::select! {
             ev = rx.recv() => match ev {
-                Some(ev) => core.handle(now(), ev.as_input(), &mut out),
+                Some(ev) => core.handle(now(), ev, &mut out),
                 None => break,
             },
             _ = sleep_until(wake), if wake.is_some() => {
@@ -133,40 +123,20 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
             }
         }
     }
+    drop(link);
     let rejected = traffic.rejected() + core.rejected().values().sum::<u64>();
     let written = observers.finish(&setup, rejected);
-    // Tell every robot to stop, whatever happened.
-    let said = last_clock
-        .as_ref()
-        .is_some_and(|m| matches!(m, Message::Clock(c) if c.phase == Phase::Finished));
-    let steps = setup.scenario.steps() as u64;
-    let finished_clock = Message::Clock(ClockMsg::new(
-        steps,
-        steps as f64 * setup.scenario.time.dt,
-        core.density().latest_version(),
-        Phase::Finished,
-        core.is_lockstep(),
-    ));
-    for _ in usize::from(said)..FINISHED_REPEATS {
-        let _ = link
-            .apply(coverage_core::Net::Put(
-                Topic::Clock,
-                finished_clock.clone(),
-            ))
-            .await;
-        tokio::time::sleep(FINISHED_GAP).await;
-    }
-    drop(link);
-    if view.is_some() && setup.args.view_linger > 0.0 {
+    if view.is_some() && setup.args.view_access.view_linger > 0.0 {
         tokio::time::sleep(
-            Duration::try_from_secs_f64(setup.args.view_linger).unwrap_or(Duration::ZERO),
+            Duration::try_from_secs_f64(setup.args.view_access.view_linger)
+                .unwrap_or(Duration::ZERO),
         )
         .await;
     }
-    let run = match finished {
-        Some(Ok(())) => Ok(()),
-        Some(Err(e)) => Err(failed(e)),
-        None => Err(failed("the world's loop ended before the run did")),
+    let run = if finished {
+        Ok(())
+    } else {
+        Err(failed("the world's loop ended before the run did"))
     };
     run.and(written)
 }

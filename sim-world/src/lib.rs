@@ -15,9 +15,9 @@ mod observers;
 mod setup;
 mod view;
 
-pub use args::{Mode, WorldArgs};
-
-use clap::Parser;
+pub use args::{
+    RecordFlags, ViewFlags, WorldArgs, WorldTiming, HOLD_TICKS, START_TIMEOUT, TICK_TIMEOUT,
+};
 
 /// Runs the command line `args`; returns the exit status (2 for bad input).
 pub fn main_with_args<I, T>(args: I) -> i32
@@ -25,20 +25,12 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let args = match WorldArgs::try_parse_from(args) {
-        Ok(a) => a,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    let setup = match setup::Setup::new(&args) {
-        Ok(s) => s,
-        Err(msg) => {
-            eprintln!("sim-world: error: {msg}");
-            return 2;
-        }
-    };
-    coverage_zenoh::exit_status("sim-world", coverage_zenoh::block_on(driver::run(setup)))
+    coverage_cli::run_main(
+        args,
+        |_: &WorldArgs| "sim-world".to_owned(),
+        |a| {
+            let setup = setup::Setup::new(&a)?;
+            coverage_zenoh::block_on(driver::run(setup))
+        },
+    )
 }

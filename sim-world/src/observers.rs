@@ -3,16 +3,16 @@
 
 use std::io::Write;
 
-use coverage_core::{view_frame, Time, WorldCore, WorldOutput};
+use coverage_cli::Clock;
+use coverage_core::WorldOutput;
 use coverage_record::Recorder;
 use coverage_report::{write_run, PosesFile, RunFiles};
-use coverage_sim::{LogOptions, RunLog};
+use coverage_runlog::{view_frame, LogOptions, RunLog};
 use coverage_wire::{Message, MAX_PAYLOAD};
 use coverage_zenoh::zenoh::pubsub::Publisher;
 use coverage_zenoh::{failed, ProcessError, Traffic};
 
 use crate::setup::Setup;
-use crate::Mode;
 
 /// The world's observers.
 pub(crate) struct Observers {
@@ -23,6 +23,8 @@ pub(crate) struct Observers {
     view_pub: Publisher<'static>,
     traffic: Traffic,
     progress: bool,
+    /// The density's base level (edits move its bumps only).
+    base: f64,
 }
 
 impl Observers {
@@ -37,29 +39,33 @@ impl Observers {
             ..LogOptions::default()
         }
         .with_snapshots(&setup.scenario);
+        let lockstep = setup.args.timing.clock == Clock::Lockstep;
         Self {
-            log: RunLog::new(&setup.scenario, &options),
+            log: RunLog::new(&setup.scenario, &options, lockstep),
             recorder,
             record_error: None,
             view_pub,
             traffic,
             progress: setup.args.progress,
+            base: setup.scenario.density.base,
         }
     }
 
-    /// One output of the world core, with the core as it is right after.
-    pub async fn take(&mut self, now: Time, out: &WorldOutput, world: &WorldCore) {
-        self.log.record(now, out, world);
+    /// One output of the world core, in the order the core made them.
+    pub async fn take(&mut self, out: &WorldOutput) {
+        self.log.record(out);
         match out {
-            WorldOutput::Observed(state) => {
+            WorldOutput::Began(state) => {
                 let listened = self
                     .view_pub
                     .matching_status()
                     .await
                     .map(|m| m.matching())
                     .unwrap_or(false);
-                if listened || self.recorder.is_some() {
-                    let mut frame = view_frame(state, world.observer());
+                let seen = self.log.seen();
+                if let (true, Some((seen, observer))) = (listened || self.recorder.is_some(), seen)
+                {
+                    let mut frame = view_frame(state, seen, observer);
                     self.record(|r| r.frame(&frame));
                     if listened {
                         let mut bytes = self.traffic.encode(&Message::View(frame.clone()));
@@ -88,7 +94,7 @@ impl Observers {
                 }
             }
             WorldOutput::Scheduled { t, update } => {
-                let base = world.density().base;
+                let base = self.base;
                 self.record(|r| r.density_update(*t, base, update));
             }
             _ => {}
@@ -115,10 +121,7 @@ impl Observers {
     /// # Errors
     /// A file that could not be written, or a recording that failed.
     pub fn finish(mut self, setup: &Setup, world_rejected: u64) -> Result<(), ProcessError> {
-        let mode = match setup.args.clock {
-            Mode::Lockstep => "lockstep",
-            Mode::Realtime => "realtime",
-        };
+        let mode = setup.args.timing.clock.name();
         let mut files = RunFiles {
             plots: setup.args.plots,
             poses: setup.args.poses.then_some(PosesFile::Single),
@@ -145,6 +148,9 @@ impl Observers {
             }
         }
         written?;
+        if let Some(e) = self.log.error() {
+            return Err(failed(format!("observing the run: {e}")));
+        }
         match self.record_error {
             Some(e) => Err(failed(format!("recording: {e}"))),
             None => Ok(()),

@@ -5,7 +5,9 @@ use std::time::Duration;
 use coverage_core::{Clocking, LockstepClock, RealtimeClock, WorldConfig};
 use coverage_scenario::Scenario;
 
-use crate::{Mode, WorldArgs};
+use coverage_cli::{Clock, ProcessError};
+
+use crate::WorldArgs;
 
 /// Everything checked before the network is touched.
 #[derive(Debug)]
@@ -18,29 +20,12 @@ pub(crate) struct Setup {
 }
 
 impl Setup {
-    pub(crate) fn new(args: &WorldArgs) -> Result<Self, String> {
-        let scenario = coverage_zenoh::read_scenario(&args.scenario, &args.set, true)?;
-        for (name, v) in [
-            ("--start-timeout", args.start_timeout),
-            ("--tick-timeout", args.tick_timeout),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} {v}: expected a positive number of seconds"));
-            }
-        }
-        if args.pace.is_some_and(|p| !(p.is_finite() && p >= 0.0)) {
-            return Err(format!(
-                "--pace {}: expected a non-negative multiple of real time (0: as fast as possible)",
-                args.pace.unwrap_or(f64::NAN)
-            ));
-        }
-        if !(args.view_linger.is_finite() && args.view_linger >= 0.0) {
-            return Err(format!(
-                "--view-linger {}: expected a non-negative number of seconds",
-                args.view_linger
-            ));
-        }
-        let config = args.zenoh.to_config("router")?;
+    pub(crate) fn new(args: &WorldArgs) -> Result<Self, ProcessError> {
+        // Every numeric flag's range is checked as it is parsed
+        // (`coverage_cli::flags`).
+        let scenario = coverage_cli::read_scenario(&args.scenario, &args.set, true)?;
+        let config =
+            coverage_zenoh::zenoh_config(&args.zenoh, "router").map_err(ProcessError::BadInput)?;
         let access = if args.view.is_some() {
             view_access(args)?
         } else {
@@ -57,43 +42,44 @@ impl Setup {
     /// What the world's core starts with.
     pub(crate) fn world_config(&self) -> WorldConfig {
         let secs = |s: f64| Duration::try_from_secs_f64(s).unwrap_or(Duration::MAX);
+        let timing = &self.args.timing;
         WorldConfig {
             scenario: self.scenario.clone(),
             expect: self.args.expect,
             start_timeout: secs(self.args.start_timeout),
-            clocking: match self.args.clock {
-                Mode::Lockstep => Clocking::Lockstep(LockstepClock {
-                    tick_timeout: secs(self.args.tick_timeout),
-                    pace: self.args.pace.filter(|p| *p > 0.0),
+            clocking: match timing.clock {
+                Clock::Lockstep => Clocking::Lockstep(LockstepClock {
+                    tick_timeout: secs(timing.tick_timeout),
+                    pace: timing.pace.filter(|p| *p > 0.0),
                 }),
-                Mode::Realtime => Clocking::Realtime(
-                    RealtimeClock::new(self.args.hold_ticks)
+                Clock::Realtime => Clocking::Realtime(
+                    RealtimeClock::new(timing.hold_ticks)
                         .with_first_tick_wait(
-                            Duration::try_from_secs_f64(self.args.first_tick_wait)
+                            Duration::try_from_secs_f64(timing.first_tick_wait)
                                 .unwrap_or(Duration::ZERO),
                         )
-                        .with_start_ticks(self.args.start_ticks),
+                        .with_start_ticks(timing.start_ticks),
                 ),
             },
-            memo: None,
         }
     }
 }
 
 /// The view's access: the token from `--view-token`, else the environment,
 /// else a fresh one; and the extra origins.
-fn view_access(args: &WorldArgs) -> Result<coverage_view::Access, String> {
+fn view_access(args: &WorldArgs) -> Result<coverage_view::Access, ProcessError> {
     let env = coverage_view::TOKEN_ENV;
-    let token = match (&args.view_token, std::env::var(env)) {
+    let token = match (&args.view_access.view_token, std::env::var(env)) {
         (Some(t), _) => t.clone(),
         (None, Ok(t)) if !t.is_empty() => {
-            coverage_view::check_token(&t).map_err(|e| format!("{env}: {e}"))?;
+            coverage_view::check_token(&t)
+                .map_err(|e| ProcessError::input(format!("{env}: {e}")))?;
             t
         }
-        _ => coverage_view::generate_token()?,
+        _ => coverage_view::generate_token().map_err(ProcessError::Failed)?,
     };
     Ok(coverage_view::Access {
         token: Some(token),
-        origins: args.view_origins.clone(),
+        origins: args.view_access.view_origins.clone(),
     })
 }

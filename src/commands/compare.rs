@@ -11,7 +11,7 @@ use coverage_report::{write_run, PosesFile, RunFiles};
 use coverage_scenario::Scenario;
 use coverage_sim::{simulate, SimOptions, SimRun};
 
-use crate::{input, outdir, CliError};
+use crate::{input, outdir, ProcessError};
 
 /// `swarm compare --scenario FILE [--laws a,b,...] [--out DIR]`
 #[derive(Debug, clap::Args)]
@@ -80,7 +80,7 @@ pub fn run_laws(
 /// table.
 ///
 /// # Errors
-/// [`CliError`] naming a file that could not be written.
+/// [`ProcessError`] naming a file that could not be written.
 pub fn write_outputs(
     dir: &Path,
     scenario: &Scenario,
@@ -88,8 +88,8 @@ pub fn write_outputs(
     plots: bool,
     poses: bool,
     top: &BTreeMap<String, serde_json::Value>,
-) -> Result<String, CliError> {
-    let logs: Vec<(&str, &coverage_sim::RunLog)> =
+) -> Result<String, ProcessError> {
+    let logs: Vec<(&str, &coverage_runlog::RunLog)> =
         runs.iter().map(|r| (r.law.kind.name(), &r.log)).collect();
     let files = RunFiles {
         plots,
@@ -97,7 +97,7 @@ pub fn write_outputs(
         network: None,
         top: top.clone(),
     };
-    Ok(write_run(dir, scenario, &logs, &files)?)
+    write_run(dir, scenario, &logs, &files).map_err(coverage_cli::failed)
 }
 
 /// Every law, in the order of the summary table.
@@ -108,14 +108,14 @@ pub const ALL_LAWS: &str =
 /// input), or all of them that can.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the law and the limit.
-pub fn chosen_laws(scenario: &Scenario, laws: Option<&str>) -> Result<Vec<LawKind>, CliError> {
+/// [`ProcessError`] (bad input) naming the law and the limit.
+pub fn chosen_laws(scenario: &Scenario, laws: Option<&str>) -> Result<Vec<LawKind>, ProcessError> {
     let mut kinds = input::laws(laws.unwrap_or(ALL_LAWS))?;
     if laws.is_some() {
         for k in &kinds {
             scenario
                 .check_law_size(*k)
-                .map_err(|m| CliError::input(format!("--laws: {m}")))?;
+                .map_err(|m| ProcessError::input(format!("--laws: {m}")))?;
         }
     } else {
         kinds.retain(|k| match scenario.check_law_size(*k) {
@@ -132,8 +132,8 @@ pub fn chosen_laws(scenario: &Scenario, laws: Option<&str>) -> Result<Vec<LawKin
 /// Runs the subcommand.
 ///
 /// # Errors
-/// [`CliError`] for bad input (status 2) or a file that cannot be written.
-pub fn run(args: &Args) -> Result<(), CliError> {
+/// [`ProcessError`] for bad input (status 2) or a file that cannot be written.
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     let scenario = input::scenario(&args.scenario, &args.set)?;
     let laws = chosen_laws(&scenario, args.laws.as_deref())?;
     let dir = outdir::prepare(args.out.as_deref(), "compare", &scenario.name)?;

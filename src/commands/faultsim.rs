@@ -7,12 +7,12 @@ use std::path::PathBuf;
 
 use rayon::prelude::*;
 
-use coverage_core::robot::tuning::POSITION_EVERY;
+use coverage_cli::flags;
+use coverage_core::robot::POSITION_EVERY;
 use coverage_scenario::Scenario;
-use coverage_sim::faultsim::{run_seed_every, Fault, SeedReport};
-use coverage_zenoh::flags;
+use coverage_sim::faultsim::{run_seed_tuned, Fault, SeedReport, Tuned};
 
-use crate::{input, CliError};
+use crate::{input, ProcessError};
 
 /// The scenario `swarm faultsim` uses when none is given.
 pub const EMBEDDED_DEFAULT: &str = include_str!("../../configs/faults.toml");
@@ -39,9 +39,14 @@ pub struct Args {
     /// as `robot-node --position-every`).
     #[arg(long, value_name = "TICKS", default_value_t = POSITION_EVERY, value_parser = flags::position_every)]
     pub position_every: u64,
+    /// Run every robot with the default tuning, as processes run, instead
+    /// of the constants each seed draws within their ranges (the network
+    /// counts then compare with another build's run of the defaults).
+    #[arg(long)]
+    pub default_tuning: bool,
 }
 
-fn load(args: &Args) -> Result<Scenario, CliError> {
+fn load(args: &Args) -> Result<Scenario, ProcessError> {
     let embedded = (EMBEDDED_DEFAULT, "configs/faults.toml (built in)");
     input::distributable(args.scenario.as_deref(), embedded, &args.set)
 }
@@ -63,15 +68,15 @@ fn kind(f: &Fault) -> &'static str {
 /// Runs the subcommand: exit 0 when every invariant held, 1 otherwise.
 ///
 /// # Errors
-/// Bad input (status 2), or [`CliError`] with status 1 listing the seeds
+/// Bad input (status 2), or [`ProcessError`] with status 1 listing the seeds
 /// that broke an invariant.
-pub fn run(args: &Args) -> Result<(), CliError> {
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     let scenario = load(args)?;
     let seeds: Vec<u64> = match args.seed {
         Some(s) => vec![s],
         None => {
             if !(1..=MAX_SEEDS).contains(&args.seeds) {
-                return Err(CliError::input(format!(
+                return Err(ProcessError::input(format!(
                     "--seeds {}: expected 1 to {MAX_SEEDS}",
                     args.seeds
                 )));
@@ -87,7 +92,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut reports: Vec<SeedReport> = seeds
         .par_iter()
         .map(|&s| {
-            let r = run_seed_every(&scenario, s, args.position_every);
+            let tuned = if args.default_tuning {
+                Tuned::Default
+            } else {
+                Tuned::Drawn
+            };
+            let r = run_seed_tuned(&scenario, s, args.position_every, tuned);
             bar.inc(1);
             r
         })
@@ -115,6 +125,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         for (t, f) in &r.schedule.faults {
             crate::say_line!("  t = {:.3} s: {f:?}", t.as_secs_f64());
         }
+        crate::say_line!("  robots' tuning: {:?}", r.schedule.tuning);
         if let Some(j) = r.final_j {
             crate::say_line!("  {} ticks observed, final J = {j:.5}", r.ticks);
         }
@@ -139,6 +150,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         1 => String::new(),
         k => format!(", positions every {k} ticks"),
     };
+    let every = if args.default_tuning {
+        format!("{every}, default tuning")
+    } else {
+        format!("{every}, tuning drawn per seed")
+    };
     crate::say_line!(
         "{} schedules on {} ({} robots, {}{every}): {}; {ticks} ticks in {:.1} s",
         reports.len(),
@@ -155,7 +171,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         crate::say_line!("every invariant held");
         Ok(())
     } else {
-        Err(CliError::failure(format!(
+        Err(ProcessError::failure(format!(
             "{} of {} schedules broke an invariant; replay one with `swarm faultsim --seed {}`",
             failing.len(),
             reports.len(),

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use coverage_record::Recording;
+use coverage_runlog::{Snapshot, SnapshotRobot};
 use coverage_scenario::Scenario;
-use coverage_sim::{Snapshot, SnapshotRobot};
 use coverage_wire::ViewMsg;
 
-use crate::{outdir, CliError};
+use crate::{outdir, ProcessError};
 
 /// Positions kept in a snapshot's trails (as the world's figures).
 const TRAIL: usize = 300;
@@ -27,7 +27,7 @@ pub struct Args {
         long,
         value_name = "HOST:PORT",
         conflicts_with = "no_view",
-        value_parser = coverage_zenoh::flags::host_port
+        value_parser = coverage_cli::flags::host_port
     )]
     pub view: Option<String>,
     /// Serve no view (only write what `--poses`/`--plots` ask for).
@@ -35,14 +35,14 @@ pub struct Args {
     pub no_view: bool,
     /// Playback speed: 1 is the run's own pace, 4 four times faster (0.001
     /// to 1000).
-    #[arg(long, default_value_t = 1.0, value_parser = coverage_zenoh::flags::speed)]
+    #[arg(long, default_value_t = 1.0, value_parser = coverage_cli::flags::speed)]
     pub speed: f64,
     /// Start over at the end instead of stopping.
     #[arg(long = "loop")]
     pub repeat: bool,
     /// Seconds to keep serving the last frame after the end (default: until
     /// Ctrl-C; 0 to 86400).
-    #[arg(long, value_parser = coverage_zenoh::flags::wait_secs)]
+    #[arg(long, value_parser = coverage_cli::flags::wait_secs)]
     pub linger: Option<f64>,
     /// Write every recorded pose to this CSV (`k,id,x,y,theta`, the format
     /// of a run's poses.csv).
@@ -60,17 +60,17 @@ pub struct Args {
 /// Runs the subcommand.
 ///
 /// # Errors
-/// [`CliError`] naming the recording or the flag.
-pub fn run(args: &Args) -> Result<(), CliError> {
+/// [`ProcessError`] naming the recording or the flag.
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     if !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "--speed {}: expected a positive number",
             args.speed
         )));
     }
-    let rec = coverage_record::read(&args.file).map_err(|e| CliError::input(e.to_string()))?;
+    let rec = coverage_record::read(&args.file).map_err(|e| ProcessError::input(e.to_string()))?;
     if rec.frames.is_empty() {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "{}: the recording holds no frame",
             args.file.display()
         )));
@@ -79,7 +79,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let scenario = scenario_of(&rec, &name)?;
     if let Some(path) = &args.poses {
         std::fs::write(path, poses_csv(&rec.frames))
-            .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ProcessError::failure(format!("{}: {e}", path.display())))?;
         crate::say_line!("poses of {} ticks in {}", rec.frames.len(), path.display());
     }
     if let Some(dir) = &args.plots {
@@ -87,7 +87,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             Some(list) => parse_times(list)?,
             None => {
                 let end = rec.frames.last().map_or(0.0, |f| f.time);
-                coverage_sim::SNAPSHOT_FRACTIONS
+                coverage_runlog::SNAPSHOT_FRACTIONS
                     .iter()
                     .map(|f| f * end)
                     .collect()
@@ -107,24 +107,23 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 /// The scenario recorded with the run, its density replaced by the one the
 /// run ended with (the operator's edits included).
-fn scenario_of(rec: &Recording, name: &str) -> Result<Scenario, CliError> {
-    let toml = rec
-        .scenario_toml
-        .as_deref()
-        .ok_or_else(|| CliError::input(format!("{name}: the recording has no /world/scenario")))?;
+fn scenario_of(rec: &Recording, name: &str) -> Result<Scenario, ProcessError> {
+    let toml = rec.scenario_toml.as_deref().ok_or_else(|| {
+        ProcessError::input(format!("{name}: the recording has no /world/scenario"))
+    })?;
     let mut s = Scenario::from_toml(toml, &format!("{name} (/world/scenario)"))
-        .map_err(|e| CliError::input(e.to_string()))?;
+        .map_err(|e| ProcessError::input(e.to_string()))?;
     s.density = rec.density.clone();
     Ok(s)
 }
 
-fn parse_times(list: &str) -> Result<Vec<f64>, CliError> {
+fn parse_times(list: &str) -> Result<Vec<f64>, ProcessError> {
     list.split(',')
         .map(str::trim)
         .filter(|t| !t.is_empty())
         .map(|t| match t.parse::<f64>() {
             Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-            _ => Err(CliError::input(format!(
+            _ => Err(ProcessError::input(format!(
                 "--at {list}: {t} is not a non-negative number of seconds"
             ))),
         })
@@ -149,7 +148,7 @@ fn plots(
     scenario: &Scenario,
     times: &[f64],
     dir: &std::path::Path,
-) -> Result<Vec<PathBuf>, CliError> {
+) -> Result<Vec<PathBuf>, ProcessError> {
     let mut trails: BTreeMap<u32, VecDeque<[f64; 2]>> = BTreeMap::new();
     let mut wanted: Vec<f64> = times.to_vec();
     wanted.sort_by(f64::total_cmp);
@@ -197,7 +196,7 @@ fn plots(
             let base = dir.join(format!("snapshot_{law}_t{:03.0}s", snap.t));
             written.extend(
                 coverage_report::snapshot_plot(&base, scenario, law, &snap)
-                    .map_err(|e| CliError::failure(e.to_string()))?,
+                    .map_err(|e| ProcessError::failure(e.to_string()))?,
             );
         }
     }
@@ -205,7 +204,7 @@ fn plots(
 }
 
 /// Serves the view, playing the frames at the recorded pace.
-fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliError> {
+fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), ProcessError> {
     let addr = match &args.view {
         Some(a) => a.clone(),
         None if std::net::TcpListener::bind(coverage_view::DEFAULT_ADDR).is_ok() => {
@@ -217,7 +216,7 @@ fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliErro
         .worker_threads(1)
         .enable_all()
         .build()
-        .map_err(|e| CliError::failure(format!("cannot start the view's runtime: {e}")))?;
+        .map_err(|e| ProcessError::failure(format!("cannot start the view's runtime: {e}")))?;
     runtime.block_on(async {
         let info = coverage_view::ViewInfo {
             name: scenario.name.clone(),
@@ -234,7 +233,7 @@ fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliErro
             coverage_view::Access::default(),
         )
         .await
-        .map_err(|e| CliError::input(e.to_string()))?;
+        .map_err(|e| ProcessError::input(e.to_string()))?;
         crate::say_line!("view: {}", view.url());
         crate::say_line!(
             "replaying {} ticks of {} at {}× (Ctrl-C stops)",
@@ -259,7 +258,7 @@ fn serve(args: &Args, rec: Recording, scenario: &Scenario) -> Result<(), CliErro
                 tokio::time::sleep(Duration::from_secs_f64(s)).await;
             }
             Some(s) => {
-                return Err(CliError::input(format!(
+                return Err(ProcessError::input(format!(
                     "--linger {s}: expected a non-negative number of seconds"
                 )))
             }

@@ -5,9 +5,10 @@
 //! configuration file gives (`--config`: TLS, access control) — see
 //! `docker-compose.yml` and `configs/zenoh/`.
 
-use coverage_zenoh::{zenoh, ZenohArgs};
+use coverage_cli::ZenohArgs;
+use coverage_zenoh::zenoh;
 
-use crate::CliError;
+use crate::ProcessError;
 
 /// `swarm router [--listen ENDPOINT] [--connect ENDPOINT] [--config FILE]`
 #[derive(Debug, clap::Args)]
@@ -23,8 +24,9 @@ pub struct Args {
 /// # Errors
 /// Bad input for a configuration Zenoh rejects; a failure if the session
 /// cannot open (e.g. the port is taken).
-pub fn run(args: &Args) -> Result<(), CliError> {
-    let config = args.zenoh.to_config("router").map_err(CliError::input)?;
+pub fn run(args: &Args) -> Result<(), ProcessError> {
+    let config =
+        coverage_zenoh::zenoh_config(&args.zenoh, "router").map_err(ProcessError::input)?;
     let listen = config
         .get_json("listen/endpoints")
         .unwrap_or_else(|_| "Zenoh's default".into());
@@ -47,10 +49,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .map_err(coverage_zenoh::failed)
     });
     match served {
-        Ok(()) | Err(coverage_zenoh::ProcessError::Terminated) => Ok(()),
-        Err(e) => Err(CliError {
-            status: e.exit_code(),
-            message: e.to_string(),
-        }),
+        Ok(()) | Err(ProcessError::Terminated) => Ok(()),
+        Err(e) => Err(e),
     }
 }

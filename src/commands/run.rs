@@ -9,16 +9,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use coverage_cli::{flags, ZenohArgs};
 use coverage_scenario::Scenario;
-use coverage_zenoh::flags;
+use robot_node::{RobotArgs, RobotId, RobotTiming};
+use sim_world::{RecordFlags, ViewFlags, WorldArgs, WorldTiming};
 
-use crate::{input, outdir, CliError};
+use crate::{input, outdir, ProcessError};
 
 /// The scenario `swarm run` uses when none is given.
 pub const EMBEDDED_DEFAULT: &str = include_str!("../../configs/paper.toml");
 
-/// `swarm run [--scenario FILE] [--law L] [--mode lockstep|realtime] [--out DIR]`
+/// `swarm run [--scenario FILE] [--law L] [--clock lockstep|realtime] [--out DIR]`
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("clock", |a| a.visible_alias("mode")))]
 pub struct Args {
     /// The scenario (TOML); default: the paper's (configs/paper.toml, built in).
     #[arg(long)]
@@ -26,9 +29,14 @@ pub struct Args {
     /// The law every robot runs (default: the scenario's). Not lee_centralized.
     #[arg(long)]
     pub law: Option<String>,
-    /// Lockstep (deterministic) or real time (30 Hz for dt = 0.033 s).
-    #[arg(long, value_parser = ["lockstep", "realtime"], default_value = "lockstep")]
-    pub mode: String,
+    /// How the world keeps time (passed to `sim-world`; `--mode` is an
+    /// alias of `--clock` here).
+    #[command(flatten)]
+    pub timing: WorldTiming,
+    /// How each robot paces itself in real time (passed to every
+    /// `robot-node`).
+    #[command(flatten)]
+    pub robots: RobotTiming,
     /// Output folder (default: a fresh folder under `runs/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -45,9 +53,6 @@ pub struct Args {
     /// (seconds of simulated time, e.g. `--kill 3@20,7@20`).
     #[arg(long, value_name = "ID@TIME,...")]
     pub kill: Option<String>,
-    /// Seconds a robot may take to answer a lockstep tick (0.001 to 86400).
-    #[arg(long, default_value_t = 5.0, value_parser = flags::timeout_secs)]
-    pub tick_timeout: f64,
     /// Where the live view is served (the URL is printed). Default
     /// 127.0.0.1:8080, or a free port if that one is taken.
     #[arg(
@@ -60,54 +65,16 @@ pub struct Args {
     /// Serve no live view.
     #[arg(long)]
     pub no_view: bool,
-    /// The operator's token a page needs to edit the density (16 to 256
-    /// letters, digits or `-_.~`). Default: `COVERAGE_VIEW_TOKEN`, else a
-    /// fresh random one; the printed URL carries it.
-    #[arg(long, value_name = "TOKEN", value_parser = coverage_view::access::parse_token)]
-    pub view_token: Option<String>,
-    /// An origin besides the view's own whose pages may use it
-    /// (`http://host:port`; repeatable).
-    #[arg(long = "view-origin", value_name = "ORIGIN", value_parser = coverage_view::access::parse_origin)]
-    pub view_origins: Vec<String>,
-    /// Lockstep: run no faster than X times real time (default: 1 while the
-    /// view is served, as fast as possible otherwise). Results do not
-    /// depend on it. 0 or 0.001 to 1000.
-    #[arg(long, value_name = "X", value_parser = flags::pace)]
-    pub pace: Option<f64>,
-    /// Seconds the view stays up after the run (to look at the last frame;
-    /// 0 to 86400).
-    #[arg(long, default_value_t = 0.0, value_parser = flags::wait_secs)]
-    pub view_linger: f64,
-    /// Record the run to this MCAP file (default: run.mcap in the output folder).
-    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
-    pub record: Option<PathBuf>,
-    /// Do not record the run.
-    #[arg(long)]
-    pub no_record: bool,
-    /// Real time: how long each robot waits for its neighbours' positions
-    /// after its pose before computing anyway, as a fraction of dt, in
-    /// (0, 1) (passed to every `robot-node --realtime-wait`; default: the
-    /// robots' own, 0.35).
-    #[arg(long, value_name = "FRACTION", value_parser = flags::open_fraction)]
-    pub realtime_wait: Option<f64>,
-    /// Real time: each robot publishes its position every this many ticks
-    /// (1 to 3; passed to every `robot-node --position-every`; default:
-    /// the robots' own, 2). More than 1 carries fewer messages, at the cost
-    /// of cells built around positions up to K - 1 ticks old.
-    #[arg(long, value_name = "TICKS", value_parser = flags::position_every)]
-    pub position_every: Option<u64>,
-    /// Real time: how many ticks from tick 0 wait for every robot's command
-    /// before the fixed rate (0 to 1000; passed to `sim-world
-    /// --start-ticks`; default: the world's own, 3).
-    #[arg(long, value_name = "TICKS", value_parser = flags::start_ticks)]
-    pub start_ticks: Option<u64>,
-    /// Real time: seconds each start tick may wait (0 to 0.9; passed to
-    /// `sim-world --first-tick-wait`; default: the world's own, 0.5).
-    #[arg(long, value_name = "SECONDS", value_parser = flags::first_tick_wait)]
-    pub first_tick_wait: Option<f64>,
+    /// Who may use the live view.
+    #[command(flatten)]
+    pub view_access: ViewFlags,
+    /// The recording.
+    #[command(flatten)]
+    pub record: RecordFlags,
     /// How the run's processes reach the world's router on this host: a
     /// Unix socket (`unix`, the default: less work per message than TCP on
-    /// loopback; BENCHMARKS.md) or TCP on loopback (`tcp`).
+    /// loopback; BENCHMARKS.md, "Unix socket and TCP") or TCP on loopback
+    /// (`tcp`).
     #[arg(long, value_enum, default_value_t = Transport::Unix)]
     pub transport: Transport,
 }
@@ -132,7 +99,7 @@ fn router_endpoint(
     transport: Transport,
     dir: &Path,
     tag: &str,
-) -> Result<(String, Option<PathBuf>), CliError> {
+) -> Result<(String, Option<PathBuf>), ProcessError> {
     if transport == Transport::Unix {
         let in_dir = std::path::absolute(dir.join("router.sock")).ok();
         let in_tmp = std::env::temp_dir().join(format!("coverage-{tag}.sock"));
@@ -170,11 +137,11 @@ fn view_addr(args: &Args) -> Option<String> {
 /// Parses `--kill ID@TIME,...` for a run of `robots` robots.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the entry and what was expected.
-pub fn parse_kills(list: &str, robots: usize) -> Result<Vec<(u32, f64)>, CliError> {
+/// [`ProcessError`] (bad input) naming the entry and what was expected.
+pub fn parse_kills(list: &str, robots: usize) -> Result<Vec<(u32, f64)>, ProcessError> {
     let mut out = Vec::new();
     for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let bad = |why: &str| CliError::input(format!("--kill {item}: {why}"));
+        let bad = |why: &str| ProcessError::input(format!("--kill {item}: {why}"));
         let (id, t) = item
             .split_once('@')
             .ok_or_else(|| bad("expected ID@TIME"))?;
@@ -214,17 +181,19 @@ impl Drop for RemoveOnDrop {
 }
 
 /// A free TCP port on loopback (bound, read, released).
-pub fn free_port() -> Result<u16, CliError> {
+pub fn free_port() -> Result<u16, ProcessError> {
     std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
         .map(|a| a.port())
-        .map_err(|e| CliError::failure(format!("cannot find a free TCP port on 127.0.0.1: {e}")))
+        .map_err(|e| {
+            ProcessError::failure(format!("cannot find a free TCP port on 127.0.0.1: {e}"))
+        })
 }
 
 /// `sim-world` or `robot-node` next to this executable.
-pub fn sibling(name: &str) -> Result<PathBuf, CliError> {
+pub fn sibling(name: &str) -> Result<PathBuf, ProcessError> {
     let exe = std::env::current_exe()
-        .map_err(|e| CliError::failure(format!("cannot locate this executable: {e}")))?;
+        .map_err(|e| ProcessError::failure(format!("cannot locate this executable: {e}")))?;
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
     // Integration tests run from target/<profile>/deps.
     for d in [
@@ -236,7 +205,7 @@ pub fn sibling(name: &str) -> Result<PathBuf, CliError> {
             return Ok(p);
         }
     }
-    Err(CliError::failure(format!(
+    Err(ProcessError::failure(format!(
         "cannot find `{name}` next to {}; build every binary with `cargo build --release` at the workspace root",
         exe.display()
     )))
@@ -259,12 +228,12 @@ impl Drop for Processes {
     }
 }
 
-fn load(args: &Args) -> Result<Scenario, CliError> {
+fn load(args: &Args) -> Result<Scenario, ProcessError> {
     let mut set = args.set.clone();
     if let Some(law) = &args.law {
         let kind = input::laws(law)?;
         if kind.len() != 1 {
-            return Err(CliError::input(format!(
+            return Err(ProcessError::input(format!(
                 "--law {law}: expected exactly one law"
             )));
         }
@@ -277,11 +246,8 @@ fn load(args: &Args) -> Result<Scenario, CliError> {
 /// Runs the subcommand.
 ///
 /// # Errors
-/// [`CliError`] for bad input (status 2), a process that dies, or Ctrl-C.
-pub fn run(args: &Args) -> Result<(), CliError> {
-    if let Some(w) = args.realtime_wait {
-        robot_node::check_realtime_wait(w).map_err(CliError::input)?;
-    }
+/// [`ProcessError`] for bad input (status 2), a process that dies, or Ctrl-C.
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     let scenario = load(args)?;
     let mut kills = match &args.kill {
         Some(list) => parse_kills(list, scenario.robot_count())?,
@@ -291,10 +257,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let dir = outdir::prepare(args.out.as_deref(), "run", &scenario.name)?;
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, scenario.to_toml())
-        .map_err(|e| CliError::failure(format!("{}: {e}", scenario_path.display())))?;
+        .map_err(|e| ProcessError::failure(format!("{}: {e}", scenario_path.display())))?;
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs)
-        .map_err(|e| CliError::failure(format!("{}: {e}", logs.display())))?;
+        .map_err(|e| ProcessError::failure(format!("{}: {e}", logs.display())))?;
     let world_bin = sibling("sim-world")?;
     let robot_bin = sibling("robot-node")?;
     let nanos = std::time::SystemTime::now()
@@ -313,99 +279,69 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
 
-    let log = |name: &str| -> Result<Stdio, CliError> {
+    let log = |name: &str| -> Result<Stdio, ProcessError> {
         let p = logs.join(name);
         std::fs::File::create(&p)
             .map(Stdio::from)
-            .map_err(|e| CliError::failure(format!("{}: {e}", p.display())))
+            .map_err(|e| ProcessError::failure(format!("{}: {e}", p.display())))
+    };
+    let view = view_addr(args);
+    let mut timing = args.timing.clone();
+    if timing.pace.is_none() && view.is_some() {
+        timing.pace = Some(1.0); // to be watched
+    }
+    let world_args = WorldArgs {
+        timing,
+        plots: !args.no_plots,
+        poses: args.poses,
+        view: view.clone(),
+        view_access: ViewFlags {
+            // By the environment below: a token on a command line is in `ps`.
+            view_token: None,
+            ..args.view_access.clone()
+        },
+        record: args.record.clone(),
+        progress: true,
+        zenoh: ZenohArgs::listening(&endpoint),
+        ..WorldArgs::new(&scenario_path, &prefix, &dir)
     };
     let mut world = Command::new(&world_bin);
     world
-        .arg("--scenario")
-        .arg(&scenario_path)
-        .arg("--clock")
-        .arg(&args.mode)
-        .arg("--out")
-        .arg(&dir)
-        .arg("--listen")
-        .arg(&endpoint)
-        .arg("--no-multicast-scouting")
-        .arg("--prefix")
-        .arg(&prefix)
-        .arg("--tick-timeout")
-        .arg(args.tick_timeout.to_string())
-        .arg("--progress")
+        .args(world_args.to_args())
         .env(
-            coverage_zenoh::LAUNCHER_PID_ENV,
+            coverage_cli::LAUNCHER_PID_ENV,
             std::process::id().to_string(),
         )
         .stdout(Stdio::piped())
         .stderr(log("sim-world.log")?);
-    if let Some(n) = args.start_ticks {
-        world.arg("--start-ticks").arg(n.to_string());
-    }
-    if let Some(w) = args.first_tick_wait {
-        world.arg("--first-tick-wait").arg(w.to_string());
-    }
-    if !args.no_plots {
-        world.arg("--plots");
-    }
-    if args.poses {
-        world.arg("--poses");
-    }
-    let view = view_addr(args);
-    if let Some(addr) = &view {
-        world.arg("--view").arg(addr);
-        world.arg("--view-linger").arg(args.view_linger.to_string());
-        // By the environment: a token on a command line is in `ps`.
-        if let Some(t) = &args.view_token {
-            world.env(coverage_view::TOKEN_ENV, t);
-        }
-        for o in &args.view_origins {
-            world.arg("--view-origin").arg(o);
-        }
-    }
-    if let Some(pace) = args.pace.or(view.as_ref().map(|_| 1.0)) {
-        world.arg("--pace").arg(pace.to_string());
-    }
-    if args.no_record {
-        world.arg("--no-record");
-    } else if let Some(r) = &args.record {
-        world.arg("--record").arg(r);
+    if let (Some(_), Some(t)) = (&view, &args.view_access.view_token) {
+        world.env(coverage_view::TOKEN_ENV, t);
     }
     let world = world
         .spawn()
-        .map_err(|e| CliError::failure(format!("cannot start {}: {e}", world_bin.display())))?;
+        .map_err(|e| ProcessError::failure(format!("cannot start {}: {e}", world_bin.display())))?;
     let mut procs = Processes {
         world,
         robots: Vec::new(),
     };
     for id in 0..scenario.robot_count() as u32 {
-        let mut robot = Command::new(&robot_bin);
-        if let Some(w) = args.realtime_wait {
-            robot.arg("--realtime-wait").arg(w.to_string());
-        }
-        if let Some(k) = args.position_every {
-            robot.arg("--position-every").arg(k.to_string());
-        }
-        let child = robot
-            .arg("--id")
-            .arg(id.to_string())
-            .arg("--scenario")
-            .arg(&scenario_path)
-            .arg("--connect")
-            .arg(&endpoint)
-            .arg("--no-multicast-scouting")
-            .arg("--prefix")
-            .arg(&prefix)
+        let robot = RobotArgs {
+            timing: args.robots.clone(),
+            zenoh: ZenohArgs::connecting(&endpoint),
+            ..RobotArgs::new(RobotId::Fixed(id), &scenario_path, &prefix)
+        };
+        let child = Command::new(&robot_bin)
+            .args(robot.to_args())
             .env(
-                coverage_zenoh::LAUNCHER_PID_ENV,
+                coverage_cli::LAUNCHER_PID_ENV,
                 std::process::id().to_string(),
             )
             .stdout(Stdio::null())
             .stderr(log(&format!("robot-{id}.log"))?)
             .spawn()
-            .map_err(|e| CliError::failure(format!("cannot start {}: {e}", robot_bin.display())))?;
+            .map_err(|e| {
+                ProcessError::failure(format!("cannot start {}: {e}", robot_bin.display()))
+            })?;
         procs.robots.push((id, child));
     }
 
@@ -418,7 +354,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     );
     bar.set_message(format!(
         "{} {} × {}",
-        args.mode,
+        args.timing.clock,
         scenario.robot_count(),
         scenario.law.kind
     ));
@@ -446,10 +382,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let status = loop {
         if interrupted.load(Ordering::SeqCst) {
             bar.abandon();
-            return Err(CliError {
-                status: 130,
-                message: "interrupted; every process of the run was stopped".into(),
-            });
+            return Err(ProcessError::Interrupted);
         }
         if let Ok(Some(s)) = procs.world.try_wait() {
             break s;
@@ -472,7 +405,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             // is over, possibly while the world still writes its outputs.
             if let Ok(Some(s)) = r.try_wait().map(|s| s.filter(|s| !s.success())) {
                 bar.abandon();
-                return Err(CliError::failure(format!(
+                return Err(ProcessError::failure(format!(
                     "robot-node {id} exited early ({s}); see {}; every process of the run was stopped",
                     logs.join(format!("robot-{id}.log")).display()
                 )));
@@ -482,7 +415,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     };
     bar.finish_and_clear();
     if !status.success() {
-        return Err(CliError::failure(format!(
+        return Err(ProcessError::failure(format!(
             "sim-world failed ({status}); see {}",
             logs.join("sim-world.log").display()
         )));
@@ -500,7 +433,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let m = &v["laws"][scenario.law.kind.name()];
     crate::say_line!(
         "{} run of {} robots, {} ticks in {:.1} s: ∫J dt = {:.4}, ∫‖u‖² = {:.4}, J(T) = {:.3e}",
-        args.mode,
+        args.timing.clock,
         scenario.robot_count(),
         steps,
         started.elapsed().as_secs_f64(),

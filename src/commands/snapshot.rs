@@ -9,7 +9,7 @@ use coverage_geometry::{CellBuilder, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator, Mat2};
 use coverage_laws::{lee_centralized, Controller, Heard, LawKind, LawParams};
 
-use crate::{input, CliError};
+use crate::{input, ProcessError};
 
 /// `swarm snapshot --scenario FILE --positions FILE.json --time T`
 #[derive(Debug, clap::Args)]
@@ -107,29 +107,29 @@ pub fn compute(
 /// Runs the subcommand.
 ///
 /// # Errors
-/// [`CliError`] naming the file and the problem.
-pub fn run(args: &Args) -> Result<(), CliError> {
+/// [`ProcessError`] naming the file and the problem.
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     let scenario = input::scenario(&args.scenario, &args.set)?;
     if !args.time.is_finite() {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "--time: expected a finite number of seconds, got {}",
             args.time
         )));
     }
     let name = args.positions.display();
     let text = read_capped(&args.positions)
-        .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+        .map_err(|e| ProcessError::input(format!("{name}: cannot read: {e}")))?;
     let pos: Positions =
-        serde_json::from_str(&text).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+        serde_json::from_str(&text).map_err(|e| ProcessError::input(format!("{name}: {e}")))?;
     if pos.positions.is_empty() {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "{name}: positions: expected at least one [x, y]"
         )));
     }
     // Every law's command is computed, Lee's centralized one included.
     let max = coverage_scenario::LEE_CENTRALIZED_MAX_ROBOTS;
     if pos.positions.len() > max {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "{name}: positions: {} robots; a snapshot computes every law, and lee_centralized runs at most {max}",
             pos.positions.len()
         )));
@@ -142,7 +142,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .collect();
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite() && domain.contains(*p, 0.0)) {
-            return Err(CliError::input(format!(
+            return Err(ProcessError::input(format!(
                 "{name}: positions[{i}] = [{}, {}] is outside the arena x = {:?}, y = {:?}",
                 p.x, p.y, scenario.arena.x, scenario.arena.y
             )));
@@ -151,7 +151,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut free = scenario.free_space();
     for (i, p) in points.iter().enumerate() {
         if let Some(o) = free.obstacles().iter().find(|o| o.clearance(*p).0 < 0.0) {
-            return Err(CliError::input(format!(
+            return Err(ProcessError::input(format!(
                 "{name}: positions[{i}] = [{}, {}] is inside arena.obstacle[{}]",
                 p.x,
                 p.y,
@@ -160,7 +160,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
     }
     let cells = compute(&scenario, &points, args.time)
-        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+        .map_err(|e| ProcessError::input(format!("{name}: {e}")))?;
     let ints: Vec<CellIntegrals> = cells.iter().map(|c| c.1.clone()).collect();
     let laws = laws_at(&scenario.law, &ints);
     let robots = cells
@@ -205,7 +205,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     };
     crate::say_line!(
         "{}",
-        serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?
+        serde_json::to_string_pretty(&out).map_err(|e| ProcessError::failure(e.to_string()))?
     );
     Ok(())
 }
@@ -260,11 +260,11 @@ fn snapshot_time(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The positions file, refused past [`coverage_zenoh::MAX_SCENARIO_BYTES`]
+/// The positions file, refused past [`coverage_cli::MAX_SCENARIO_BYTES`]
 /// (a thousand positions take a few tens of kilobytes).
 fn read_capped(path: &std::path::Path) -> std::io::Result<String> {
     use std::io::Read;
-    let cap = coverage_zenoh::MAX_SCENARIO_BYTES;
+    let cap = coverage_cli::MAX_SCENARIO_BYTES;
     let mut text = String::new();
     std::fs::File::open(path)?
         .take(cap + 1)

@@ -8,7 +8,7 @@ use coverage_laws::{LawKind, LawParams};
 use coverage_report::{cost_effort_plot, SweepPoint};
 
 use crate::commands::compare::run_laws;
-use crate::{input, outdir, CliError};
+use crate::{input, outdir, ProcessError};
 
 /// `swarm sweep --scenario FILE --param law.slack_weight=0.01,0.1,1 [...]`
 #[derive(Debug, clap::Args)]
@@ -60,9 +60,9 @@ pub enum Effort {
 /// Parses `law.FIELD=v1,v2,...`.
 ///
 /// # Errors
-/// [`CliError`] (bad input) naming the flag value and what was expected.
-pub fn parse_param(s: &str) -> Result<(String, Vec<f64>), CliError> {
-    let bad = |why: &str| CliError::input(format!("--param {s}: {why}"));
+/// [`ProcessError`] (bad input) naming the flag value and what was expected.
+pub fn parse_param(s: &str) -> Result<(String, Vec<f64>), ProcessError> {
+    let bad = |why: &str| ProcessError::input(format!("--param {s}: {why}"));
     let (key, values) = s
         .split_once('=')
         .ok_or_else(|| bad("expected law.FIELD=v1,v2,..."))?;
@@ -105,19 +105,19 @@ fn set(p: &mut LawParams, field: &str, v: f64) {
 /// Runs the subcommand.
 ///
 /// # Errors
-/// [`CliError`] for bad input (status 2) or a file that cannot be written.
-pub fn run(args: &Args) -> Result<(), CliError> {
+/// [`ProcessError`] for bad input (status 2) or a file that cannot be written.
+pub fn run(args: &Args) -> Result<(), ProcessError> {
     let mut scenario = input::scenario(&args.scenario, &args.set)?;
     let kind = LawKind::from_name(&args.law).ok_or_else(|| {
         let known: Vec<&str> = LawKind::ALL.iter().map(|k| k.name()).collect();
-        CliError::input(format!(
+        ProcessError::input(format!(
             "--law: unknown law `{}`; expected one of {}",
             args.law,
             known.join(", ")
         ))
     })?;
     if !kind.is_decentralized() {
-        return Err(CliError::input(format!(
+        return Err(ProcessError::input(format!(
             "--law {}: expected a decentralized law",
             args.law
         )));
@@ -144,7 +144,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let mut points = Vec::new();
     let mut table = String::from("label,law,slack_weight,alpha_power,alpha_gain,integral_J,integral_effort,integral_effort_applied,final_J,decay_rate,relative_slack,neighbour_feed_forward,pull_gain\n");
-    let effort = |m: &coverage_sim::LawMetrics| match args.effort {
+    let effort = |m: &coverage_runlog::LawMetrics| match args.effort {
         Effort::Asked => m.integral_effort,
         Effort::Applied => m.integral_effort_applied,
     };
@@ -216,7 +216,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let csv = dir.join("sweep.csv");
     std::fs::write(&csv, &table)
-        .map_err(|e| CliError::failure(format!("{}: {e}", csv.display())))?;
+        .map_err(|e| ProcessError::failure(format!("{}: {e}", csv.display())))?;
     let title = format!(
         "{}: cost against {} effort, {} swept",
         scenario.name,
@@ -226,7 +226,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         },
         kind.name()
     );
-    cost_effort_plot(&dir.join("cost_effort"), &title, &points)?;
+    cost_effort_plot(&dir.join("cost_effort"), &title, &points).map_err(coverage_cli::failed)?;
     crate::say_fmt!("{}", table.replace(',', "\t"));
     crate::say_line!("outputs in {}", dir.display());
     Ok(())

@@ -13,6 +13,21 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
+/// A binary of the workspace, beside `swarm`: `cargo test --workspace`
+/// (what `scripts/test` runs) builds `robot-node` and `sim-world` with it.
+/// A test of this package alone runs the ones built last; build them with
+/// `cargo build -p robot-node -p sim-world` first.
+pub fn bin(name: &str) -> &'static str {
+    let swarm = Path::new(env!("CARGO_BIN_EXE_swarm"));
+    let path = swarm.with_file_name(name);
+    assert!(
+        path.exists(),
+        "{} is not built: run `cargo test --workspace` (or `cargo build -p {name}`)",
+        path.display()
+    );
+    Box::leak(path.to_string_lossy().into_owned().into_boxed_str())
+}
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -99,7 +114,7 @@ pub fn start_world(procs: &mut Procs, dir: &Path, scenario: &Path, extra: &[&str
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let prefix = format!("coverage/test-{}-{port}", std::process::id());
     let out = dir.join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sim-world"))
+    let mut child = Command::new(bin("sim-world"))
         .arg("--scenario")
         .arg(scenario)
         .arg("--out")
@@ -198,7 +213,7 @@ pub fn start_robot_as(
     id: &str,
     extra: &[&str],
 ) {
-    let child = Command::new(env!("CARGO_BIN_EXE_robot-node"))
+    let child = Command::new(bin("robot-node"))
         .args(["--id", id])
         .arg("--scenario")
         .arg(scenario)

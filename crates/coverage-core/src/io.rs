@@ -2,6 +2,8 @@
 //! network. Both cores speak this vocabulary; each adds its own outputs
 //! (see [`crate::RobotOutput`] and [`crate::WorldOutput`]).
 
+use std::borrow::Cow;
+use std::sync::Arc;
 use std::time::Duration;
 
 use coverage_wire::{Message, Pattern, Topic};
@@ -12,10 +14,11 @@ use coverage_wire::{Message, Pattern, Topic};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct QueryId(pub u64);
 
-/// One input to a core, with the time it happened passed beside it.
-#[derive(Debug, Clone, Copy)]
+/// One input to a core, owned: what every driver queues (the Zenoh link,
+/// the in-memory bus) and hands over with the time it happened.
+#[derive(Debug, Clone)]
 #[non_exhaustive]
-pub enum Input<'a> {
+pub enum Input {
     /// The driver is ready: the core declares what it needs.
     Start,
     /// A decoded message and the topic it came on. The core checks that
@@ -24,7 +27,7 @@ pub enum Input<'a> {
         /// Where it came from.
         topic: Topic,
         /// What it says.
-        message: &'a Message,
+        message: Payload,
     },
     /// A liveliness token appeared (`alive`) or went.
     Token {
@@ -46,7 +49,7 @@ pub enum Input<'a> {
         /// The core's query.
         query: QueryId,
         /// The reply.
-        message: &'a Message,
+        message: Payload,
     },
     /// A liveliness query of this core found a token.
     TokenFound {
@@ -60,6 +63,76 @@ pub enum Input<'a> {
     },
     /// The time the core asked to be woken at has come.
     Wake,
+}
+
+impl Input {
+    /// A message that came on `topic`.
+    pub fn message(topic: Topic, message: impl Into<Payload>) -> Self {
+        Input::Message {
+            topic,
+            message: message.into(),
+        }
+    }
+
+    /// A reply to the core's `query`.
+    pub fn reply(query: QueryId, message: impl Into<Payload>) -> Self {
+        Input::Reply {
+            query,
+            message: message.into(),
+        }
+    }
+}
+
+/// A message on its way to a core. The commonest ones, a neighbour's
+/// position (about twenty a tick for each robot) and a robot's pose, travel
+/// by value; the rest are shared, so that one put that reaches many
+/// subscribers (a clock naming every member) is one allocation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Payload {
+    /// A neighbour's position.
+    Position(coverage_wire::PositionMsg),
+    /// A robot's pose.
+    Pose(coverage_wire::PoseMsg),
+    /// Any other message.
+    Shared(Arc<Message>),
+}
+
+impl From<Message> for Payload {
+    fn from(m: Message) -> Self {
+        match m {
+            Message::Position(p) => Payload::Position(p),
+            Message::Pose(p) => Payload::Pose(p),
+            m => Payload::Shared(Arc::new(m)),
+        }
+    }
+}
+
+impl From<Arc<Message>> for Payload {
+    fn from(m: Arc<Message>) -> Self {
+        match *m {
+            Message::Position(p) => Payload::Position(p),
+            Message::Pose(p) => Payload::Pose(p),
+            _ => Payload::Shared(m),
+        }
+    }
+}
+
+impl From<&Message> for Payload {
+    fn from(m: &Message) -> Self {
+        Payload::from(m.clone())
+    }
+}
+
+impl Payload {
+    /// The message it carries: borrowed, or rebuilt beside it for the kinds
+    /// that travel by value.
+    pub fn message(&self) -> Cow<'_, Message> {
+        match self {
+            Payload::Position(p) => Cow::Owned(Message::Position(*p)),
+            Payload::Pose(p) => Cow::Owned(Message::Pose(*p)),
+            Payload::Shared(m) => Cow::Borrowed(m),
+        }
+    }
 }
 
 /// A network action a core asks its driver to carry out. Delivery is best

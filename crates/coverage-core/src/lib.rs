@@ -8,12 +8,15 @@
 //!   declarations, queries, replies), "wake me at t", notices and
 //!   "finished".
 //! * [`WorldCore`]: the world, the same way: the clock, physics, joins and
-//!   failures, id claims, density updates, and one observation per tick for
-//!   whoever records the run.
+//!   failures, id claims, density updates, and a report of each tick it
+//!   began and stepped for whoever records the run (who observes the swarm
+//!   from it, outside the core: `coverage-runlog`).
 //!
 //! Time is an argument ([`Time`]); nothing here reads a clock, owns a
-//! channel or knows Zenoh. Lockstep and real time are two policy types
-//! ([`Timing`] for the robot, [`Clocking`] for the world). The Zenoh drivers
+//! channel, holds a lock, runs a thread or knows Zenoh. Lockstep and real
+//! time are two policies, each owning its state (the robot's pacing in
+//! `robot::lockstep` and `robot::realtime`, the world's clock: [`Clocking`]).
+//! Each core is built of parts that own their data. The Zenoh drivers
 //! (`robot-node`, `sim-world`), the in-process simulation and the fault
 //! simulator (`coverage-sim`) all run these same cores.
 
@@ -24,14 +27,11 @@ mod testing;
 mod time;
 pub mod world;
 
-pub use io::{Input, Net, QueryId, Rejection};
-pub use robot::{
-    check_position_every, check_realtime_wait, RobotConfig, RobotError, RobotNode, RobotNotice,
-    RobotOutput, Timing,
-};
+pub use io::{Input, Net, Payload, QueryId, Rejection};
+pub use robot::{RobotConfig, RobotError, RobotNode, RobotNotice, RobotOutput, Tuning};
 pub use time::Time;
 pub use world::{
-    view_frame, Applied, Clocking, Failure, LockstepClock, Observer, RealtimeClock, RobotRecord,
-    TickState, TickStep, WorldConfig, WorldCore, WorldEnd, WorldError, WorldNotice, WorldOutput,
+    Applied, Clocking, Failure, LockstepClock, RealtimeClock, RobotRecord, TickState, TickStep,
+    WorldConfig, WorldCore, WorldEnd, WorldNotice, WorldOutput, FINISHED_GAP, FINISHED_REPEATS,
     FIRST_TICK_WAIT, START_TICKS,
 };

@@ -46,12 +46,8 @@ pub fn grid(s: &Scenario) -> NeighbourGrid {
 /// tests of their own).
 pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
     RobotConfig {
-        id: Some(id),
-        scenario: s.clone(),
-        pose: None,
-        realtime_wait: 0.35,
         position_every: 1,
-        memo: None,
+        ..RobotConfig::new(Some(id), s.clone())
     }
 }
 

@@ -67,7 +67,7 @@ impl LawKind {
     /// toward the centroid alone. A robot running Lloyd's law integrates
     /// only the mass, the centroid, `J_i` and `H_i`, bit-identical to what
     /// the full integration gives, with 11–25% fewer instructions
-    /// (BENCHMARKS.md, 2026-12-24).
+    /// (BENCHMARKS.md, "Many bumps").
     pub fn needs_centroid_derivatives(self) -> bool {
         self != LawKind::Lloyd
     }
@@ -126,16 +126,20 @@ pub struct LawParams {
     pub pull_gain: f64,
 }
 
-/// `min_energy_swarm`'s default γ (1/s); see README for how it was chosen.
+/// `min_energy_swarm`'s default γ (1/s); docs/min-energy-swarm.md, "Its
+/// parameters", says how it was chosen.
 pub const DEFAULT_DECAY_RATE: f64 = 3.5;
-/// `min_energy_swarm`'s default ρ; see README for how it was chosen.
+/// `min_energy_swarm`'s default ρ; docs/min-energy-swarm.md, "Its
+/// parameters", says how it was chosen.
 pub const DEFAULT_RELATIVE_SLACK: f64 = 0.6;
-/// `min_energy_swarm`'s default β: the whole first-order term (README says
-/// how the four defaults were chosen).
+/// `min_energy_swarm`'s default β: the whole first-order term
+/// (docs/min-energy-swarm.md, "Its parameters", says how the four
+/// defaults were chosen).
 pub const DEFAULT_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
 /// The largest β: 1 is the whole first-order term of the series.
 pub const MAX_NEIGHBOUR_FEED_FORWARD: f64 = 1.0;
-/// `min_energy_swarm`'s default κ_f (1/s); README says how it was chosen.
+/// `min_energy_swarm`'s default κ_f (1/s); docs/min-energy-swarm.md, "Its
+/// parameters", says how it was chosen.
 pub const DEFAULT_PULL_GAIN: f64 = 0.6;
 
 mod defaults {

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use coverage_sim::{LawMetrics, StatusCounts, TickRow};
+use coverage_runlog::{LawMetrics, StatusCounts, TickRow};
 
 /// Why an output could not be written.
 #[derive(Debug, thiserror::Error)]

@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use coverage_runlog::{RunLog, TickRow};
 use coverage_scenario::Scenario;
-use coverage_sim::{RunLog, TickRow};
 
 use crate::files::io_err;
 use crate::{

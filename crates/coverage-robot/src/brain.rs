@@ -12,7 +12,7 @@ use coverage_scenario::Scenario;
 
 use std::sync::Arc;
 
-use crate::IntegralsMemo;
+use crate::IntegralsSource;
 
 /// What phase 1 found.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,8 +56,9 @@ pub struct RobotBrain {
     safety: Option<SafetyParams>,
     obstacles: Vec<Obstacle>,
     clearances: Vec<Clearance>,
-    /// Integrals already computed in this process (see [`IntegralsMemo`]).
-    memo: Option<Arc<IntegralsMemo>>,
+    /// Integrals already computed in this process (see
+    /// [`IntegralsSource`]).
+    source: Option<Arc<dyn IntegralsSource>>,
 }
 
 impl RobotBrain {
@@ -101,7 +102,7 @@ impl RobotBrain {
                 .map(|s| Self::for_controlled_points(s, &scenario.dynamics)),
             obstacles,
             clearances: Vec::new(),
-            memo: None,
+            source: None,
         }
     }
 
@@ -127,11 +128,11 @@ impl RobotBrain {
         }
     }
 
-    /// Takes the integrals of a cell from `memo` when the very same cell
-    /// was integrated already this tick (in one process, by the world's
+    /// Takes the integrals of a cell from `source` when the very same cell
+    /// was integrated already this tick (in one process, by the run's
     /// observer): the same bits, computed once.
-    pub fn share_integrals(&mut self, memo: Option<Arc<IntegralsMemo>>) {
-        self.memo = memo;
+    pub fn share_integrals(&mut self, source: Option<Arc<dyn IntegralsSource>>) {
+        self.source = source;
     }
 
     /// The barriers act on the controlled points; for a unicycle those are
@@ -224,8 +225,8 @@ impl RobotBrain {
     /// [`coverage_laws::LawKind::needs_centroid_derivatives`]), only the
     /// mass, the centroid, `J_i` and `H_i`.
     pub fn integrate(&mut self, density: &Density, t: f64) {
-        if let Some(m) = &self.memo {
-            if m.get(&self.cell, t, density.latest_version(), &mut self.integrals) {
+        if let Some(m) = &self.source {
+            if m.integrals_of(&self.cell, t, density.latest_version(), &mut self.integrals) {
                 return;
             }
         }

@@ -13,7 +13,7 @@
 //!    unicycle; the world enforces the limits).
 
 mod brain;
-mod memo;
+mod source;
 
 pub use brain::{Decision, Observation, RobotBrain};
-pub use memo::IntegralsMemo;
+pub use source::IntegralsSource;

@@ -9,7 +9,8 @@ use coverage_laws::{LawParams, SafetyParams};
 use crate::ScenarioError;
 
 /// The most robots a scenario may have: memory and time grow with N (the
-/// in-process N = 1000 run of BENCHMARKS.md takes tens of seconds per
+/// in-process N = 1000 run of BENCHMARKS.md, "In-process scale", takes tens
+/// of seconds per
 /// simulated minute), and every robot is a process in a swarm.
 pub const MAX_ROBOTS: usize = 10_000;
 

@@ -1,56 +1,19 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use serde::Serialize;
-
 use coverage_core::{
     Clocking, LockstepClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore, WorldOutput,
 };
 use coverage_dynamics::Pose;
 use coverage_laws::{LawKind, LawParams};
-use coverage_robot::IntegralsMemo;
+use coverage_runlog::{LawMetrics, LogOptions, RunLog, Snapshot, StatusCounts, TickRow};
 use coverage_scenario::Scenario;
 
 use crate::bus::{Bus, Central, Instant, Node, WorldSink};
-use crate::log::{LogOptions, RunLog};
-use crate::{LawMetrics, Snapshot, TickRow};
+use crate::IntegralsMemo;
 
 /// What to record besides the metrics.
 pub type SimOptions = LogOptions;
-
-/// How often each law status occurred (robot-ticks).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct StatusCounts {
-    /// Normal commands.
-    pub ok: usize,
-    /// Infeasible QPs (safe stop).
-    pub infeasible: usize,
-    /// Failed solves or non-finite values (safe stop).
-    pub failed: usize,
-    /// Missing neighbour data (Lee–Neumann).
-    pub missing_neighbor_data: usize,
-    /// Empty cells or coincident ties (Lloyd used).
-    pub degenerate: usize,
-    /// Safety constraints that could not all hold (least-violating command).
-    pub unsafe_fallback: usize,
-    /// The robot lacked the density version its pose named (no motion).
-    pub missing_density: usize,
-}
-
-impl StatusCounts {
-    /// Counts one command's status code (see `CommandMsg::status`).
-    pub fn add_code(&mut self, code: u8) {
-        match code {
-            0 => self.ok += 1,
-            1 => self.infeasible += 1,
-            3 => self.missing_neighbor_data += 1,
-            4 => self.degenerate += 1,
-            5 => self.unsafe_fallback += 1,
-            coverage_core::robot::STATUS_MISSING_DENSITY => self.missing_density += 1,
-            _ => self.failed += 1,
-        }
-    }
-}
 
 /// The result of one in-process run.
 #[derive(Debug, Clone)]
@@ -87,13 +50,23 @@ impl PartialEq for SimRun {
     }
 }
 
-/// Hands the world's outputs to a shared log.
-struct LogSink(Arc<Mutex<RunLog>>);
+/// Hands the world's outputs to a shared log, and each tick's integrals,
+/// observed in full, to the memo where the robots find their own.
+struct LogSink {
+    log: Arc<Mutex<RunLog>>,
+    memo: Arc<IntegralsMemo>,
+}
 
 impl WorldSink for LogSink {
-    fn world_output(&mut self, now: Time, out: &WorldOutput, world: &WorldCore) {
-        if let Ok(mut log) = self.0.lock() {
-            log.record(now, out, world);
+    fn world_output(&mut self, _: Time, out: &WorldOutput, _: &WorldCore) {
+        let Ok(mut log) = self.log.lock() else {
+            return;
+        };
+        log.record(out);
+        if let (WorldOutput::Began(state), Some((_, observer))) = (out, log.seen()) {
+            let version = log.density_version();
+            self.memo
+                .record(state.t, version, &observer.cells, &observer.integrals);
         }
     }
 }
@@ -130,10 +103,13 @@ fn simulate_on(
     let mut scenario = scenario.clone();
     scenario.law = law;
     let steps = scenario.steps();
-    let log = Arc::new(Mutex::new(RunLog::new(&scenario, options)));
-    // The world integrates every cell once a tick; each robot takes its own
-    // from the memo instead of integrating it again (the same bits).
-    let memo = Some(Arc::new(IntegralsMemo::new()));
+    // The record observes every cell in full once a tick; each robot takes
+    // its own from the memo instead of integrating it again (the same bits).
+    let log = RunLog::new(&scenario, options, true)
+        .full_integrals()
+        .parallel(true);
+    let log = Arc::new(Mutex::new(log));
+    let memo = Arc::new(IntegralsMemo::new());
     let world = WorldCore::new(WorldConfig {
         scenario: scenario.clone(),
         expect: None,
@@ -142,21 +118,20 @@ fn simulate_on(
             tick_timeout: IN_PROCESS_TICK_TIMEOUT,
             pace: None,
         }),
+    });
+    let sink = LogSink {
+        log: log.clone(),
         memo: memo.clone(),
-    })
-    .parallel_observer(true);
-    bus.add(Node::world(world, Box::new(LogSink(log.clone()))));
+    };
+    bus.add(Node::world(world, Box::new(sink)));
+    let source: Arc<dyn coverage_robot::IntegralsSource> = memo;
     if law.kind == LawKind::LeeCentralized {
         bus.add(Node::central(Central::new(&scenario)));
     } else {
         for id in 0..scenario.robot_count() as u32 {
             bus.add(Node::robot(RobotNode::new(RobotConfig {
-                id: Some(id),
-                scenario: scenario.clone(),
-                pose: None,
-                realtime_wait: 0.35,
-                position_every: coverage_core::robot::tuning::POSITION_EVERY,
-                memo: memo.clone(),
+                integrals: Some(source.clone()),
+                ..RobotConfig::new(Some(id), scenario.clone())
             })));
         }
     }
@@ -177,7 +152,7 @@ fn simulate_on(
     let log = Arc::try_unwrap(log)
         .ok()
         .and_then(|m| m.into_inner().ok())
-        .unwrap_or_else(|| RunLog::new(&scenario, options));
+        .unwrap_or_else(|| RunLog::new(&scenario, options, true));
     SimRun {
         law,
         metrics: log.summary(),

@@ -39,7 +39,7 @@ fn static_scenario(dt: f64, duration: f64) -> Scenario {
     s
 }
 
-fn assert_monotone(rows: &[coverage_sim::TickRow], what: &str) {
+fn assert_monotone(rows: &[coverage_runlog::TickRow], what: &str) {
     for w in rows.windows(2) {
         // Allow rounding-level wiggles once at the CVT.
         assert!(
@@ -69,7 +69,8 @@ fn lloyd_reaches_a_cvt() {
 fn eq19_decreases_j_monotonically_to_a_cvt() {
     // With α(s) = s (power 1), eq. (19) gives u ≈ -e/2 near the CVT: a
     // geometric decrease. With the cube root, |u| grows like |e|^(-1/3) as
-    // e → 0 and forward Euler at any fixed dt chatters instead (see README).
+    // e → 0 and forward Euler at any fixed dt chatters instead (see
+    // docs/comparison.md, "The paper's claims (Sec. V), checked").
     let s = static_scenario(0.033, 200.0);
     let law = LawParams {
         alpha_power: 1.0,

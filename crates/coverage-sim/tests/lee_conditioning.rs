@@ -1,11 +1,13 @@
 //! Why Lee et al.'s centralized law asks for huge velocities on the paper
 //! scenario: `I - ∂G/∂x` is nearly singular along the run that starts from
-//! a row of robots. Run with `--nocapture` to see the table README quotes:
+//! a row of robots. Run with `--nocapture` to see the table
+//! docs/comparison.md quotes:
 //! `cargo test --release -p coverage-sim --test lee_conditioning -- --nocapture`.
 
 use coverage_laws::{lee_centralized, LawKind, LawParams};
+use coverage_runlog::Observer;
 use coverage_scenario::Scenario;
-use coverage_sim::{simulate, Observer, SimOptions};
+use coverage_sim::{simulate, SimOptions};
 use nalgebra::DMatrix;
 
 #[test]
@@ -63,7 +65,7 @@ fn i_minus_dg_dx_is_nearly_singular_along_the_papers_run() {
         );
         smallest = smallest.min(sigma);
     }
-    // The finding README reports: far below 1, hence commands far above the
+    // The finding docs/comparison.md reports: far below 1, hence commands far above the
     // 0.2 m/s the robots can drive.
     assert!(smallest < 1e-2, "σ_min = {smallest}");
 }

@@ -5,7 +5,7 @@
 //! callback, which waits for the transport table that the closing session
 //! holds, on a thread of a blocking pool the 200 links exhaust. A sim-world
 //! of 200 robots hung so after writing its files, in 2 of about 35 runs
-//! (BENCHMARKS.md, 2026-12-24). Dropping the last handle of a session
+//! (docs/bench-log.md, "A world that hung at exit"). Dropping the last handle of a session
 //! closes it the same way, synchronously, and hangs there for good (the
 //! blocked thread is the one that drives Zenoh's timers); so a process
 //! closes its session here instead, and goes on without it should the

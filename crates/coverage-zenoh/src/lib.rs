@@ -1,28 +1,27 @@
-//! Zenoh for the coverage swarm: the flags every Zenoh program takes
-//! ([`ZenohArgs`]: `--config`, `--mode`, `--connect`, `--listen`,
-//! `--no-multicast-scouting`), turned into a [`zenoh::Config`], and
-//! [`Traffic`], which encodes and decodes the wire messages while counting
-//! bytes and rejected payloads.
+//! Zenoh for the coverage swarm, and the only crate that links it:
+//! [`zenoh_config`] turns the usual flags ([`coverage_cli::ZenohArgs`])
+//! into a session's configuration, [`Link`] carries out a core's network
+//! actions on a session and turns what arrives into the core's inputs,
+//! [`Traffic`] encodes and decodes the wire messages while counting bytes
+//! and rejected payloads, and [`block_on`] runs a process's loop on Zenoh's
+//! own runtime.
 
-mod args;
 mod close;
-pub mod flags;
+mod config;
 mod link;
-mod scenario_file;
+mod senders;
 mod traffic;
 
-pub use args::ZenohArgs;
 pub use close::{close_session, CLOSE_WAIT};
-pub use link::{Event, Link, EVENT_QUEUE, QUERY_CONGESTION, SWARM_PRIORITY};
-pub use scenario_file::{parse_scenario, read_scenario, MAX_SCENARIO_BYTES};
+pub use config::zenoh_config;
+pub use coverage_cli::{failed, ProcessError};
+pub use link::{Link, EVENT_QUEUE, QUERY_CONGESTION, SWARM_PRIORITY};
 pub use traffic::{subscribe, Traffic};
 pub use zenoh;
 
 /// How long a process may take to close its session after SIGTERM before
 /// it exits anyway.
 const TERMINATE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
-/// The exit status after SIGTERM (128 + 15, as a shell reports it).
-pub const TERMINATED_STATUS: i32 = 143;
 
 /// The environment variable through which Zenoh lays out its own threads
 /// (`ZENOH_RUNTIME`).
@@ -36,7 +35,8 @@ pub use zenoh_runtime::ZENOH_RUNTIME_ENV;
 /// swarm runs many processes on few cores, so what costs is waking threads,
 /// not the work they do. On one thread, a message received reaches the loop,
 /// and a message sent reaches the socket, without waking another thread.
-/// BENCHMARKS.md measures it: a lockstep swarm of 6 robots runs about one
+/// docs/bench-log.md, "One thread per process", measures it: a lockstep
+/// swarm of 6 robots runs about one
 /// and a half times as many ticks per second as with Zenoh's default
 /// layout and the loop on a thread of its own.
 pub const ZENOH_THREADS: &str =
@@ -97,14 +97,20 @@ where
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
             .map_err(|e| ProcessError::Failed(format!("cannot watch for SIGTERM: {e}")))?;
         let task = tokio::spawn(fut);
-        let launcher = launcher_pid();
+        let launcher = coverage_cli::launcher_pid();
+        let gone = async move {
+            match launcher {
+                Some(pid) => coverage_cli::launcher_gone(pid).await,
+                None => std::future::pending().await,
+            }
+        };
         tokio::select! {
             r = task => r.map_err(|e| ProcessError::Failed(format!("the main task failed: {e}")))?,
-            pid = launcher_gone(launcher), if launcher.is_some() => {
+            pid = gone, if launcher.is_some() => {
                 // Nobody waits for this process's outputs any more.
                 std::thread::spawn(|| {
-                    std::thread::sleep(LAUNCHER_GRACE);
-                    std::process::exit(TERMINATED_STATUS);
+                    std::thread::sleep(coverage_cli::LAUNCHER_GRACE);
+                    std::process::exit(coverage_cli::TERMINATED_STATUS);
                 });
                 Err(ProcessError::LauncherGone(pid))
             }
@@ -113,93 +119,10 @@ where
                 // let a stuck close keep a stopped container alive.
                 std::thread::spawn(|| {
                     std::thread::sleep(TERMINATE_GRACE);
-                    std::process::exit(TERMINATED_STATUS);
+                    std::process::exit(coverage_cli::TERMINATED_STATUS);
                 });
                 Err(ProcessError::Terminated)
             }
         }
     })
-}
-
-/// The environment variable a launcher (`swarm run`) sets to its own pid
-/// for the processes it starts: each one ends when its parent is no longer
-/// that process, however the launcher died (even by SIGKILL), so a run
-/// leaves no orphan behind.
-pub const LAUNCHER_PID_ENV: &str = "COVERAGE_LAUNCHER_PID";
-
-/// How long an orphan may take to close its session before it exits.
-const LAUNCHER_GRACE: std::time::Duration = std::time::Duration::from_millis(500);
-
-/// How often a launched process looks at its parent.
-const LAUNCHER_POLL: std::time::Duration = std::time::Duration::from_millis(100);
-
-/// The launcher's pid from [`LAUNCHER_PID_ENV`], if set (and a number).
-fn launcher_pid() -> Option<u32> {
-    std::env::var(LAUNCHER_PID_ENV).ok()?.trim().parse().ok()
-}
-
-/// Resolves once this process's parent is no longer `launcher` (an orphan
-/// is adopted by init or a subreaper); never without a launcher.
-async fn launcher_gone(launcher: Option<u32>) -> u32 {
-    let Some(pid) = launcher else {
-        return std::future::pending().await;
-    };
-    loop {
-        if std::os::unix::process::parent_id() != pid {
-            return pid;
-        }
-        tokio::time::sleep(LAUNCHER_POLL).await;
-    }
-}
-
-/// Why a process of the swarm stopped before its run was over.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ProcessError {
-    /// SIGTERM (what `docker stop` and compose send).
-    #[error("stopped by SIGTERM")]
-    Terminated,
-    /// The launcher that started it (pid) is gone ([`LAUNCHER_PID_ENV`]).
-    #[error("stopped: the launcher (pid {0}) is gone")]
-    LauncherGone(u32),
-    /// The user's input: a flag, a file, an id already taken, an address
-    /// that cannot be bound.
-    #[error("{0}")]
-    BadInput(String),
-    /// Anything else.
-    #[error("{0}")]
-    Failed(String),
-}
-
-impl ProcessError {
-    /// The process's exit status for this error: [`TERMINATED_STATUS`]
-    /// after SIGTERM, 2 for bad input, 1 otherwise.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            ProcessError::Terminated | ProcessError::LauncherGone(_) => TERMINATED_STATUS,
-            ProcessError::BadInput(_) => 2,
-            ProcessError::Failed(_) => 1,
-        }
-    }
-}
-
-/// A Zenoh error while running, as a failure.
-pub fn failed(e: impl std::fmt::Display) -> ProcessError {
-    ProcessError::Failed(e.to_string())
-}
-
-/// The exit status of a process whose run ended with `result`, after
-/// saying why on standard error as `who: ...`.
-pub fn exit_status(who: &str, result: Result<(), ProcessError>) -> i32 {
-    match result {
-        Ok(()) => 0,
-        Err(e @ (ProcessError::Terminated | ProcessError::LauncherGone(_))) => {
-            eprintln!("{who}: {e}");
-            e.exit_code()
-        }
-        Err(e) => {
-            eprintln!("{who}: error: {e}");
-            e.exit_code()
-        }
-    }
 }

@@ -1,5 +1,5 @@
 //! Carries out a core's network actions ([`coverage_core::Net`]) on a Zenoh
-//! session, and turns what Zenoh delivers into [`Event`]s for the core.
+//! session, and turns what Zenoh delivers into the core's own [`Input`]s.
 //!
 //! Every callback decodes (strictly, counting bytes and rejected payloads
 //! in [`Traffic`]), names the key's [`Topic`], and hands the event to the
@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use coverage_core::{Input, Net, QueryId};
-use coverage_wire::{CellKey, Keys, Message, Pattern, Topic};
+use coverage_wire::{Keys, Message, Pattern, Topic};
 use tokio::sync::mpsc::Sender;
 use zenoh::key_expr::KeyExpr;
 use zenoh::liveliness::LivelinessToken;
@@ -22,6 +22,7 @@ use zenoh::query::{ConsolidationMode, Query, QueryTarget, Queryable};
 use zenoh::sample::{Locality, SampleKind};
 use zenoh::{Session, Wait};
 
+use crate::senders::{heard, Senders};
 use crate::{failed, ProcessError, Traffic};
 
 /// How many events may wait for a driver's loop. A robot receives a few
@@ -54,109 +55,15 @@ pub const QUERY_CONGESTION: CongestionControl = CongestionControl::Drop;
 /// before the session has reached one would see nobody.
 const ROUTER_WAIT: Duration = Duration::from_secs(3);
 
-/// A sender's key not heard for this many ticks is undeclared.
-const FORGET_AFTER: u64 = 30;
-/// Senders' keys declared per tick at most: a robot meets a handful of new
-/// neighbours per tick and a whole neighbourhood (a few dozen) at its start;
-/// a flood of forged ids must not make it declare thousands (each costs
-/// the router a round of work for every watcher).
-const DECLARE_PER_TICK: usize = 32;
-/// Senders' keys declared at once at most (a robot hears a few dozen).
-const MAX_SENDERS: usize = 512;
 /// Keys a link declares for its own puts at most (the world puts on one
 /// pose key per robot; past this, puts name their key by string).
 const MAX_PUT_KEYS: usize = 4096;
-/// Senders' keys undeclared per tick at most (undeclaring costs the router,
-/// as dropping a subscription does).
-const UNDECLARE_PER_TICK: usize = 4;
-
-/// What Zenoh delivered, owned, for the loop to hand to its core.
-#[derive(Debug)]
-pub enum Event {
-    /// A message and the topic it came on.
-    Message(Topic, Message),
-    /// A liveliness token came or went.
-    Token(Topic, bool),
-    /// Somebody queries a topic the core serves.
-    Query(QueryId, Topic),
-    /// A reply to one of the core's queries.
-    Reply(QueryId, Message),
-    /// A liveliness look-up found a token.
-    TokenFound(QueryId),
-    /// A query of the core is over.
-    QueryDone(QueryId),
-}
-
-impl Event {
-    /// The core's view of it.
-    pub fn as_input(&self) -> Input<'_> {
-        match self {
-            Event::Message(topic, message) => Input::Message {
-                topic: *topic,
-                message,
-            },
-            Event::Token(topic, alive) => Input::Token {
-                topic: *topic,
-                alive: *alive,
-            },
-            Event::Query(query, topic) => Input::Query {
-                query: *query,
-                topic: *topic,
-            },
-            Event::Reply(query, message) => Input::Reply {
-                query: *query,
-                message,
-            },
-            Event::TokenFound(query) => Input::TokenFound { query: *query },
-            Event::QueryDone(query) => Input::QueryDone { query: *query },
-        }
-    }
-}
-
-/// The exact keys of the robots heard in the watched cells, declared to the
-/// session, with the tick each was last heard on.
-type Senders = Arc<Mutex<SenderTable>>;
-
-/// A sender's key: declared by the driver's loop, or waiting to be.
-struct SenderKey {
-    /// `None` until [`Link::tend_senders`] declares it.
-    declared: Option<KeyExpr<'static>>,
-    /// The tick the sender was last heard on.
-    last: u64,
-}
-
-/// The declared senders' keys, and the budget of new declarations.
-struct SenderTable {
-    keys: HashMap<(CellKey, u32), SenderKey>,
-    /// The robot's tick at the last [`Link::tend_senders`]: a sender's
-    /// tick is counted no further ahead than a neighbour's can be.
-    tick: u64,
-    /// Declarations left this tick.
-    budget: usize,
-    /// The members the robot's core last knew of (`None`: not yet): only
-    /// their keys are noted. A flood of forged ids declared by every
-    /// watcher costs the router a resource per key and per watcher, and
-    /// stalled a lockstep swarm for seconds (tests/flood.rs).
-    members: Option<Vec<u32>>,
-}
-
-impl Default for SenderTable {
-    fn default() -> Self {
-        Self {
-            keys: HashMap::new(),
-            tick: 0,
-            budget: DECLARE_PER_TICK,
-            members: None,
-        }
-    }
-}
-
 /// One core's presence on a Zenoh session.
 pub struct Link {
     session: Session,
     keys: Keys,
     traffic: Traffic,
-    tx: Sender<Event>,
+    tx: Sender<Input>,
     subs: HashMap<Pattern, Subscriber<()>>,
     token_subs: Vec<Subscriber<()>>,
     queryables: HashMap<Topic, Queryable<()>>,
@@ -183,7 +90,7 @@ impl std::fmt::Debug for Link {
 
 impl Link {
     /// A link on `session` under `keys`, handing events to `tx`.
-    pub fn new(session: Session, keys: Keys, traffic: Traffic, tx: Sender<Event>) -> Self {
+    pub fn new(session: Session, keys: Keys, traffic: Traffic, tx: Sender<Input>) -> Self {
         Self {
             session,
             keys,
@@ -220,7 +127,8 @@ impl Link {
     /// made at declaration; a sample on any other key is matched against
     /// every subscription of the session, string by string. A robot
     /// subscribes to a dozen or more cells, and that matching was the
-    /// largest cost of a 100-robot swarm (BENCHMARKS.md). This changes no
+    /// largest cost of a 100-robot swarm (BENCHMARKS.md, "Zenoh's key
+    /// matching"). This changes no
     /// key and no message.
     pub fn declare_senders(mut self) -> Self {
         self.senders = Some(Arc::default());
@@ -262,7 +170,7 @@ impl Link {
                     .callback(move |s| {
                         if let Some(topic) = keys.topic(s.key_expr().as_str()) {
                             let alive = s.kind() == SampleKind::Put;
-                            send(&tx, &traffic, Event::Token(topic, alive));
+                            send(&tx, &traffic, Input::Token { topic, alive });
                         }
                     })
                     .await
@@ -290,7 +198,7 @@ impl Link {
                             m.insert(id, query);
                         }
                         // A query the loop never hears of must not stay.
-                        if tx.try_send(Event::Query(id, topic)).is_err() {
+                        if tx.try_send(Input::Query { query: id, topic }).is_err() {
                             traffic.drop_one();
                             if let Ok(mut m) = incoming.lock() {
                                 m.remove(&id);
@@ -416,7 +324,7 @@ impl Link {
                         heard(senders, *cell, m.id, m.tick);
                     }
                 }
-                send(&tx, &traffic, Event::Message(topic, message));
+                send(&tx, &traffic, Input::message(topic, message));
             })
             .await
             .map_err(failed)
@@ -437,12 +345,12 @@ impl Link {
                 while let Ok(reply) = replies.recv_async().await {
                     if let Ok(sample) = reply.result() {
                         if let Some(m) = traffic.decode_sample(sample) {
-                            send(&tx, &traffic, Event::Reply(query, m));
+                            send(&tx, &traffic, Input::reply(query, m));
                         }
                     }
                 }
             }
-            send(&tx, &traffic, Event::QueryDone(query));
+            send(&tx, &traffic, Input::QueryDone { query });
         });
     }
 
@@ -459,12 +367,12 @@ impl Link {
             if let Ok(replies) = session.liveliness().get(key).timeout(timeout).await {
                 while let Ok(reply) = replies.recv_async().await {
                     if reply.result().is_ok() {
-                        send(&tx, &traffic, Event::TokenFound(query));
+                        send(&tx, &traffic, Input::TokenFound { query });
                         break;
                     }
                 }
             }
-            send(&tx, &traffic, Event::QueryDone(query));
+            send(&tx, &traffic, Input::QueryDone { query });
         });
     }
 
@@ -480,47 +388,7 @@ impl Link {
         };
         let (noted, stale) = match senders.lock() {
             Ok(mut table) => {
-                let table = &mut *table;
-                table.tick = tick;
-                table.budget = DECLARE_PER_TICK;
-                match members {
-                    Some(new) => {
-                        let m = table.members.get_or_insert_with(Vec::new);
-                        m.clear();
-                        m.extend_from_slice(new);
-                    }
-                    None => table.members = None,
-                }
-                // Noted before the members were known, and no member:
-                // never declared.
-                let members = &table.members;
-                table
-                    .keys
-                    .retain(|(_, id), k| k.declared.is_some() || !outsider(members, *id));
-                let stale: Vec<(CellKey, u32)> = table
-                    .keys
-                    .iter()
-                    .filter(|((c, id), k)| {
-                        tick.saturating_sub(k.last) > FORGET_AFTER
-                            || !self.subs.contains_key(&Pattern::Cell(*c))
-                            || outsider(members, *id)
-                    })
-                    .map(|(k, _)| *k)
-                    .take(UNDECLARE_PER_TICK)
-                    .collect();
-                let stale: Vec<KeyExpr<'static>> = stale
-                    .iter()
-                    .filter_map(|k| table.keys.remove(k))
-                    .filter_map(|k| k.declared)
-                    .collect();
-                // After the forgetting: nothing is declared to be undeclared.
-                let noted: Vec<(CellKey, u32)> = table
-                    .keys
-                    .iter()
-                    .filter(|(_, k)| k.declared.is_none())
-                    .map(|(k, _)| *k)
-                    .collect();
-                (noted, stale)
+                table.tend(tick, members, |c| self.subs.contains_key(&Pattern::Cell(c)))
             }
             Err(_) => return,
         };
@@ -534,11 +402,7 @@ impl Link {
                 continue;
             };
             let kept = match senders.lock() {
-                Ok(mut table) => table
-                    .keys
-                    .get_mut(&(cell, id))
-                    .map(|k| k.declared = Some(ke.clone()))
-                    .is_some(),
+                Ok(mut table) => table.declared(cell, id, ke.clone()),
                 Err(_) => false,
             };
             // Only this loop removes keys, so a key noted is still there;
@@ -554,51 +418,8 @@ impl Link {
 }
 
 /// Hands an event to the loop, or drops and counts it if the queue is full.
-fn send(tx: &Sender<Event>, traffic: &Traffic, ev: Event) {
+fn send(tx: &Sender<Input>, traffic: &Traffic, ev: Input) {
     if tx.try_send(ev).is_err() {
         traffic.drop_one();
     }
-}
-
-/// Whether `id` is known not to be a member (`None`: nobody is known yet).
-fn outsider(members: &Option<Vec<u32>>, id: u32) -> bool {
-    members
-        .as_ref()
-        .is_some_and(|m| m.binary_search(&id).is_err())
-}
-
-/// Notes, from a subscription's callback, that robot `id` was heard
-/// publishing from `cell` on `tick` (see [`Link::declare_senders`]). It
-/// takes a lock and touches a map: nothing here waits on the network.
-fn heard(senders: &Senders, cell: CellKey, id: u32, tick: u64) {
-    let Ok(mut table) = senders.lock() else {
-        return;
-    };
-    // A forged far-future tick must not keep a key declared for ever.
-    let tick = tick.min(
-        table
-            .tick
-            .saturating_add(coverage_core::robot::plausible::AHEAD_TICKS),
-    );
-    if let Some(entry) = table.keys.get_mut(&(cell, id)) {
-        entry.last = entry.last.max(tick);
-        return;
-    }
-    // Not a member of the swarm: the core refuses it too.
-    if outsider(&table.members, id) {
-        return;
-    }
-    // Past the budget the sample still arrives, matched by string: only
-    // the shortcut is refused.
-    if table.budget == 0 || table.keys.len() >= MAX_SENDERS {
-        return;
-    }
-    table.budget -= 1;
-    table.keys.insert(
-        (cell, id),
-        SenderKey {
-            declared: None,
-            last: tick,
-        },
-    );
 }

@@ -1,197 +1,312 @@
-//! Lockstep: whether every robot the tick's counts announce in the watched
-//! cells has been heard, and fetching those still missing.
+//! Lockstep: the tick's counts say how many robots publish in each grid
+//! cell, and the robot waits until it has heard every one of them in the
+//! cells it watches, fetching those still missing. Deterministic: the cell
+//! is the one the in-process simulation computes, bit for bit.
 
-use coverage_wire::{CellKey, Pattern};
+use coverage_geometry::Vec2;
+use coverage_wire::{CellKey, ClockMsg, Phase, PositionMsg};
 
-use super::run::{Pending, Robot, Stage};
-use super::timing::{expected, Timing};
-use super::tuning::{COMPLETE_TIMEOUT, QUERY_TIMEOUT, RECHECK};
-use super::{Ctx, RobotNotice};
-use crate::io::Net;
+use super::neighbourhood::{Counted, Neighbourhood};
+use super::pace::{Go, Look, Pace, Short};
+use super::Tuning;
+use crate::time::Time;
 
-impl Robot {
-    /// Cells of `cells` that hold fewer robots heard at `tick` than the
-    /// tick's counts say.
-    pub(super) fn shortfall(&self, tick: u64, cells: &[CellKey]) -> Vec<CellKey> {
-        let short = self.short_cell(tick);
-        cells.iter().copied().filter(|c| short(*c)).collect()
-    }
+/// Where a lockstep robot is in gathering its tick.
+#[derive(Debug, Clone, PartialEq)]
+enum Gathering {
+    /// Waiting for the tick's counts (or no tick under way).
+    Counts,
+    /// Counts known: waiting until every robot they announce in the
+    /// watched cells has been heard.
+    Completing,
+    /// The cell asks for farther robots: fetching the cells within `need`
+    /// until they hold as many robots as the counts say.
+    Widening { need: f64, cells: Vec<CellKey> },
+}
 
-    /// How many robots the counts announce in `cell` besides this one
-    /// (lockstep; 0 in real time).
-    pub(super) fn announced(&self, cell: CellKey) -> u16 {
-        let Timing::Lockstep(ls) = &self.timing else {
-            return 0;
-        };
-        // The robot's own cell is where its key is: the cell of its site.
-        let own = self.watch.own_cell() == Some(cell);
-        expected(&ls.occupancy, self.watch.grid.index(cell), own)
-    }
+/// The lockstep policy and what only it keeps.
+#[derive(Debug, Clone)]
+pub(crate) struct Lockstep {
+    recheck: std::time::Duration,
+    complete_timeout: std::time::Duration,
+    growth: f64,
+    /// The latest occupancy counts (row-major over the neighbourhood grid).
+    occupancy: Vec<u16>,
+    /// The tick they belong to.
+    counts_tick: Option<u64>,
+    /// When the robot started waiting for the robots the counts announce
+    /// (or for its neighbours' `w`).
+    waiting_since: Time,
+    /// Whether every robot the counts announced was heard.
+    complete: bool,
+    /// How many robots the counts announce in the watched cells that have
+    /// not been heard yet (`None`: to be counted again).
+    missing: Option<u32>,
+    gathering: Gathering,
+}
 
-    /// How many robots announced in the watched cells at `tick` are still
-    /// unheard: counted once, then kept as positions arrive (each arrival
-    /// is then O(1), not a pass over the watched cells).
-    fn missing(&mut self, tick: u64) -> u32 {
-        if self.tick() != Some(tick) {
-            return u32::MAX;
+impl Lockstep {
+    pub fn new(tuning: Tuning) -> Self {
+        Self {
+            recheck: tuning.recheck,
+            complete_timeout: tuning.complete_timeout,
+            growth: tuning.lockstep_growth,
+            occupancy: Vec::new(),
+            counts_tick: None,
+            waiting_since: Time::ZERO,
+            complete: true,
+            missing: None,
+            gathering: Gathering::Counts,
         }
-        if let Some(m) = self.block_missing {
+    }
+
+    /// How many robots the counts announce in `cell` besides this one.
+    fn announced(&self, cell: CellKey, hood: &Neighbourhood) -> u16 {
+        let watch = &hood.watch;
+        // The robot's own cell is where its key is: the cell of its site.
+        let own = watch.own_cell() == Some(cell);
+        let n = self
+            .occupancy
+            .get(watch.grid.index(cell))
+            .copied()
+            .unwrap_or(0);
+        if own {
+            n.saturating_sub(1)
+        } else {
+            n
+        }
+    }
+
+    /// How many robots announced in the watched cells are still unheard:
+    /// counted once, then kept as positions arrive (each arrival is then
+    /// O(1), not a pass over the watched cells).
+    fn missing(&mut self, hood: &Neighbourhood) -> u32 {
+        if let Some(m) = self.missing {
             return m;
         }
-        let grid = self.watch.grid;
-        let m = self
+        let m = hood
             .watch
             .block()
             .iter()
-            .map(|c| {
-                let heard = self.heard_in.get(grid.index(*c));
-                u32::from(self.announced(*c).saturating_sub(heard))
-            })
+            .map(|c| u32::from(self.announced(*c, hood).saturating_sub(hood.heard_in(*c))))
             .sum();
-        self.block_missing = Some(m);
+        self.missing = Some(m);
         m
     }
 
-    /// Whether a cell holds fewer robots heard at `tick` than the counts
-    /// say.
-    fn short_cell(&self, tick: u64) -> impl Fn(CellKey) -> bool + '_ {
-        // Counts of another tick say nothing: every cell is short.
-        let current = self.tick() == Some(tick);
-        move |c| {
-            if !self.timing.is_lockstep() {
-                return false;
-            }
-            if !current {
-                return true;
-            }
-            let i = self.watch.grid.index(c);
-            self.heard_in.get(i) < self.announced(c)
-        }
+    /// Cells of `cells` that hold fewer robots heard than the counts say.
+    fn shortfall(&self, cells: &[CellKey], hood: &Neighbourhood) -> Vec<CellKey> {
+        cells
+            .iter()
+            .copied()
+            .filter(|c| hood.heard_in(*c) < self.announced(*c, hood))
+            .collect()
     }
 
-    /// Once the robot's position of tick `k` is out and the tick's counts
-    /// are known (in either order), it waits for everyone they announce in
-    /// its watched cells.
-    pub(super) fn start_completing(&mut self, cx: &mut Ctx<'_>, k: u64) {
-        let Timing::Lockstep(ls) = &mut self.timing else {
-            return;
-        };
-        if ls.counts_tick != Some(k) {
-            return;
-        }
-        match self.stage {
-            Stage::Gathering(t) if t == k => {
-                ls.waiting_since = cx.now;
-                self.stage = Stage::Completing(k);
-                self.try_complete(cx, k);
-            }
-            Stage::Completing(t) if t == k => self.try_complete(cx, k),
-            _ => {}
-        }
+    fn timed_out(&self, now: Time) -> bool {
+        now.since(self.waiting_since) >= self.complete_timeout
     }
 
     /// Computes once every robot of the watched cells has been heard (or
-    /// the wait timed out); else looks again after [`RECHECK`].
-    pub(super) fn try_complete(&mut self, cx: &mut Ctx<'_>, k: u64) {
-        if self.missing(k) == 0 {
-            self.complete(cx, k, 0);
-        } else if self.timed_out(cx.now) {
-            let short = self.shortfall(k, self.watch.block()).len();
-            self.complete(cx, k, short);
-        } else if self.stage_wake.is_none() && !self.fetching(k) {
-            self.stage_wake = Some(cx.now + RECHECK);
+    /// the wait timed out); else looks again after the recheck.
+    fn try_complete(&mut self, look: &Look<'_>) -> Go {
+        if self.missing(look.hood) == 0 {
+            self.done_waiting(0)
+        } else if self.timed_out(look.now) {
+            let short = self.shortfall(look.hood.watch.block(), look.hood).len();
+            self.done_waiting(short)
+        } else if !look.timer_set && !look.fetching {
+            Go::WaitUntil(look.now + self.recheck)
+        } else {
+            Go::Stay
         }
     }
 
     /// The wait is over: compute with what was heard.
-    fn complete(&mut self, cx: &mut Ctx<'_>, k: u64, short: usize) {
-        if let Timing::Lockstep(ls) = &mut self.timing {
-            ls.complete = short == 0;
-            if short > 0 {
-                cx.notice(RobotNotice::StillMissing {
-                    tick: k,
-                    cells: short,
-                    after: COMPLETE_TIMEOUT,
-                });
-            }
-        }
-        self.stage_wake = None;
-        self.compute(cx, k, self.watch.radius);
-    }
-
-    /// A re-check while positions are missing: query the cells still short.
-    pub(super) fn recheck(&mut self, cx: &mut Ctx<'_>, k: u64) {
-        if self.fetching(k) {
-            return; // the answers are on their way
-        }
-        let short = self.shortfall(k, self.watch.block());
-        if short.is_empty() || self.timed_out(cx.now) {
-            self.complete(cx, k, short.len());
-        } else {
-            self.fetch(cx, k, &short);
+    fn done_waiting(&mut self, short: usize) -> Go {
+        self.complete = short == 0;
+        self.gathering = Gathering::Counts;
+        Go::Compute {
+            radius: None,
+            short,
         }
     }
 
-    /// Widening: the farther cells are queried until they hold as many
-    /// robots as the counts say (or the time runs out).
-    pub(super) fn widen(&mut self, cx: &mut Ctx<'_>, tick: u64, need: f64, cells: Vec<CellKey>) {
-        self.fetch(cx, tick, &cells);
-        self.stage = Stage::Widening { tick, need, cells };
-    }
-
-    /// Widening, after a pause: query again what is still short.
-    pub(super) fn rewiden(&mut self, cx: &mut Ctx<'_>, tick: u64, need: f64, cells: &[CellKey]) {
-        if self.fetching(tick) {
-            return;
-        }
-        let short = self.shortfall(tick, cells);
-        if short.is_empty() || self.timed_out(cx.now) {
-            self.compute(cx, tick, need);
-        } else {
-            self.fetch(cx, tick, &short);
-        }
-    }
-
-    /// Every query of cells for the tick under way is answered.
-    pub(super) fn fetched(&mut self, cx: &mut Ctx<'_>) {
-        match self.stage.clone() {
-            Stage::Completing(k) => {
-                let short = self.shortfall(k, self.watch.block());
-                if short.is_empty() || self.timed_out(cx.now) {
-                    self.complete(cx, k, short.len());
+    /// Completing or widening, `cells` still short: compute if none is (or
+    /// the time is up), else `more`.
+    fn short_or(&mut self, look: &Look<'_>, more: impl FnOnce(Vec<CellKey>) -> Go) -> Go {
+        match self.gathering.clone() {
+            Gathering::Completing => {
+                let short = self.shortfall(look.hood.watch.block(), look.hood);
+                if short.is_empty() || self.timed_out(look.now) {
+                    self.done_waiting(short.len())
                 } else {
-                    self.stage_wake = Some(cx.now + RECHECK);
+                    more(short)
                 }
             }
-            Stage::Widening { tick, need, cells } => {
-                let short = self.shortfall(tick, &cells);
-                if short.is_empty() || self.timed_out(cx.now) {
-                    self.compute(cx, tick, need);
+            Gathering::Widening { need, cells } => {
+                let short = self.shortfall(&cells, look.hood);
+                if short.is_empty() || self.timed_out(look.now) {
+                    self.gathering = Gathering::Counts;
+                    Go::Compute {
+                        radius: Some(need),
+                        short: 0,
+                    }
                 } else {
-                    self.stage_wake = Some(cx.now + RECHECK);
+                    more(short)
                 }
             }
-            _ => {}
+            Gathering::Counts => Go::Stay,
+        }
+    }
+}
+
+impl Pace for Lockstep {
+    fn name(&self) -> &'static str {
+        "lockstep"
+    }
+
+    fn fits(&self, c: &ClockMsg) -> bool {
+        c.lockstep
+    }
+
+    /// Only this tick's.
+    fn fresh(&self, sent: u64, tick: u64) -> bool {
+        sent == tick
+    }
+
+    fn publishes(&self, _: u32, _: u64) -> bool {
+        true
+    }
+
+    fn agreed_site(&self, _: Option<&PositionMsg>, _: u64) -> Option<Vec2> {
+        None
+    }
+
+    /// While its neighbours wait for the robot, the world waits too, and
+    /// nothing moves: the watchdog runs only once its command is out.
+    fn holds_watchdog(&self, busy: bool) -> bool {
+        busy
+    }
+
+    fn complete(&self) -> bool {
+        self.complete
+    }
+
+    fn world_lost(&mut self) {}
+
+    fn took_over(&mut self, _: Option<Time>) -> Option<Time> {
+        None
+    }
+
+    /// A tick's counts come with its poses' clock; a recount of the same
+    /// tick (a robot was lost) replaces them.
+    fn clock(&mut self, c: &ClockMsg, current: bool) -> bool {
+        if !(current && matches!(c.phase, Phase::Poses | Phase::Recount)) {
+            return false;
+        }
+        self.occupancy.clone_from(&c.occupancy);
+        self.counts_tick = Some(c.tick);
+        self.missing = None;
+        true
+    }
+
+    fn heard(&mut self, counted: Counted, hood: &Neighbourhood) {
+        if let Some(missing) = self.missing.filter(|m| *m > 0) {
+            let announced = self.announced(counted.cell, hood);
+            if counted.heard <= announced && hood.watch.block().contains(&counted.cell) {
+                self.missing = Some(missing - 1);
+            }
         }
     }
 
-    /// Asks every robot in `cells` for its latest position.
-    fn fetch(&mut self, cx: &mut Ctx<'_>, tick: u64, cells: &[CellKey]) {
-        for c in cells {
-            let query = cx.query_id();
-            self.queries.insert(query, Pending::Cells(tick));
-            cx.net(Net::Query {
-                query,
-                target: Pattern::Cell(*c),
-                timeout: QUERY_TIMEOUT,
-            });
+    fn recount(&mut self) {
+        self.missing = None;
+    }
+
+    /// Once the robot's position is out and the tick's counts are known
+    /// (in either order), it waits for everyone they announce in its
+    /// watched cells.
+    fn begin(&mut self, k: u64, look: &Look<'_>) -> Go {
+        self.gathering = Gathering::Counts;
+        self.counts(k, look)
+    }
+
+    fn position(&mut self, _: u64, look: &Look<'_>) -> Go {
+        match self.gathering {
+            Gathering::Completing => self.try_complete(look),
+            _ => Go::Stay,
         }
     }
 
-    /// Whether queries of cells for `tick` are still out.
-    pub(super) fn fetching(&self, tick: u64) -> bool {
-        self.queries
-            .values()
-            .any(|q| matches!(q, Pending::Cells(t) if *t == tick))
+    fn fetched_position(&mut self, k: u64, look: &Look<'_>) -> Go {
+        self.position(k, look)
+    }
+
+    fn counts(&mut self, k: u64, look: &Look<'_>) -> Go {
+        if self.counts_tick != Some(k) {
+            return Go::Stay;
+        }
+        match self.gathering {
+            Gathering::Counts => {
+                self.waiting_since = look.now;
+                self.gathering = Gathering::Completing;
+                self.try_complete(look)
+            }
+            Gathering::Completing => self.try_complete(look),
+            Gathering::Widening { .. } => Go::Stay,
+        }
+    }
+
+    /// A look again while positions are missing: query the cells still
+    /// short (unless the answers are on their way).
+    fn due(&mut self, _: u64, look: &Look<'_>) -> Go {
+        if look.fetching {
+            return Go::Stay;
+        }
+        self.short_or(look, Go::Fetch)
+    }
+
+    fn fetched(&mut self, _: u64, look: &Look<'_>) -> Go {
+        let recheck = look.now + self.recheck;
+        self.short_or(look, |_| Go::WaitUntil(recheck))
+    }
+
+    /// Fetches the farther cells for this tick and tries again, by at
+    /// least a quarter per round.
+    fn short(
+        &mut self,
+        _: u64,
+        radius: f64,
+        asks: f64,
+        _: f64,
+        site: Vec2,
+        look: &Look<'_>,
+    ) -> Short {
+        let need = asks.max(radius * self.growth);
+        let cells = look.hood.watch.cells_beyond([site.x, site.y], need);
+        if cells.is_empty() {
+            return Short::Retry(need);
+        }
+        self.gathering = Gathering::Widening {
+            need,
+            cells: cells.clone(),
+        };
+        Short::Widen(cells)
+    }
+
+    fn certified(&mut self, _: u64) {}
+
+    fn exchange(&mut self, now: Time) -> Time {
+        self.waiting_since = now;
+        now + self.recheck
+    }
+
+    fn exchange_ends_when_heard(&self) -> bool {
+        true
+    }
+
+    fn exchange_due(&self, now: Time, all_in: bool) -> Option<Time> {
+        (!self.timed_out(now) && !all_in).then(|| now + self.recheck)
     }
 }

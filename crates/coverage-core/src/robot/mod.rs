@@ -9,100 +9,50 @@
 //! neighbourhood → its cell once it can certify it (lockstep: once it has
 //! heard every robot the tick's counts announce) → integrals → (Lee–Neumann:
 //! `w` exchange) → command. See PROTOCOL.md.
+//!
+//! The robot is built of parts that own their data, each with its own
+//! tests: the link to the world ([`world_link`]), the neighbourhood
+//! ([`neighbourhood`]: positions, the watch, the members, who was heard),
+//! the density ([`density`]), the timers ([`timers`]), the queries in
+//! flight ([`queries`]) and the pacing policy ([`pace`]: [`lockstep`] or
+//! [`realtime`], which answers the questions whose answers differ). The
+//! robot itself only routes between them ([`robot`], [`gather`], [`pose`],
+//! [`step`]).
 
+mod config;
 mod density;
+mod gather;
 mod lockstep;
+mod neighbourhood;
 mod output;
+mod pace;
 pub mod plausible;
 mod pose;
-mod run;
+mod queries;
+mod realtime;
+#[allow(clippy::module_inception)]
+mod robot;
 mod step;
-mod timing;
-pub mod tuning;
+mod timers;
 mod watch;
+mod world_link;
 
 #[cfg(test)]
 mod tests;
 
 use std::collections::BTreeMap;
-use std::time::Duration;
 
 use coverage_dynamics::Pose;
-use coverage_scenario::Scenario;
 use coverage_wire::{Message, Pattern, Topic};
 
+pub use config::{Range, RobotConfig, Tuning, MAX_POSITION_EVERY, POSITION_EVERY, REALTIME_WAIT};
 pub use output::{RobotError, RobotNotice, RobotOutput};
+pub use realtime::last_due;
 pub use step::{status_code, STATUS_MISSING_DENSITY};
-pub use timing::{Lockstep, Realtime, Timing};
 
 use crate::io::{Input, Net, QueryId, Rejection};
 use crate::time::Time;
-use run::Robot;
-
-/// What a robot is started with.
-#[derive(Debug, Clone)]
-pub struct RobotConfig {
-    /// Its id, or `None` to ask the world for one (`--id auto`).
-    pub id: Option<u32>,
-    /// The scenario (the world runs the same).
-    pub scenario: Scenario,
-    /// Where it stands if it joins a running swarm (`--pose`); else its
-    /// scenario pose, else the world places it.
-    pub pose: Option<[f64; 3]>,
-    /// Real time: how long after its pose the robot waits for its
-    /// neighbours' positions, as a fraction of dt (see [`check_realtime_wait`]).
-    pub realtime_wait: f64,
-    /// Real time: the robot publishes its position every this many ticks
-    /// (see [`check_position_every`] and [`tuning::POSITION_EVERY`]).
-    pub position_every: u64,
-    /// In one process with the world's core: where the world's observer
-    /// left this tick's integrals (`None` over a network; see
-    /// [`coverage_robot::IntegralsMemo`]).
-    pub memo: Option<std::sync::Arc<coverage_robot::IntegralsMemo>>,
-}
-
-impl RobotConfig {
-    /// Where robot `id` starts: `--pose`, else its scenario pose.
-    pub fn initial_pose(&self, id: u32) -> Option<[f64; 3]> {
-        self.pose
-            .or_else(|| self.scenario.robots.initial.get(id as usize).copied())
-    }
-
-    fn realtime_wait_duration(&self) -> Duration {
-        let w = self.realtime_wait.clamp(0.0, 1.0) * self.scenario.time.dt;
-        Duration::try_from_secs_f64(w).unwrap_or(Duration::ZERO)
-    }
-}
-
-/// `--realtime-wait` must be a fraction of dt strictly between 0 and 1.
-///
-/// # Errors
-/// A message naming the flag and what is expected.
-pub fn check_realtime_wait(w: f64) -> Result<(), String> {
-    if w.is_finite() && w > 0.0 && w < 1.0 {
-        Ok(())
-    } else {
-        Err(format!(
-            "--realtime-wait {w}: must be a fraction of dt between 0 and 1 (exclusive)"
-        ))
-    }
-}
-
-/// `--position-every` must be a whole number of ticks from 1 to
-/// [`tuning::MAX_POSITION_EVERY`].
-///
-/// # Errors
-/// A message naming the flag and what is expected.
-pub fn check_position_every(every: u64) -> Result<(), String> {
-    if (1..=tuning::MAX_POSITION_EVERY).contains(&every) {
-        Ok(())
-    } else {
-        Err(format!(
-            "--position-every {every}: must be a whole number of ticks from 1 to {} (neighbours count a position for that many ticks)",
-            tuning::MAX_POSITION_EVERY
-        ))
-    }
-}
+use robot::Robot;
 
 /// A deliberate bug, for the fault simulator's test that shows it catches
 /// bugs (feature `planted-bugs` only).
@@ -215,7 +165,7 @@ impl RobotNode {
     }
 
     /// Handles one input at time `now`, appending what to do to `out`.
-    pub fn handle(&mut self, now: Time, input: Input<'_>, out: &mut Vec<RobotOutput>) {
+    pub fn handle(&mut self, now: Time, input: Input, out: &mut Vec<RobotOutput>) {
         if matches!(input, Input::Wake) {
             self.wake = None; // the driver's timer is spent
         }
@@ -226,20 +176,14 @@ impl RobotNode {
             rejected: &mut self.rejected,
         };
         // The common case, a running robot, in place.
-        let done = match &mut self.state {
-            State::Running(robot) => Some(robot.handle(&mut cx, input).is_some()),
-            _ => None,
-        };
-        match done {
-            Some(true) => {
+        if let State::Running(robot) = &mut self.state {
+            if robot.handle(&mut cx, input).is_some() {
                 cx.out.push(RobotOutput::Finished(Ok(())));
                 self.state = State::Done;
             }
-            Some(false) => {}
-            None => {
-                let state = std::mem::replace(&mut self.state, State::Done);
-                self.state = step_state(&self.config, state, &mut cx, input);
-            }
+        } else {
+            let state = std::mem::replace(&mut self.state, State::Done);
+            self.state = step_state(&self.config, state, &mut cx, input);
         }
         #[cfg(feature = "planted-bugs")]
         if let State::Checking { robot, .. } | State::Running(robot) = &mut self.state {
@@ -266,7 +210,7 @@ impl RobotNode {
 
     /// [`RobotNode::handle`], returning the outputs (for tests and simple
     /// drivers).
-    pub fn handle_vec(&mut self, now: Time, input: Input<'_>) -> Vec<RobotOutput> {
+    pub fn handle_vec(&mut self, now: Time, input: Input) -> Vec<RobotOutput> {
         let mut out = Vec::new();
         self.handle(now, input, &mut out);
         out
@@ -298,6 +242,11 @@ impl RobotNode {
             .map(|(p, _)| Pose::from_array(p.pose))
     }
 
+    /// The tuning it runs with.
+    pub fn tuning(&self) -> &Tuning {
+        &self.config.tuning
+    }
+
     /// Its own cell as last computed, if it has computed one.
     pub fn cell(&self) -> Option<&coverage_geometry::Cell> {
         self.robot().map(|r| r.brain.cell())
@@ -307,25 +256,25 @@ impl RobotNode {
     pub fn density_version(&self) -> u32 {
         self.robot()
             .map_or(self.config.scenario.density.latest_version(), |r| {
-                r.density.latest_version()
+                r.density.version()
             })
     }
 
     /// The density it holds.
     pub fn density(&self) -> &coverage_density::Density {
         self.robot()
-            .map_or(&self.config.scenario.density, |r| &r.density)
+            .map_or(&self.config.scenario.density, |r| r.density.held())
     }
 
     /// The radius it watches.
     pub fn watch_radius(&self) -> Option<f64> {
-        self.robot().map(|r| r.watch.radius)
+        self.robot().map(|r| r.hood.watch.radius)
     }
 
     /// The ids of the robots whose positions it holds.
     pub fn heard(&self) -> Vec<u32> {
         self.robot()
-            .map(|r| r.positions.keys().copied().collect())
+            .map(|r| r.hood.ids().collect())
             .unwrap_or_default()
     }
 
@@ -334,14 +283,14 @@ impl RobotNode {
     /// neighbours' messages it takes, and so the only ones worth a
     /// transport's attention.
     pub fn members(&self) -> Option<&[u32]> {
-        self.robot()
-            .filter(|r| r.members.tick.is_some())
-            .map(|r| r.members.ids.as_slice())
+        self.robot().and_then(|r| r.hood.members())
     }
 
-    /// Whether it follows lockstep (else real time).
-    pub fn is_lockstep(&self) -> bool {
-        self.robot().is_none_or(|r| r.timing.is_lockstep())
+    /// The pacing it follows, as the world's clock names it: `lockstep`
+    /// (also before the first clock: the cautious one, which waits for
+    /// everyone) or `realtime`.
+    pub fn pacing(&self) -> &'static str {
+        self.robot().map_or("lockstep", |r| r.pace.name())
     }
 
     /// Messages it dropped after decoding, by reason.
@@ -357,16 +306,16 @@ impl RobotNode {
     }
 }
 
-fn step_state(config: &RobotConfig, state: State, cx: &mut Ctx<'_>, input: Input<'_>) -> State {
+fn step_state(config: &RobotConfig, state: State, cx: &mut Ctx<'_>, input: Input) -> State {
     match state {
         State::New => match input {
             Input::Start => {
                 cx.net(Net::Subscribe(Pattern::Exact(Topic::Clock)));
                 cx.net(Net::Subscribe(Pattern::Exact(Topic::Density)));
-                let deadline = cx.now + tuning::CLAIM_TIMEOUT;
+                let deadline = cx.now + config.tuning.claim_timeout;
                 match config.id {
                     Some(id) => check(config, id, cx),
-                    None => claim(cx, deadline),
+                    None => claim(config, cx, deadline),
                 }
             }
             _ => State::New,
@@ -376,7 +325,7 @@ fn step_state(config: &RobotConfig, state: State, cx: &mut Ctx<'_>, input: Input
             query,
             retry,
         } => match input {
-            Input::Reply { query: q, message } if Some(q) == query => match message {
+            Input::Reply { query: q, message } if Some(q) == query => match &*message.message() {
                 Message::Claim(c) => {
                     cx.notice(RobotNotice::Granted(c.id));
                     check(config, c.id, cx)
@@ -393,18 +342,18 @@ fn step_state(config: &RobotConfig, state: State, cx: &mut Ctx<'_>, input: Input
             Input::QueryDone { query: q } if Some(q) == query => {
                 if cx.now >= deadline {
                     cx.out.push(RobotOutput::Finished(Err(RobotError::NoWorld {
-                        waited: tuning::CLAIM_TIMEOUT,
+                        waited: config.tuning.claim_timeout,
                     })));
                     State::Done
                 } else {
                     State::Claiming {
                         deadline,
                         query: None,
-                        retry: Some(cx.now + tuning::CLAIM_RETRY),
+                        retry: Some(cx.now + config.tuning.claim_retry),
                     }
                 }
             }
-            Input::Wake if retry.is_some_and(|t| t <= cx.now) => claim(cx, deadline),
+            Input::Wake if retry.is_some_and(|t| t <= cx.now) => claim(config, cx, deadline),
             _ => State::Claiming {
                 deadline,
                 query,
@@ -445,12 +394,12 @@ fn step_state(config: &RobotConfig, state: State, cx: &mut Ctx<'_>, input: Input
 }
 
 /// Asks the world for an id.
-fn claim(cx: &mut Ctx<'_>, deadline: Time) -> State {
+fn claim(config: &RobotConfig, cx: &mut Ctx<'_>, deadline: Time) -> State {
     let query = cx.query_id();
     cx.net(Net::Query {
         query,
         target: Pattern::Exact(Topic::Claim),
-        timeout: tuning::CLAIM_QUERY_TIMEOUT,
+        timeout: config.tuning.claim_query_timeout,
     });
     State::Claiming {
         deadline,
@@ -462,13 +411,13 @@ fn claim(cx: &mut Ctx<'_>, deadline: Time) -> State {
 /// Subscribes around the robot's start and asks whether its id is taken.
 fn check(config: &RobotConfig, id: u32, cx: &mut Ctx<'_>) -> State {
     let mut robot = Box::new(Robot::new(id, config));
-    robot.last_world = cx.now;
+    robot.heard_world(cx.now);
     robot.declare(cx);
     let query = cx.query_id();
     cx.net(Net::QueryToken {
         query,
         topic: Topic::Alive(id),
-        timeout: tuning::QUERY_TIMEOUT,
+        timeout: config.tuning.query_timeout,
     });
     State::Checking { robot, query }
 }

@@ -9,8 +9,8 @@
 //!
 //! | message | taken when its tick is | else |
 //! | --- | --- | --- |
-//! | a neighbour's position or `w` | within [`STALE_TICKS`] behind to [`AHEAD_TICKS`] ahead | dropped, counted |
-//! | a pose | ahead by at most [`Robot::max_pose_jump`] ticks ([`POSE_JUMP`] of time) | dropped, counted (not ahead: a duplicate, dropped) |
+//! | a neighbour's position or `w` | within [`super::Tuning::stale_ticks`] behind to [`AHEAD_TICKS`] ahead | dropped, counted |
+//! | a pose | ahead by at most a pose jump ([`super::Tuning::pose_jump`] of time, in ticks) | dropped, counted (not ahead: a duplicate, dropped) |
 //! | a clock's counts | the robot's own up to [`AHEAD_TICKS`] ahead | ignored |
 //! | a `Finished` clock | the run's last, with the robot's own within a pose jump of it | held until the world's liveliness token goes |
 //!
@@ -18,33 +18,29 @@
 //! tick to judge by and takes any; positions taken then that turn out to
 //! lie ahead of its first pose are pruned with it. Only messages taken
 //! keep the world's watchdog quiet, so a robot wedged by what it took
-//! anyway gives that world up within [`WORLD_TIMEOUT`] and starts afresh.
+//! anyway gives that world up within [`super::Tuning::world_timeout`] and starts
+//! afresh.
 //!
-//! [`Robot::max_pose_jump`]: super::run::Robot
-//! [`WORLD_TIMEOUT`]: super::tuning::WORLD_TIMEOUT
+//! The windows are a robot's tuning: `stale` below is
+//! [`super::Tuning::stale_ticks`].
 
 use std::time::Duration;
 
-use super::tuning::{STALE_TICKS, WORLD_TIMEOUT};
 use crate::io::Rejection;
 
 /// A neighbour's message may be this many ticks ahead of the robot's own:
 /// it got its pose of the next tick first.
 pub const AHEAD_TICKS: u64 = 2;
 
-/// How far ahead of the robot's own a pose may be, in time: poses lost on
-/// the way or missed while the robot was stopped, short of the world's
-/// watchdog (after which the robot starts afresh anyway).
-pub const POSE_JUMP: Duration = WORLD_TIMEOUT.saturating_mul(2);
-
 /// The most neighbours' positions (and `w`s) a robot keeps: it hears a
 /// few dozen; a flood of forged ids is refused past this, and what was
-/// taken goes stale within [`STALE_TICKS`].
+/// taken goes stale within [`super::Tuning::stale_ticks`].
 pub const MAX_HEARD: usize = 1024;
 
-/// [`POSE_JUMP`] in ticks of `dt` (at least one).
-pub fn pose_jump_ticks(dt: f64) -> u64 {
-    let ticks = (POSE_JUMP.as_secs_f64() / dt).ceil();
+/// A pose jump of `jump` ([`super::Tuning::pose_jump`]) in ticks of `dt` (at
+/// least one).
+pub fn pose_jump_ticks(jump: Duration, dt: f64) -> u64 {
+    let ticks = (jump.as_secs_f64() / dt).ceil();
     if ticks.is_finite() && ticks >= 1.0 {
         // The float-to-int cast saturates.
         ticks as u64
@@ -55,13 +51,13 @@ pub fn pose_jump_ticks(dt: f64) -> u64 {
 
 /// Whether a neighbour's message of tick `sent` may be taken by a robot at
 /// tick `own` (`None`: no pose yet).
-pub fn neighbour_tick(own: Option<u64>, sent: u64) -> Result<(), Rejection> {
+pub fn neighbour_tick(own: Option<u64>, sent: u64, stale: u64) -> Result<(), Rejection> {
     let Some(own) = own else {
         return Ok(());
     };
     if sent > own.saturating_add(AHEAD_TICKS) {
         Err(Rejection::FutureTick)
-    } else if sent.saturating_add(STALE_TICKS) < own {
+    } else if sent.saturating_add(stale) < own {
         Err(Rejection::StaleTick)
     } else {
         Ok(())
@@ -115,7 +111,7 @@ pub enum PoseTick {
 }
 
 /// Judges a pose's tick; `max_jump` from [`pose_jump_ticks`].
-pub fn pose_tick(own: Option<u64>, sent: u64, max_jump: u64) -> PoseTick {
+pub fn pose_tick(own: Option<u64>, sent: u64, max_jump: u64, stale: u64) -> PoseTick {
     let Some(own) = own else {
         return PoseTick::Next;
     };
@@ -123,7 +119,7 @@ pub fn pose_tick(own: Option<u64>, sent: u64, max_jump: u64) -> PoseTick {
         PoseTick::Implausible(Rejection::FutureTick)
     } else if sent > own {
         PoseTick::Next
-    } else if sent.saturating_add(STALE_TICKS) >= own {
+    } else if sent.saturating_add(stale) >= own {
         PoseTick::Old
     } else {
         PoseTick::Implausible(Rejection::StaleTick)
@@ -131,10 +127,8 @@ pub fn pose_tick(own: Option<u64>, sent: u64, max_jump: u64) -> PoseTick {
 }
 
 /// Whether a clock of tick `sent` is this world's, seen from tick `own`.
-pub fn clock_tick(own: Option<u64>, sent: u64, max_jump: u64) -> bool {
-    own.is_none_or(|own| {
-        sent.saturating_add(STALE_TICKS) >= own && sent <= own.saturating_add(max_jump)
-    })
+pub fn clock_tick(own: Option<u64>, sent: u64, max_jump: u64, stale: u64) -> bool {
+    own.is_none_or(|own| sent.saturating_add(stale) >= own && sent <= own.saturating_add(max_jump))
 }
 
 /// Whether a `Finished` clock of tick `sent` ends the run now: it names the
@@ -145,51 +139,58 @@ pub fn finish_now(own: Option<u64>, sent: u64, steps: u64, max_jump: u64) -> boo
 
 #[cfg(test)]
 mod tests {
+    use super::super::Tuning;
     use super::*;
+
+    const STALE: u64 = 3;
+
+    fn neighbour_tick3(own: Option<u64>, sent: u64) -> Result<(), Rejection> {
+        neighbour_tick(own, sent, STALE)
+    }
 
     #[test]
     fn neighbours_are_taken_only_near_the_robots_tick() {
-        assert_eq!(neighbour_tick(None, u64::MAX), Ok(()));
-        assert_eq!(neighbour_tick(Some(10), 10), Ok(()));
-        assert_eq!(neighbour_tick(Some(10), 12), Ok(()));
-        assert_eq!(neighbour_tick(Some(10), 7), Ok(()));
-        assert_eq!(neighbour_tick(Some(10), 13), Err(Rejection::FutureTick));
+        assert_eq!(neighbour_tick3(None, u64::MAX), Ok(()));
+        assert_eq!(neighbour_tick3(Some(10), 10), Ok(()));
+        assert_eq!(neighbour_tick3(Some(10), 12), Ok(()));
+        assert_eq!(neighbour_tick3(Some(10), 7), Ok(()));
+        assert_eq!(neighbour_tick3(Some(10), 13), Err(Rejection::FutureTick));
         assert_eq!(
-            neighbour_tick(Some(10), u64::MAX),
+            neighbour_tick3(Some(10), u64::MAX),
             Err(Rejection::FutureTick)
         );
         assert_eq!(
-            neighbour_tick(Some(10), u64::MAX - 3),
+            neighbour_tick3(Some(10), u64::MAX - 3),
             Err(Rejection::FutureTick)
         );
-        assert_eq!(neighbour_tick(Some(10), 6), Err(Rejection::StaleTick));
-        assert_eq!(neighbour_tick(Some(u64::MAX), u64::MAX), Ok(()));
-        assert_eq!(neighbour_tick(Some(0), 0), Ok(()));
+        assert_eq!(neighbour_tick3(Some(10), 6), Err(Rejection::StaleTick));
+        assert_eq!(neighbour_tick3(Some(u64::MAX), u64::MAX), Ok(()));
+        assert_eq!(neighbour_tick3(Some(0), 0), Ok(()));
     }
 
     #[test]
     fn a_pose_moves_the_clock_forward_by_a_bounded_jump() {
-        let jump = pose_jump_ticks(0.033);
+        let jump = pose_jump_ticks(Tuning::default().pose_jump(), 0.033);
         assert_eq!(jump, 61);
-        assert_eq!(pose_tick(None, u64::MAX, jump), PoseTick::Next);
-        assert_eq!(pose_tick(Some(5), 6, jump), PoseTick::Next);
-        assert_eq!(pose_tick(Some(5), 5 + jump, jump), PoseTick::Next);
+        assert_eq!(pose_tick(None, u64::MAX, jump, STALE), PoseTick::Next);
+        assert_eq!(pose_tick(Some(5), 6, jump, STALE), PoseTick::Next);
+        assert_eq!(pose_tick(Some(5), 5 + jump, jump, STALE), PoseTick::Next);
         assert_eq!(
-            pose_tick(Some(5), 6 + jump, jump),
+            pose_tick(Some(5), 6 + jump, jump, STALE),
             PoseTick::Implausible(Rejection::FutureTick)
         );
         assert_eq!(
-            pose_tick(Some(5), u64::MAX, jump),
+            pose_tick(Some(5), u64::MAX, jump, STALE),
             PoseTick::Implausible(Rejection::FutureTick)
         );
-        assert_eq!(pose_tick(Some(5), 5, jump), PoseTick::Old);
-        assert_eq!(pose_tick(Some(5), 2, jump), PoseTick::Old);
+        assert_eq!(pose_tick(Some(5), 5, jump, STALE), PoseTick::Old);
+        assert_eq!(pose_tick(Some(5), 2, jump, STALE), PoseTick::Old);
         assert_eq!(
-            pose_tick(Some(50), 0, jump),
+            pose_tick(Some(50), 0, jump, STALE),
             PoseTick::Implausible(Rejection::StaleTick)
         );
         assert_eq!(
-            pose_tick(Some(u64::MAX), u64::MAX, jump),
+            pose_tick(Some(u64::MAX), u64::MAX, jump, STALE),
             PoseTick::Old,
             "no overflow at the top"
         );
@@ -197,11 +198,12 @@ mod tests {
 
     #[test]
     fn a_pose_jump_is_at_least_a_tick_whatever_dt() {
-        assert_eq!(pose_jump_ticks(f64::INFINITY), 1);
-        assert_eq!(pose_jump_ticks(100.0), 1);
-        assert_eq!(pose_jump_ticks(1e-300), u64::MAX);
-        assert_eq!(pose_jump_ticks(0.0), 1);
-        assert_eq!(pose_jump_ticks(f64::NAN), 1);
+        let jump = Tuning::default().pose_jump();
+        assert_eq!(pose_jump_ticks(jump, f64::INFINITY), 1);
+        assert_eq!(pose_jump_ticks(jump, 100.0), 1);
+        assert_eq!(pose_jump_ticks(jump, 1e-300), u64::MAX);
+        assert_eq!(pose_jump_ticks(jump, 0.0), 1);
+        assert_eq!(pose_jump_ticks(jump, f64::NAN), 1);
     }
 
     #[test]
@@ -222,10 +224,10 @@ mod tests {
 
     #[test]
     fn a_clock_is_this_worlds_only_near_the_robots_tick() {
-        assert!(clock_tick(None, u64::MAX, 61));
-        assert!(clock_tick(Some(10), 11, 61));
-        assert!(clock_tick(Some(10), 7, 61));
-        assert!(!clock_tick(Some(10), 6, 61));
-        assert!(!clock_tick(Some(10), u64::MAX, 61));
+        assert!(clock_tick(None, u64::MAX, 61, STALE));
+        assert!(clock_tick(Some(10), 11, 61, STALE));
+        assert!(clock_tick(Some(10), 7, 61, STALE));
+        assert!(!clock_tick(Some(10), 6, 61, STALE));
+        assert!(!clock_tick(Some(10), u64::MAX, 61, STALE));
     }
 }

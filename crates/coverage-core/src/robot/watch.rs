@@ -5,7 +5,6 @@ use std::collections::BTreeSet;
 
 use coverage_wire::{CellKey, NeighbourGrid, Pattern, Topic};
 
-use super::tuning::UNSUBSCRIBE_PER_UPDATE;
 use crate::io::Net;
 
 /// Which grid cells a robot publishes in and listens to.
@@ -28,10 +27,15 @@ pub(crate) struct Watch {
     pub slack_ticks: u32,
     /// Whether a cell has been certified since the watch started.
     pub settled: bool,
+    /// Subscriptions dropped per update at most
+    /// ([`super::Tuning::unsubscribe_per_update`]).
+    unsubscribe_per_update: usize,
 }
 
 impl Watch {
-    pub fn new(grid: NeighbourGrid, radius: f64) -> Self {
+    /// A watch of `radius` on `grid` that lets go of at most
+    /// `unsubscribe_per_update` cells per update (at least one).
+    pub fn new(grid: NeighbourGrid, radius: f64, unsubscribe_per_update: usize) -> Self {
         Self {
             grid,
             radius,
@@ -41,6 +45,7 @@ impl Watch {
             subscribed: BTreeSet::new(),
             slack_ticks: 0,
             settled: false,
+            unsubscribe_per_update: unsubscribe_per_update.max(1),
         }
     }
 
@@ -56,9 +61,9 @@ impl Watch {
 
     /// Moves the robot's own key to the cell of `point` and its
     /// subscriptions to the cells within `radius` of it, changing only what
-    /// changed. Cells no longer watched are let go of at most
-    /// [`UNSUBSCRIBE_PER_UPDATE`] per update; until then their positions
-    /// still arrive, and are as good as any.
+    /// changed. Cells no longer watched are let go of at most a few per
+    /// update; until then their positions still arrive, and are as good as
+    /// any.
     pub fn update(&mut self, id: u32, point: [f64; 2], radius: f64, out: &mut impl Extend<Net>) {
         let cell = self.grid.cell_of(point);
         if self.own != Some(cell) {
@@ -75,16 +80,14 @@ impl Watch {
             return; // the same cells, and none left to let go of
         }
         std::mem::swap(&mut self.scratch, &mut self.watched);
-        let mut dropped = [CellKey { x: 0, y: 0 }; UNSUBSCRIBE_PER_UPDATE];
-        let mut n = 0;
-        for c in self.subscribed.iter().filter(|c| !self.watched.contains(c)) {
-            if n == UNSUBSCRIBE_PER_UPDATE {
-                break;
-            }
-            dropped[n] = *c;
-            n += 1;
-        }
-        for c in &dropped[..n] {
+        let dropped: Vec<CellKey> = self
+            .subscribed
+            .iter()
+            .filter(|c| !self.watched.contains(c))
+            .take(self.unsubscribe_per_update)
+            .copied()
+            .collect();
+        for c in &dropped {
             self.subscribed.remove(c);
             out.extend([Net::Unsubscribe(Pattern::Cell(*c))]);
         }
@@ -118,7 +121,7 @@ mod tests {
     fn a_narrower_watch_lets_go_of_at_most_four_cells_per_update() {
         // 100 robots on a 10 × 10 arena: 1 m cells.
         let grid = NeighbourGrid::for_arena([0.0, 10.0], [0.0, 10.0], 100);
-        let mut w = Watch::new(grid, 6.0);
+        let mut w = Watch::new(grid, 6.0, 4);
         let mut out = Vec::new();
         w.update(3, [5.5, 5.5], 6.0, &mut out);
         let wide = w.block().len();
@@ -137,7 +140,7 @@ mod tests {
                 .iter()
                 .filter(|n| matches!(n, Net::Unsubscribe(_)))
                 .count();
-            assert!(n <= UNSUBSCRIBE_PER_UPDATE);
+            assert!(n <= 4);
             if n == 0 {
                 break;
             }
@@ -151,7 +154,7 @@ mod tests {
     #[test]
     fn moving_to_another_cell_moves_the_robots_own_key() {
         let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
-        let mut w = Watch::new(grid, 2.0);
+        let mut w = Watch::new(grid, 2.0, 4);
         let mut out = Vec::new();
         w.update(1, [1.5, 0.5], 2.0, &mut out);
         out.clear();

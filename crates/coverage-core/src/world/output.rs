@@ -1,11 +1,11 @@
-//! What the world core reports besides network actions: one observation
-//! per tick, the commands it applied, notices, and the end of the run.
+//! What the world core reports besides network actions: the tick it began
+//! (the poses it sent), the commands it applied, notices, and the end of
+//! the run.
 
 use std::time::Duration;
 
 use coverage_density::{Density, DensityUpdate};
 use coverage_dynamics::Pose;
-use coverage_geometry::Vec2;
 use coverage_wire::CommandMsg;
 
 use crate::io::Net;
@@ -22,10 +22,9 @@ pub enum WorldOutput {
     WakeAt(Time),
     /// Something worth a line in the world's log.
     Notice(WorldNotice),
-    /// The state at the start of a tick, as the world observes it. The
-    /// cells and their integrals are in [`crate::WorldCore::observer`]
-    /// until the next call to `handle`.
-    Observed(Box<TickState>),
+    /// A tick began: the members and the poses they were sent (after the
+    /// poses' puts). Whoever records the run observes the swarm from it.
+    Began(Box<TickState>),
     /// The commands of a tick, as applied.
     Stepped(Box<TickStep>),
     /// A density update was scheduled (an operator's edit), at run time
@@ -36,11 +35,12 @@ pub enum WorldOutput {
         /// The update.
         update: DensityUpdate,
     },
-    /// The run is over; the world's last word.
-    Finished(Result<Box<WorldEnd>, WorldError>),
+    /// The run is over: what the world knows at its end. The last clock
+    /// still goes out twice more, 20 ms apart ([`crate::WorldCore::is_done`]).
+    Finished(Box<WorldEnd>),
 }
 
-/// The swarm at the start of tick `k`, before its poses go out.
+/// The swarm at the start of tick `k`, as its poses went out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TickState {
     /// Tick.
@@ -53,20 +53,6 @@ pub struct TickState {
     pub ids: Vec<u32>,
     /// Their poses.
     pub poses: Vec<Pose>,
-    /// Their controlled points projected onto the arena (what the cells are
-    /// made of).
-    pub points: Vec<Vec2>,
-    /// `J(x_k, t_k)` over the members' cells.
-    pub j: f64,
-    /// `H(x_k, t_k)`.
-    pub h: f64,
-    /// The smallest distance between two robots' centres.
-    pub min_distance: f64,
-    /// Whether some robot's centre is outside the arena.
-    pub outside: bool,
-    /// The smallest signed distance from a robot's centre to an obstacle
-    /// (negative inside one; infinite without obstacles).
-    pub min_obstacle_clearance: f64,
     /// The density version in force at `t`.
     pub density_version: u32,
     /// `Σ dt ‖u‖²` of the commands applied so far.
@@ -106,9 +92,36 @@ pub struct TickStep {
     pub latency: Option<Duration>,
     /// Members without the tick's own command.
     pub late: usize,
-    /// How far the members' own cells are from tiling the arena (relative
-    /// gap), when every failure has been detected and every member answered.
-    pub partition_gap: Option<f64>,
+    /// The members as the step ended.
+    pub members: usize,
+    /// Whether a lost robot was still listed by a survivor.
+    pub failures_pending: bool,
+}
+
+impl TickStep {
+    /// How far the cells the members computed themselves for the tick are
+    /// from tiling an arena of `area` (the relative gap between the sum of
+    /// their areas and the arena's), once every failure is detected and if
+    /// every member answered the tick; `None` otherwise.
+    pub fn partition_gap(&self, area: f64) -> Option<f64> {
+        if self.failures_pending {
+            return None;
+        }
+        let areas: Vec<f64> = self
+            .applied
+            .iter()
+            .filter(|a| a.on_time)
+            .filter_map(|a| a.command.as_ref())
+            .filter(|c| c.tick == self.k)
+            .map(|c| c.cell_area)
+            .collect();
+        if areas.len() == self.members && !areas.is_empty() {
+            let total: f64 = areas.iter().sum();
+            Some((total - area).abs() / area)
+        } else {
+            None
+        }
+    }
 }
 
 /// A robot lost during the run.
@@ -116,10 +129,9 @@ pub struct TickStep {
 pub struct Failure {
     /// The robot.
     pub id: u32,
-    /// Run time at which the world saw its liveliness go (s).
+    /// Run time at which the world saw its liveliness go (s): the time of
+    /// the tick last begun.
     pub killed_at: f64,
-    /// J when it went.
-    pub j_before: f64,
     /// When the last surviving neighbour stopped listing it, or it rejoined
     /// (s).
     pub detected_at: Option<f64>,
@@ -149,15 +161,6 @@ pub struct WorldEnd {
     ///
     /// [`Rejection`]: crate::Rejection
     pub rejected: std::collections::BTreeMap<crate::Rejection, u64>,
-}
-
-/// Why the run could not go on.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum WorldError {
-    /// The world could not compute the cells (a position is not finite).
-    #[error("observer: {0}")]
-    Observer(String),
 }
 
 /// Things worth a line in the world's log.

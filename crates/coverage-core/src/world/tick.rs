@@ -1,142 +1,111 @@
-//! One tick: the poses out, the observation, the commands applied.
+//! One tick: joins, the poses out, the tick reported, the commands
+//! applied, and the run's end.
 
-use coverage_dynamics::{apply, Command, Pose};
+use coverage_dynamics::{apply, Command};
 use coverage_geometry::Vec2;
 use coverage_wire::{
     ClockMsg, CommandMsg, Message, Phase as ClockPhase, PoseMsg, Topic, WireCommand,
 };
 
+use super::clocking::Ends;
 use super::{
-    min_pairwise_distance, Applied, Clocking, Phase, RobotRecord, TickState, TickStep, WorldCore,
-    WorldEnd, WorldError, WorldNotice, WorldOutput,
+    Applied, Phase, RobotRecord, TickState, TickStep, WorldCore, WorldEnd, WorldNotice, WorldOutput,
 };
 use crate::io::Net;
 use crate::time::Time;
 
+/// How many times the run's last clock (`Finished`) is put: a put is best
+/// effort, and a robot that missed it would wait for a world that is gone.
+pub const FINISHED_REPEATS: usize = 3;
+/// How far apart.
+pub const FINISHED_GAP: std::time::Duration = std::time::Duration::from_millis(20);
+
 impl WorldCore {
-    /// Tick `k` begins: joins, the real-time step of the tick before, a
-    /// pending edit, the poses out, the observation.
+    /// Tick `k` begins: joins, the step of the tick before where the clock
+    /// applies it now, a pending edit, the poses out, the tick reported.
     pub(super) fn begin_tick(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
         let steps = self.scenario.steps() as u64;
-        if !self.catch_up(out) {
-            return;
-        }
         // Joins and failures take effect between ticks.
         self.admit(k, out);
-        if k > 0 && !self.is_lockstep() {
-            self.step_realtime(k - 1, out);
+        if k > 0 && self.clock.steps_as_next_begins() {
+            self.step(now, k - 1, out);
         }
         self.schedule_edit(k, out);
-        self.tick_ids = self.members.keys().copied().collect();
-        self.answers = 0;
-        // The poses go out first: the world's own observation of the tick
-        // (the whole partition, J, the outputs) then overlaps the robots'
-        // work instead of lengthening every tick.
+        self.answers.begin(self.membership.ids().collect());
+        // The poses go out first, then the report of the tick: whoever
+        // observes the swarm from it (the whole partition, J, the files)
+        // overlaps the robots' work instead of lengthening every tick.
         self.sent = now;
+        self.run_time = k as f64 * self.scenario.time.dt;
         if k < steps {
             self.publish_poses(k, out);
         }
-        let poses: Vec<Pose> = self
-            .tick_ids
-            .iter()
-            .map(|id| self.members[id].pose)
-            .collect();
-        if self.observe_after_poses && k < steps {
-            // The driver sends the poses first and wakes the core at once.
-            self.unobserved = Some((k, poses));
-        } else if let Err(e) = self.observe(k, steps, poses, out) {
-            self.phase = Phase::Done;
-            out.push(WorldOutput::Finished(Err(e)));
-            return;
-        }
+        let (answers, members) = (&self.answers, &self.membership);
+        self.failures.detect(self.run_time, |lost| {
+            answers
+                .latest()
+                .iter()
+                .any(|(id, c)| members.is_member(*id) && c.neighbors.contains(&lost))
+        });
+        out.push(WorldOutput::Began(Box::new(self.tick_state(k, steps))));
         if k >= steps {
-            self.finish(now, steps, out);
+            self.finish(now, out);
             return;
         }
-        if let Clocking::Realtime(rt) = &mut self.clocking {
-            rt.published.insert(k, now);
-        }
-        match &self.clocking {
-            Clocking::Lockstep(ls) => {
-                let deadline = now + ls.tick_timeout;
+        match self.clock.begun(k, now) {
+            Ends::Answered(deadline) => {
                 self.phase = Phase::Awaiting { tick: k, deadline };
-                if self.answered(k) {
-                    self.end_tick(now, k, out);
-                }
-            }
-            // A start tick waits for every member's command (see
-            // [`RealtimeClock`]).
-            Clocking::Realtime(rt) if rt.waits_at(k) => {
-                let deadline = now + rt.first_tick_wait;
-                self.phase = Phase::Awaiting { tick: k, deadline };
-                if self.answered(k) {
+                if self.answers.all_in(self.membership.len()) {
                     self.tick_answered(now, k, out);
                 }
             }
-            Clocking::Realtime(_) => {
-                let at = self
-                    .clocking
-                    .begin_of(k + 1, self.started, self.scenario.time.dt, now);
-                self.phase = Phase::Before { tick: k + 1, at };
-            }
+            Ends::At(at) => self.phase = Phase::Before { tick: k + 1, at },
         }
     }
 
-    /// Every member answered tick `k` the world waits on, or its time is
-    /// up. Lockstep: the tick ends. Real time (a start tick): tick `k + 1`
-    /// begins now or `dt` after tick `k`, whichever is later (a tick is
-    /// never shorter than `dt`, so the neighbours' positions have the time
-    /// they have at every tick), and the fixed rate counts from it.
-    pub(super) fn tick_answered(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
-        let due = self
-            .clocking
-            .begin_of(k + 1, self.started, self.scenario.time.dt, now);
-        match &mut self.clocking {
-            Clocking::Lockstep(_) => self.end_tick(now, k, out),
-            Clocking::Realtime(rt) => {
-                let at = due.max(now);
-                rt.origin = Some((k + 1, at));
-                self.phase = Phase::Before { tick: k + 1, at };
+    /// Robots that are alive and said hello but are not members yet join
+    /// (from this tick), at their own pose or their scenario pose.
+    fn admit(&mut self, tick: u64, out: &mut Vec<WorldOutput>) {
+        let arena = self.scenario.rect();
+        let initial = &self.scenario.robots.initial;
+        let joined = self
+            .membership
+            .admit(tick, &arena, |id| initial.get(id as usize).copied());
+        let t = tick as f64 * self.scenario.time.dt;
+        for id in joined {
+            if tick > 0 {
+                out.push(WorldOutput::Notice(WorldNotice::Joined { id, tick }));
             }
+            self.failures.rejoined(id, t);
         }
     }
 
     /// The clock (naming the tick's members, so a robot takes neighbours'
-    /// messages from them alone; in lockstep with the tick's counts, so it
-    /// knows when it has heard every robot of the cells it watches), then
-    /// each member's own pose.
+    /// messages from them alone; with the tick's counts where the clock
+    /// carries them, so a robot knows when it has heard every robot of the
+    /// cells it watches), then each member's own pose.
     fn publish_poses(&self, k: u64, out: &mut Vec<WorldOutput>) {
         let t = k as f64 * self.scenario.time.dt;
-        let counts = if self.is_lockstep() {
-            self.occupancy()
-        } else {
-            Vec::new()
-        };
         out.push(WorldOutput::Net(Net::Put(
             Topic::Clock,
-            self.clock(k, ClockPhase::Poses, counts),
+            self.clock_msg(k, ClockPhase::Poses),
         )));
         let version = self.scenario.density.latest_version();
-        for (id, m) in &self.members {
+        for (id, m) in self.membership.iter() {
             let p = m.pose;
             let msg = Message::Pose(PoseMsg::new(k, t, [p.x, p.y, p.theta], version));
-            out.push(WorldOutput::Net(Net::Put(Topic::Pose(*id), msg)));
+            out.push(WorldOutput::Net(Net::Put(Topic::Pose(id), msg)));
         }
     }
 
-    pub(super) fn clock(&self, k: u64, phase: ClockPhase, occupancy: Vec<u16>) -> Message {
+    /// The clock message of tick `k` in `phase`, naming the members.
+    fn clock_msg(&self, k: u64, phase: ClockPhase) -> Message {
         let t = k as f64 * self.scenario.time.dt;
-        Message::Clock(
-            ClockMsg::new(
-                k,
-                t,
-                self.scenario.density.latest_version(),
-                phase,
-                self.is_lockstep(),
-            )
-            .with_occupancy(occupancy)
-            .with_members(self.members.keys().copied()),
-        )
+        let version = self.scenario.density.latest_version();
+        let clock: ClockMsg = self
+            .clock
+            .message(k, t, version, phase, &|| self.occupancy());
+        Message::Clock(clock.with_members(self.membership.ids()))
     }
 
     /// Robots per neighbourhood cell, from where the members stand (the
@@ -144,9 +113,9 @@ impl WorldCore {
     fn occupancy(&self) -> Vec<u16> {
         let domain = self.scenario.rect();
         let points: Vec<[f64; 2]> = self
-            .members
-            .values()
-            .map(|m| {
+            .membership
+            .iter()
+            .map(|(_, m)| {
                 let p = domain.project(m.pose.controlled_point(&self.scenario.dynamics));
                 [p.x, p.y]
             })
@@ -154,185 +123,74 @@ impl WorldCore {
         self.grid.occupancy(&points)
     }
 
-    /// Lockstep: a member was lost while the world waits for tick `k`:
-    /// the tick's counts again, without it.
+    /// A member was lost while the world waits for tick `k`: the tick's
+    /// clock again, without it.
     pub(super) fn recount(&self, k: u64, out: &mut Vec<WorldOutput>) {
         out.push(WorldOutput::Net(Net::Put(
             Topic::Clock,
-            self.clock(k, ClockPhase::Recount, self.occupancy()),
+            self.clock_msg(k, ClockPhase::Recount),
         )));
     }
 
-    /// The swarm from outside: every cell, J and H; failures detected.
-    /// Makes the observation a tick's poses left for later
-    /// ([`WorldCore::observe_after_poses`]); `false` if it failed (the run
-    /// is then over).
-    pub(super) fn catch_up(&mut self, out: &mut Vec<WorldOutput>) -> bool {
-        let Some((k, poses)) = self.unobserved.take() else {
-            return true;
-        };
-        let steps = self.scenario.steps() as u64;
-        match self.observe(k, steps, poses, out) {
-            Ok(()) => true,
-            Err(e) => {
-                self.phase = Phase::Done;
-                out.push(WorldOutput::Finished(Err(e)));
-                false
-            }
-        }
-    }
-
-    fn observe(
-        &mut self,
-        k: u64,
-        steps: u64,
-        poses: Vec<Pose>,
-        out: &mut Vec<WorldOutput>,
-    ) -> Result<(), WorldError> {
-        let dt = self.scenario.time.dt;
-        let dynamics = self.scenario.dynamics;
-        let domain = self.scenario.rect();
-        let t = k as f64 * dt;
-        let points: Vec<Vec2> = poses
-            .iter()
-            .map(|p| p.controlled_point(&dynamics))
-            .collect();
-        let (j, h) = self
-            .observer
-            .observe_ids(&self.tick_ids, &points, &self.scenario.density, t)
-            .map_err(|e| WorldError::Observer(e.to_string()))?;
-        let centres: Vec<Vec2> = poses.iter().map(|p| p.position()).collect();
-        self.run_time = t;
-        self.last_j = j;
-        // A lost robot is dropped once no survivor counts it among its
-        // Delaunay neighbours any more.
-        for f in self.failures.iter_mut().filter(|f| f.detected_at.is_none()) {
-            let listed = self
-                .commands
-                .iter()
-                .any(|(rid, c)| self.members.contains_key(rid) && c.neighbors.contains(&f.id));
-            if !listed {
-                f.detected_at = Some(t);
-            }
-        }
-        let state = TickState {
+    /// What tick `k` began with: the members and the poses they were sent.
+    fn tick_state(&self, k: u64, steps: u64) -> TickState {
+        let t = self.run_time;
+        let ids = self.answers.tick_ids().to_vec();
+        TickState {
             k,
             steps,
             t,
-            last: self
-                .tick_ids
+            last: ids
                 .iter()
                 .map(|id| {
-                    self.commands
-                        .get(id)
+                    self.answers
+                        .get(*id)
                         .map_or((0, 0), |c| (c.status, c.density_version))
                 })
                 .collect(),
-            ids: self.tick_ids.clone(),
-            points: points.iter().map(|p| domain.project(*p)).collect(),
-            poses,
-            j,
-            h,
-            min_distance: min_pairwise_distance(&centres),
-            outside: centres.iter().any(|c| !domain.contains(*c, 0.0)),
-            min_obstacle_clearance: {
-                let free = self.observer.free_space();
-                centres
-                    .iter()
-                    .map(|c| free.clearance(*c))
-                    .fold(f64::INFINITY, f64::min)
-            },
+            poses: ids
+                .iter()
+                .filter_map(|id| self.membership.get(*id))
+                .map(|m| m.pose)
+                .collect(),
+            ids,
             density_version: self.scenario.density.version_at(t),
             effort_total: self.effort_total,
-        };
-        out.push(WorldOutput::Observed(Box::new(state)));
-        Ok(())
+        }
     }
 
-    /// Lockstep: the commands of tick `k` are in (or the time is up):
-    /// apply them, integrate, and go on to the next tick.
-    pub(super) fn end_tick(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
-        if !self.catch_up(out) {
-            return;
-        }
+    /// Applies the commands of `tick` at `now` within the actuator limits
+    /// and steps every member that was one at its start: its own command,
+    /// or (where the clock reuses late ones) its last within the clock's
+    /// hold ticks, else no motion.
+    pub(super) fn step(&mut self, now: Time, tick: u64, out: &mut Vec<WorldOutput>) {
         let dt = self.scenario.time.dt;
         let dynamics = self.scenario.dynamics;
-        let latency = Some(now.since(self.sent));
-        let ids = std::mem::take(&mut self.tick_ids);
-        let mut step = TickStep {
-            k,
-            t: k as f64 * dt,
-            applied: Vec::with_capacity(ids.len()),
-            effort: 0.0,
-            effort_applied: 0.0,
-            latency,
-            late: 0,
-            partition_gap: None,
-        };
-        for id in &ids {
-            let cmd = self.commands.get(id).filter(|c| c.tick == k).cloned();
-            if cmd.is_none() {
-                out.push(WorldOutput::Notice(WorldNotice::NoAnswer {
-                    id: *id,
-                    tick: k,
-                }));
-            }
-            let Some(m) = self.members.get_mut(id) else {
-                continue; // lost during the tick
-            };
-            if cmd.is_none() {
-                step.late += 1;
-            }
-            let (next, a) = apply(&dynamics, m.pose, to_command(cmd.as_ref()), dt);
-            m.pose = next;
-            if let Some(c) = &cmd {
-                step.effort += c.u[0] * c.u[0] + c.u[1] * c.u[1];
-            }
-            step.effort_applied += a.point_velocity.norm_squared();
-            step.applied.push(Applied {
-                id: *id,
-                on_time: cmd.is_some(),
-                command: cmd,
-            });
-        }
-        self.tick_ids = ids;
-        self.effort_total += step.effort * dt;
-        step.partition_gap = self.partition_gap(k);
-        out.push(WorldOutput::Stepped(Box::new(step)));
-        let at = self.clocking.begin_of(k + 1, self.started, dt, now);
-        self.phase = Phase::Before { tick: k + 1, at };
-    }
-
-    /// Real time: applies the commands for `tick` (reusing a late robot's
-    /// last command for at most `hold_ticks` ticks, then zero) and steps.
-    fn step_realtime(&mut self, tick: u64, out: &mut Vec<WorldOutput>) {
-        let Clocking::Realtime(rt) = &mut self.clocking else {
-            return;
-        };
-        let hold = rt.hold_ticks;
-        let sent = rt.published.remove(&tick);
-        let last = rt.arrivals.remove(&tick);
-        let dt = self.scenario.time.dt;
-        let dynamics = self.scenario.dynamics;
+        let rule = self.clock.step_rule();
+        let ids = self.answers.tick_ids().to_vec();
         let mut step = TickStep {
             k: tick,
             t: tick as f64 * dt,
-            applied: Vec::new(),
+            applied: Vec::with_capacity(ids.len()),
             effort: 0.0,
             effort_applied: 0.0,
             latency: None,
             late: 0,
-            partition_gap: None,
+            members: 0,
+            failures_pending: false,
         };
-        for (id, m) in self.members.iter_mut() {
-            if m.joined_at > tick {
-                continue; // it joined after this tick's poses
-            }
-            let latest = self.commands.get(id);
+        for id in ids {
+            let latest = self.answers.get(id);
             let on_time = latest.is_some_and(|c| c.tick == tick);
+            if rule.say_missing && !on_time {
+                out.push(WorldOutput::Notice(WorldNotice::NoAnswer { id, tick }));
+            }
             let usable = latest
-                .filter(|c| c.tick.saturating_add(hold) >= tick)
+                .filter(|c| c.tick <= tick && c.tick.saturating_add(rule.hold_ticks) >= tick)
                 .cloned();
+            let Some(m) = self.membership.get_mut(id).filter(|m| m.joined_at <= tick) else {
+                continue; // lost during the tick (and perhaps back since)
+            };
             if !on_time {
                 step.late += 1;
             }
@@ -343,64 +201,57 @@ impl WorldCore {
             }
             step.effort_applied += a.point_velocity.norm_squared();
             step.applied.push(Applied {
-                id: *id,
+                id,
                 command: usable,
                 on_time,
             });
         }
-        if let (Some(sent), Some(last), 0) = (sent, last, step.late) {
-            step.latency = Some(last.since(sent));
-        }
+        step.latency = self.clock.latency(tick, now, self.sent, step.late);
         self.effort_total += step.effort * dt;
-        step.partition_gap = self.partition_gap(tick);
+        step.members = self.membership.len();
+        step.failures_pending = self.failures.pending();
         out.push(WorldOutput::Stepped(Box::new(step)));
     }
 
-    /// How far the cells the robots computed themselves for `tick` are from
-    /// partitioning the arena, if every failure was detected and every
-    /// member answered.
-    fn partition_gap(&self, tick: u64) -> Option<f64> {
-        if self.failures.iter().any(|f| f.detected_at.is_none()) {
-            return None;
-        }
-        let areas: Vec<f64> = self
-            .members
-            .keys()
-            .filter_map(|id| self.commands.get(id))
-            .filter(|c| c.tick == tick)
-            .map(|c| c.cell_area)
-            .collect();
-        if areas.len() == self.members.len() && !areas.is_empty() {
-            let total: f64 = areas.iter().sum();
-            let area = self.scenario.rect().area();
-            Some((total - area).abs() / area)
-        } else {
-            None
-        }
-    }
-
-    /// The run is over: the robots are told, the observers get the end.
-    fn finish(&mut self, now: Time, steps: u64, out: &mut Vec<WorldOutput>) {
-        self.phase = Phase::Done;
-        out.push(WorldOutput::Net(Net::Put(
-            Topic::Clock,
-            self.clock(steps, ClockPhase::Finished, Vec::new()),
-        )));
+    /// The run is over: the robots are told, the observers get the end;
+    /// the last clock goes out [`FINISHED_REPEATS`] times, [`FINISHED_GAP`]
+    /// apart.
+    fn finish(&mut self, now: Time, out: &mut Vec<WorldOutput>) {
         let end = WorldEnd {
             members: self
-                .members
+                .membership
                 .iter()
                 .map(|(id, m)| RobotRecord {
-                    id: *id,
+                    id,
                     joined_at: m.joined_at,
                 })
                 .collect(),
-            failures: self.failures.clone(),
+            failures: self.failures.all().to_vec(),
             density: self.scenario.density.clone(),
             tick_wall: now.since(self.started),
             rejected: self.rejected.clone(),
         };
-        out.push(WorldOutput::Finished(Ok(Box::new(end))));
+        self.say_finished(now, FINISHED_REPEATS, out);
+        out.push(WorldOutput::Finished(Box::new(end)));
+    }
+
+    /// Puts the run's last clock (`Finished`), and once more after
+    /// [`FINISHED_GAP`] while `left` says so.
+    pub(super) fn say_finished(&mut self, now: Time, left: usize, out: &mut Vec<WorldOutput>) {
+        let steps = self.scenario.steps() as u64;
+        out.push(WorldOutput::Net(Net::Put(
+            Topic::Clock,
+            self.clock_msg(steps, ClockPhase::Finished),
+        )));
+        let left = left.saturating_sub(1);
+        self.phase = if left == 0 {
+            Phase::Done
+        } else {
+            Phase::Closing {
+                next: now + FINISHED_GAP,
+                left,
+            }
+        };
     }
 }
 

@@ -2,7 +2,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use coverage_sim::TickRow;
+use coverage_runlog::TickRow;
 
 use super::{both, colour, Figure};
 use crate::ReportError;

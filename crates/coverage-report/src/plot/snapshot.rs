@@ -4,8 +4,8 @@ use plotters::prelude::*;
 
 use coverage_density::Density;
 use coverage_geometry::Vec2;
+use coverage_runlog::Snapshot;
 use coverage_scenario::Scenario;
-use coverage_sim::Snapshot;
 
 use super::{both, colour, Figure};
 use crate::ReportError;

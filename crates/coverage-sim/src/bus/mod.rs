@@ -12,21 +12,23 @@
 //! (rayon, for large rounds), and their outputs are routed in node order,
 //! so a run is bit-identical whatever the number of threads.
 
+mod links;
 mod node;
 mod queues;
 mod route;
+mod tables;
 
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
-use queues::{NodeSet, Timers};
+use queues::Timers;
 use std::sync::Arc;
-use std::time::Duration;
 
-use coverage_core::{QueryId, Time};
-use coverage_wire::{CellKey, Message, Pattern, Topic};
-use rustc_hash::FxHashMap;
+use coverage_core::{Input, Time};
+use coverage_wire::{Message, Topic};
 
+pub use links::{Delivery, Instant, Links};
 pub use node::{Central, Node, NodeKind, WorldSink};
+use tables::{OpenQuery, Tables};
 
 /// A node's index on the bus.
 pub type NodeId = usize;
@@ -39,71 +41,13 @@ pub const PARALLEL_NODES: usize = 48;
 /// robot), they are put into their inboxes on rayon's pool, each thread
 /// filling the inboxes of its own range of nodes.
 pub const PARALLEL_DELIVERIES: usize = 4096;
-
-/// What the network does to one delivery.
-pub trait Links: Send {
-    /// What happens to a message from `from` to `to`.
-    fn deliver(&mut self, now: Time, from: NodeId, to: NodeId) -> Delivery;
-    /// How long after a node dies its liveliness tokens are seen to go.
-    fn token_loss(&mut self) -> Duration {
-        Duration::ZERO
-    }
-}
-
-/// What the network does to one message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Delivery {
-    /// Lost.
-    Dropped,
-    /// Arrives after this latency.
-    Once(Duration),
-    /// Arrives twice.
-    Twice(Duration, Duration),
-}
-
-impl Delivery {
-    /// The latencies of the copies that arrive, in order.
-    pub fn latencies(self) -> impl Iterator<Item = Duration> {
-        let (a, b) = match self {
-            Delivery::Dropped => (None, None),
-            Delivery::Once(d) => (Some(d), None),
-            Delivery::Twice(d, e) => (Some(d), Some(e)),
-        };
-        a.into_iter().chain(b)
-    }
-
-    /// The latency of the first copy, if any arrives.
-    pub fn first(self) -> Option<Duration> {
-        self.latencies().next()
-    }
-}
-
-/// Every message arrives at once, exactly once: the in-process simulation.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Instant;
-
-impl Links for Instant {
-    fn deliver(&mut self, _: Time, _: NodeId, _: NodeId) -> Delivery {
-        Delivery::Once(Duration::ZERO)
-    }
-}
-
-/// An input waiting for a node, owned.
+/// What waits for a node: one of the cores' own inputs (messages travel as
+/// [`coverage_core::Payload`]s: positions and poses by value, the rest
+/// shared), or the bus's own timeout of a query.
 #[derive(Debug, Clone)]
 pub(crate) enum Inbound {
-    Start,
-    Message(Topic, Arc<Message>),
-    /// A neighbour's position, by value: the commonest message, about
-    /// twenty copies a tick for each robot, needs no shared allocation.
-    Position(Topic, coverage_wire::PositionMsg),
-    /// A robot's pose, by value: one per robot per tick, each to one robot.
-    Pose(Topic, coverage_wire::PoseMsg),
-    Token(Topic, bool),
-    Query(QueryId, Topic),
-    Reply(QueryId, Arc<Message>),
-    TokenFound(QueryId),
-    QueryDone(QueryId),
-    Wake,
+    /// An input for the node's core.
+    In(Input),
     /// A bus query's timeout: closes it if still open.
     Expire(u64),
 }
@@ -151,35 +95,6 @@ impl Ord for Event {
         (o.at, o.seq).cmp(&(self.at, self.seq))
     }
 }
-
-/// A query in flight: who asked, and how many servers still owe an end.
-#[derive(Debug)]
-struct OpenQuery {
-    asker: NodeId,
-    query: QueryId,
-    owed: usize,
-    /// When the last reply reaches the asker: the end comes after it, as
-    /// it does over one Zenoh link.
-    last_reply: Time,
-}
-
-/// The router's tables. Looked up on every put, so hashed with FxHash (no
-/// lookup's result depends on the hasher; every walk that decides an order
-/// is over a B-tree).
-#[derive(Debug, Default)]
-pub(crate) struct Tables {
-    subs: FxHashMap<Pattern, NodeSet>,
-    /// Exact topics served (queryables), with their node.
-    served: FxHashMap<Topic, NodeId>,
-    /// Robots' keys served in each neighbourhood cell.
-    served_cells: FxHashMap<CellKey, BTreeSet<(u32, NodeId)>>,
-    token_watchers: BTreeMap<Pattern, BTreeSet<NodeId>>,
-    tokens: BTreeMap<Topic, NodeId>,
-    /// Bus query id → the asker's query.
-    open: BTreeMap<u64, OpenQuery>,
-    next_query: u64,
-}
-
 /// The bus: nodes, their tables and the pending events.
 pub struct Bus<L: Links = Instant> {
     pub(crate) nodes: Vec<Option<Box<Node>>>,
@@ -319,7 +234,7 @@ impl<L: Links> Bus<L> {
     pub fn add(&mut self, node: Node) -> NodeId {
         let id = self.nodes.len();
         self.nodes.push(Some(Box::new(node)));
-        self.schedule(self.now, id, id, Inbound::Start);
+        self.schedule(self.now, id, id, Inbound::In(Input::Start));
         id
     }
 
@@ -328,7 +243,7 @@ impl<L: Links> Bus<L> {
         if let Some(slot) = self.nodes.get_mut(id) {
             *slot = Some(Box::new(node));
             self.set_timer(id, Time::NEVER);
-            self.schedule(self.now, id, id, Inbound::Start);
+            self.schedule(self.now, id, id, Inbound::In(Input::Start));
         }
     }
 
@@ -365,7 +280,15 @@ impl<L: Links> Bus<L> {
         for topic in lost {
             self.tables.tokens.remove(&topic);
             for w in self.tables.token_watchers_of(&topic) {
-                self.schedule(self.now + delay, id, w, Inbound::Token(topic, false));
+                self.schedule(
+                    self.now + delay,
+                    id,
+                    w,
+                    Inbound::In(Input::Token {
+                        topic,
+                        alive: false,
+                    }),
+                );
             }
         }
         // Queries it owed ends for: the asker's timeout closes them.
@@ -467,7 +390,7 @@ impl<L: Links> Bus<L> {
                 }
             } else {
                 while let Some(id) = self.timers.pop_due(at) {
-                    self.due_now(id, id, Inbound::Wake);
+                    self.due_now(id, id, Inbound::In(Input::Wake));
                 }
             }
         }
@@ -521,12 +444,12 @@ impl<L: Links> Bus<L> {
         inbox.retain_mut(|(from, what)| match what {
             Inbound::Expire(q) => match open.remove(q) {
                 Some(o) => {
-                    *what = Inbound::QueryDone(o.query);
+                    *what = Inbound::In(Input::QueryDone { query: o.query });
                     true
                 }
                 None => false,
             },
-            Inbound::Message(..) | Inbound::Position(..) | Inbound::Pose(..) => {
+            Inbound::In(Input::Message { .. }) => {
                 if tapped {
                     heard.insert((id, *from), at);
                 }
@@ -556,29 +479,5 @@ impl<L: Links> Bus<L> {
         if self.next_at().is_none_or(|n| n >= t) {
             self.now = self.now.max(t);
         }
-    }
-}
-
-impl Tables {
-    /// Removes every entry of a node.
-    fn forget(&mut self, id: NodeId) {
-        for s in self.subs.values_mut() {
-            s.remove(&id);
-        }
-        self.served.retain(|_, n| *n != id);
-        for s in self.served_cells.values_mut() {
-            s.retain(|(_, n)| *n != id);
-        }
-        for s in self.token_watchers.values_mut() {
-            s.remove(&id);
-        }
-    }
-
-    fn token_watchers_of(&self, topic: &Topic) -> Vec<NodeId> {
-        self.token_watchers
-            .iter()
-            .filter(|(p, _)| p.matches(topic))
-            .flat_map(|(_, n)| n.iter().copied())
-            .collect()
     }
 }

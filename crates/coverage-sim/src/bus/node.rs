@@ -1,7 +1,7 @@
 //! What runs on the bus: robots, the world, and (in-process only) a
 //! central controller for Lee's centralized law.
 
-use coverage_core::{Input, Net, RobotNode, RobotOutput, Time, WorldCore, WorldOutput};
+use coverage_core::{Input, Net, Payload, RobotNode, RobotOutput, Time, WorldCore, WorldOutput};
 use coverage_dynamics::Pose;
 use coverage_geometry::{SpatialGrid, Vec2};
 use coverage_integrals::CellIntegrals;
@@ -134,43 +134,8 @@ impl Node {
             if self.finished {
                 break;
             }
-            let owned;
-            let input = match &what {
-                Inbound::Start => Input::Start,
-                Inbound::Message(topic, m) => Input::Message {
-                    topic: *topic,
-                    message: m,
-                },
-                Inbound::Position(topic, p) => {
-                    owned = Message::Position(*p);
-                    Input::Message {
-                        topic: *topic,
-                        message: &owned,
-                    }
-                }
-                Inbound::Pose(topic, p) => {
-                    owned = Message::Pose(*p);
-                    Input::Message {
-                        topic: *topic,
-                        message: &owned,
-                    }
-                }
-                Inbound::Token(topic, alive) => Input::Token {
-                    topic: *topic,
-                    alive: *alive,
-                },
-                Inbound::Query(query, topic) => Input::Query {
-                    query: *query,
-                    topic: *topic,
-                },
-                Inbound::Reply(query, m) => Input::Reply {
-                    query: *query,
-                    message: m,
-                },
-                Inbound::TokenFound(query) => Input::TokenFound { query: *query },
-                Inbound::QueryDone(query) => Input::QueryDone { query: *query },
-                Inbound::Wake => Input::Wake,
-                Inbound::Expire(_) => continue,
+            let Inbound::In(input) = what else {
+                continue; // a query's timeout, turned into its end already
             };
             match &mut self.kind {
                 NodeKind::Robot(r) => {
@@ -178,7 +143,7 @@ impl Node {
                     self.take_robot(&mut robot_out, routed);
                 }
                 NodeKind::Central(c) => {
-                    c.handle(input, &mut robot_out);
+                    c.handle(&input, &mut robot_out);
                     self.take_robot(&mut robot_out, routed);
                 }
                 NodeKind::World(w, sink) => {
@@ -241,7 +206,7 @@ impl Central {
         }
     }
 
-    fn handle(&mut self, input: Input<'_>, out: &mut Vec<RobotOutput>) {
+    fn handle(&mut self, input: &Input, out: &mut Vec<RobotOutput>) {
         let net = |n| RobotOutput::Net(n);
         match input {
             Input::Start => {
@@ -258,9 +223,9 @@ impl Central {
             }
             Input::Message {
                 topic: Topic::Pose(id),
-                message: Message::Pose(p),
+                message: Payload::Pose(p),
             } => {
-                if let Some(slot) = self.poses.get_mut(id as usize) {
+                if let Some(slot) = self.poses.get_mut(*id as usize) {
                     *slot = Some(*p);
                 }
                 let tick = p.tick;
@@ -269,9 +234,11 @@ impl Central {
                 }
             }
             Input::Message {
-                message: Message::Clock(c),
+                message: Payload::Shared(m),
                 ..
-            } if c.phase == Phase::Finished => out.push(RobotOutput::Finished(Ok(()))),
+            } if matches!(&**m, Message::Clock(c) if c.phase == Phase::Finished) => {
+                out.push(RobotOutput::Finished(Ok(())));
+            }
             _ => {}
         }
     }

@@ -4,42 +4,25 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use coverage_core::{Net, QueryId, Time};
-use coverage_wire::{Message, Pattern, PoseMsg, PositionMsg, Topic};
+use coverage_core::{Input, Net, Payload, QueryId, Time};
+use coverage_wire::{Message, Pattern, Topic};
 
 use super::node::{Node, Out};
 use super::{Bus, Inbound, Links, NodeId, OpenQuery, PARALLEL_NODES};
 
-/// What a put carries to each subscriber.
-enum Payload {
-    Shared(Arc<Message>),
-    Position(PositionMsg),
-    Pose(PoseMsg),
+/// A put's message as each subscriber gets it.
+fn inbound(payload: &Payload, topic: Topic) -> Inbound {
+    Inbound::In(Input::Message {
+        topic,
+        message: payload.clone(),
+    })
 }
 
-impl Payload {
-    fn of(message: Message) -> Self {
-        match message {
-            Message::Position(p) => Payload::Position(p),
-            Message::Pose(p) => Payload::Pose(p),
-            other => Payload::Shared(Arc::new(other)),
-        }
-    }
-
-    fn inbound(&self, topic: Topic) -> Inbound {
-        match self {
-            Payload::Shared(m) => Inbound::Message(topic, m.clone()),
-            Payload::Position(p) => Inbound::Position(topic, *p),
-            Payload::Pose(p) => Inbound::Pose(topic, *p),
-        }
-    }
-
-    fn shared(&self) -> Arc<Message> {
-        match self {
-            Payload::Shared(m) => m.clone(),
-            Payload::Position(p) => Arc::new(Message::Position(*p)),
-            Payload::Pose(p) => Arc::new(Message::Pose(*p)),
-        }
+/// A put's message, shared (for the tap).
+fn shared(payload: &Payload) -> Arc<Message> {
+    match payload {
+        Payload::Shared(m) => m.clone(),
+        other => Arc::new(other.message().into_owned()),
     }
 }
 
@@ -154,13 +137,13 @@ impl<L: Links> Bus<L> {
                 // A position or a pose goes by value (the commonest
                 // messages: about twenty positions a tick for each robot,
                 // and its pose); anything else is shared.
-                let payload = Payload::of(message);
+                let payload = Payload::from(message);
                 if let Some(t) = &mut self.tapped {
                     t.push(super::Tapped {
                         at: now,
                         from,
                         topic,
-                        message: payload.shared(),
+                        message: shared(&payload),
                     });
                 }
                 let mut to_all = std::mem::take(&mut self.scratch);
@@ -171,7 +154,7 @@ impl<L: Links> Bus<L> {
                     }
                     for d in self.links.deliver(now, from, to).latencies() {
                         self.traffic.deliveries += 1;
-                        self.schedule(now + d, from, to, payload.inbound(topic));
+                        self.schedule(now + d, from, to, inbound(&payload, topic));
                     }
                 }
                 self.scratch = to_all;
@@ -201,14 +184,27 @@ impl<L: Links> Bus<L> {
                     .copied()
                     .collect();
                 for t in there {
-                    self.schedule(now, from, from, Inbound::Token(t, true));
+                    self.schedule(
+                        now,
+                        from,
+                        from,
+                        Inbound::In(Input::Token {
+                            topic: t,
+                            alive: true,
+                        }),
+                    );
                 }
             }
             Net::DeclareToken(topic) => {
                 self.tables.tokens.insert(topic, from);
                 for w in self.tables.token_watchers_of(&topic) {
                     if w != from {
-                        self.schedule(now, from, w, Inbound::Token(topic, true));
+                        self.schedule(
+                            now,
+                            from,
+                            w,
+                            Inbound::In(Input::Token { topic, alive: true }),
+                        );
                     }
                 }
             }
@@ -259,7 +255,7 @@ impl<L: Links> Bus<L> {
                 let servers: Vec<(NodeId, Topic)> =
                     servers.into_iter().filter(|(n, _)| *n != from).collect();
                 if servers.is_empty() {
-                    self.schedule(now, from, from, Inbound::QueryDone(query));
+                    self.schedule(now, from, from, Inbound::In(Input::QueryDone { query }));
                     return;
                 }
                 self.tables.next_query += 1;
@@ -276,7 +272,10 @@ impl<L: Links> Bus<L> {
                 for (to, topic) in servers {
                     match self.links.deliver(now, from, to).first() {
                         Some(d) => {
-                            let q = Inbound::Query(QueryId(bus_query), topic);
+                            let q = Inbound::In(Input::Query {
+                                query: QueryId(bus_query),
+                                topic,
+                            });
                             self.schedule(now + d, from, to, q)
                         }
                         None => self.end_owed(bus_query, None),
@@ -291,9 +290,9 @@ impl<L: Links> Bus<L> {
                 timeout: _,
             } => {
                 if self.tables.tokens.contains_key(&topic) {
-                    self.schedule(now, from, from, Inbound::TokenFound(query));
+                    self.schedule(now, from, from, Inbound::In(Input::TokenFound { query }));
                 }
-                self.schedule(now, from, from, Inbound::QueryDone(query));
+                self.schedule(now, from, from, Inbound::In(Input::QueryDone { query }));
             }
             Net::Reply {
                 query,
@@ -308,7 +307,7 @@ impl<L: Links> Bus<L> {
                     if let Some(q) = self.tables.open.get_mut(&query.0) {
                         q.last_reply = q.last_reply.max(now + d);
                     }
-                    let r = Inbound::Reply(theirs, Arc::new(message));
+                    let r = Inbound::In(Input::reply(theirs, message));
                     self.schedule(now + d, from, asker, r);
                 }
             }
@@ -338,7 +337,7 @@ impl<L: Links> Bus<L> {
         }
         if q.owed == 0 {
             if let Some(q) = self.tables.open.remove(&bus_query) {
-                let done = Inbound::QueryDone(q.query);
+                let done = Inbound::In(Input::QueryDone { query: q.query });
                 self.schedule(q.last_reply, q.asker, q.asker, done);
             }
         }

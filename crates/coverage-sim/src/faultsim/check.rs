@@ -3,16 +3,16 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
-use coverage_core::robot::tuning::WORLD_TIMEOUT;
 use coverage_core::robot::STATUS_MISSING_DENSITY;
 use coverage_core::{Time, WorldCore, WorldOutput};
 use coverage_dynamics::Pose;
 use coverage_scenario::Scenario;
 use coverage_wire::{Message, Topic};
 
+use coverage_runlog::{Observation, WorldObserver, RECOVERY_MARGIN};
+
 use super::schedule::{Episode, Schedule};
 use crate::bus::{Tapped, WorldSink, OUTSIDE};
-use crate::RECOVERY_MARGIN;
 
 /// After the last disturbance (and outside any network spell), the swarm
 /// counts as quiet after this long: every robot has heard everyone again
@@ -61,7 +61,8 @@ pub enum Invariant {
     /// A lost robot is dropped by every survivor within [`DETECT_BOUND`].
     Detection,
     /// A robot that has heard nothing from the world for
-    /// [`WORLD_TIMEOUT`] commands no motion.
+    /// its world timeout ([`coverage_core::Tuning::world_timeout`])
+    /// commands no motion.
     Silence,
     /// No robot computes with a density version it does not hold: every
     /// command it computed names the version the world has in force.
@@ -112,6 +113,10 @@ impl std::fmt::Display for Violation {
 #[derive(Debug, Clone)]
 pub(crate) struct Checker {
     dt: f64,
+    /// The arena's area, which the survivors' own cells should tile.
+    arena_area: f64,
+    /// The robots' silence timeout.
+    world_timeout: Duration,
     /// [`quiet_ticks`] of the robots' `position_every`.
     quiet_ticks: usize,
     episodes: Vec<Episode>,
@@ -135,6 +140,8 @@ impl Checker {
     pub fn new(scenario: &Scenario, schedule: &Schedule, every: u64) -> Self {
         Self {
             dt: scenario.time.dt,
+            arena_area: scenario.rect().area(),
+            world_timeout: schedule.tuning.world_timeout,
             quiet_ticks: quiet_ticks(every),
             episodes: schedule.episodes(),
             first_fault: schedule.faults.first().map_or(Time::NEVER, |f| f.0),
@@ -251,7 +258,7 @@ impl Checker {
         if world.is_some_and(|w| w.published().is_none_or(|k| c.tick > k)) {
             return;
         }
-        let silent = heard_world.is_none_or(|h| p.at.since(h) > WORLD_TIMEOUT);
+        let silent = heard_world.is_none_or(|h| p.at.since(h) > self.world_timeout);
         if silent {
             self.violate(
                 p.at,
@@ -284,7 +291,13 @@ impl Checker {
         }
     }
 
-    fn observed(&mut self, now: Time, s: &coverage_core::TickState, world: &WorldCore) {
+    fn observed(
+        &mut self,
+        now: Time,
+        s: &coverage_core::TickState,
+        seen: &Observation,
+        world: &WorldCore,
+    ) {
         self.ticks += 1;
         // A world's first tick, or a robot admitted at this one: they have
         // just found each other, and the newcomer's neighbours hear its
@@ -299,8 +312,8 @@ impl Checker {
             self.disturbed(now);
         }
         self.members.clone_from(&s.ids);
-        let finite = s.j.is_finite()
-            && s.h.is_finite()
+        let finite = seen.j.is_finite()
+            && seen.h.is_finite()
             && s.poses
                 .iter()
                 .all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite());
@@ -310,14 +323,14 @@ impl Checker {
                 Invariant::Finite,
                 format!(
                     "tick {}: J = {}, H = {}, or a pose is not finite",
-                    s.k, s.j, s.h
+                    s.k, seen.j, seen.h
                 ),
             );
         }
         if now < self.first_fault {
-            self.j_ref = Some(s.j);
+            self.j_ref = Some(seen.j);
         }
-        self.js.push((now, s.j));
+        self.js.push((now, seen.j));
         for (id, p) in s.ids.iter().zip(&s.poses) {
             self.poses.insert(*id, *p);
         }
@@ -338,7 +351,7 @@ impl Checker {
     }
 
     fn stepped(&mut self, now: Time, s: &coverage_core::TickStep) {
-        if let Some(gap) = s.partition_gap {
+        if let Some(gap) = s.partition_gap(self.arena_area) {
             let quiet = self.quiet_for(now) >= QUIET && self.had_quiet_ticks(now);
             if quiet && gap > TILING_TOLERANCE {
                 self.violate(
@@ -383,17 +396,33 @@ impl Checker {
     }
 }
 
-/// Hands the world's outputs to the shared checker.
-pub(crate) struct CheckSink(pub std::sync::Arc<std::sync::Mutex<Checker>>);
+/// Observes one world's run (J at every tick, from the poses it reports)
+/// and hands what it saw to the shared checker. A restarted world gets a
+/// sink of its own: it starts from the scenario's density again.
+pub(crate) struct CheckSink {
+    checker: std::sync::Arc<std::sync::Mutex<Checker>>,
+    watch: WorldObserver,
+}
+
+impl CheckSink {
+    /// The sink of a world of `scenario`, reporting to `checker`.
+    pub fn new(checker: std::sync::Arc<std::sync::Mutex<Checker>>, scenario: &Scenario) -> Self {
+        Self {
+            checker,
+            watch: WorldObserver::new(scenario),
+        }
+    }
+}
 
 impl WorldSink for CheckSink {
     fn world_output(&mut self, now: Time, out: &WorldOutput, world: &WorldCore) {
-        let Ok(mut c) = self.0.lock() else {
+        let seen = self.watch.take(out);
+        let Ok(mut c) = self.checker.lock() else {
             return;
         };
-        match out {
-            WorldOutput::Observed(s) => c.observed(now, s, world),
-            WorldOutput::Stepped(s) => c.stepped(now, s),
+        match (out, seen) {
+            (WorldOutput::Began(s), Some(seen)) => c.observed(now, s, &seen, world),
+            (WorldOutput::Stepped(s), _) => c.stepped(now, s),
             _ => {}
         }
     }

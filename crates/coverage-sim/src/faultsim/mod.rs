@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use coverage_core::robot::tuning::{MAX_POSITION_EVERY, POSITION_EVERY};
+use coverage_core::robot::{MAX_POSITION_EVERY, POSITION_EVERY};
 use coverage_core::{
     Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
 };
@@ -25,7 +25,7 @@ use crate::bus::{Bus, Node, NodeId, Traffic};
 use check::{CheckSink, Checker};
 pub use check::{Invariant, Violation};
 pub use schedule::{
-    Episode, Fault, FaultLinks, Forgery, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW,
+    draw_tuning, Episode, Fault, FaultLinks, Forgery, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW,
 };
 
 /// How long the world waits for the robots at its start.
@@ -54,9 +54,20 @@ pub struct SeedReport {
     pub traffic: Traffic,
 }
 
-/// Runs schedule `seed` on `scenario` (real time, simulated) and checks
-/// every invariant. A panic anywhere is caught and reported as the
-/// [`Invariant::NoPanic`] violation.
+/// How a seed's robots are tuned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Tuned {
+    /// Every constant drawn from the seed within its range
+    /// ([`coverage_core::Tuning::RANGES`]; see [`Schedule::tuning`]).
+    #[default]
+    Drawn,
+    /// The defaults, as every process runs them.
+    Default,
+}
+
+/// Runs schedule `seed` on `scenario` (real time, simulated), with the
+/// robots' tuning drawn from the seed, and checks every invariant. A panic
+/// anywhere is caught and reported as the [`Invariant::NoPanic`] violation.
 pub fn run_seed(scenario: &Scenario, seed: u64) -> SeedReport {
     run_seed_every(scenario, seed, POSITION_EVERY)
 }
@@ -65,7 +76,12 @@ pub fn run_seed(scenario: &Scenario, seed: u64) -> SeedReport {
 /// ticks (`robot-node --position-every`; clamped to 1 to
 /// [`MAX_POSITION_EVERY`]).
 pub fn run_seed_every(scenario: &Scenario, seed: u64, every: u64) -> SeedReport {
-    run(scenario, seed, every, &|_| {})
+    run_seed_tuned(scenario, seed, every, Tuned::Drawn)
+}
+
+/// [`run_seed_every`] with the robots tuned as `tuned` says.
+pub fn run_seed_tuned(scenario: &Scenario, seed: u64, every: u64, tuned: Tuned) -> SeedReport {
+    run(scenario, seed, every, tuned, &|_| {})
 }
 
 /// [`run_seed`], with `prepare` applied to every robot before it starts
@@ -75,16 +91,20 @@ pub fn run_seed_with(
     seed: u64,
     prepare: &(dyn Fn(&mut RobotNode) + Sync),
 ) -> SeedReport {
-    run(scenario, seed, POSITION_EVERY, prepare)
+    run(scenario, seed, POSITION_EVERY, Tuned::Drawn, prepare)
 }
 
 fn run(
     scenario: &Scenario,
     seed: u64,
     every: u64,
+    tuned: Tuned,
     prepare: &(dyn Fn(&mut RobotNode) + Sync),
 ) -> SeedReport {
-    let schedule = Schedule::generate(seed, scenario);
+    let schedule = match tuned {
+        Tuned::Drawn => Schedule::generate(seed, scenario),
+        Tuned::Default => Schedule::generate(seed, scenario).with_default_tuning(),
+    };
     let every = every.clamp(1, MAX_POSITION_EVERY);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         Sim::new(scenario, &schedule, every, prepare).run()
@@ -145,7 +165,7 @@ impl<'a> Sim<'a> {
         let checker = Arc::new(Mutex::new(Checker::new(&scenario, schedule, every)));
         let world = bus.add(Node::world(
             world_core(&scenario, scenario.robot_count()),
-            Box::new(CheckSink(checker.clone())),
+            Box::new(CheckSink::new(checker.clone(), &scenario)),
         ));
         let mut sim = Self {
             scenario,
@@ -165,12 +185,11 @@ impl<'a> Sim<'a> {
 
     fn start_robot(&mut self, id: u32, pose: Option<[f64; 3]>, slot: Option<NodeId>) {
         let mut r = RobotNode::new(RobotConfig {
-            id: Some(id),
-            scenario: self.scenario.clone(),
             pose,
             realtime_wait: REALTIME_WAIT,
             position_every: self.every,
-            memo: None,
+            tuning: self.schedule.tuning,
+            ..RobotConfig::new(Some(id), self.scenario.clone())
         });
         (self.prepare)(&mut r);
         let node = match slot {
@@ -255,7 +274,7 @@ impl<'a> Sim<'a> {
                     .values()
                     .filter(|n| self.bus.node(**n).is_some())
                     .count();
-                let sink = Box::new(CheckSink(self.checker.clone()));
+                let sink = Box::new(CheckSink::new(self.checker.clone(), &self.scenario));
                 let core = world_core(&self.scenario, live);
                 self.bus.replace(self.world, Node::world(core, sink));
                 if let Ok(mut c) = self.checker.lock() {
@@ -339,6 +358,5 @@ fn world_core(scenario: &Scenario, expect: usize) -> WorldCore {
         expect: Some(expect),
         start_timeout: START_TIMEOUT,
         clocking: Clocking::Realtime(RealtimeClock::new(HOLD_TICKS)),
-        memo: None,
     })
 }

@@ -2,6 +2,7 @@
 
 use std::time::Duration;
 
+use coverage_core::robot::{Range, Tuning};
 use coverage_core::Time;
 use coverage_density::{Bump, Weight};
 use coverage_scenario::Scenario;
@@ -118,17 +119,45 @@ pub enum Forgery {
 /// left every other fault of a seed's schedule as it was.
 const FORGERY_STREAM: u64 = 0x0f0f_1234_5678_9abc;
 
+/// The robots' tuning is drawn from a stream of its own too, so that it
+/// leaves every fault of a seed's schedule as it was.
+const TUNING_STREAM: u64 = 0x7a11_0c0d_e5ee_d5aa;
+
 /// A seeded schedule of faults.
 #[derive(Debug, Clone)]
 pub struct Schedule {
     /// The seed it was made from.
     pub seed: u64,
+    /// The robots' tuning drawn from the seed, every constant within its
+    /// range ([`Tuning::RANGES`]).
+    pub tuning: Tuning,
     /// The faults, by time.
     pub faults: Vec<(Time, Fault)>,
     /// When the last fault is over.
     pub quiet_from: Time,
     /// When the run ends.
     pub end: Time,
+}
+
+/// The robots' tuning of `seed`: each constant drawn uniformly within its
+/// range, then the ones that depend on each other made to agree (the watch
+/// shrinks to no less than it grows to, and only from above).
+pub fn draw_tuning(seed: u64) -> Tuning {
+    let mut rng = Rng::new(seed ^ TUNING_STREAM);
+    let mut t = Tuning::default();
+    for (name, range) in Tuning::RANGES {
+        let v = match range {
+            Range::Count(r) => {
+                let span = usize::try_from(r.end() - r.start()).unwrap_or(usize::MAX);
+                (r.start() + rng.below(span.saturating_add(1)) as u64) as f64
+            }
+            Range::Seconds(r) | Range::Real(r) => rng.range(*r.start(), *r.end()),
+        };
+        t.set_field(name, v);
+    }
+    t.shrink_to = t.shrink_to.max(t.grow);
+    t.shrink_above = t.shrink_above.max(t.shrink_to + 0.05);
+    t
 }
 
 /// Faults happen in this window of simulated time (s).
@@ -256,10 +285,17 @@ impl Schedule {
         faults.sort_by_key(|a| a.0);
         Schedule {
             seed,
+            tuning: draw_tuning(seed),
             faults,
             quiet_from,
             end: quiet_from + RECOVERY_WINDOW,
         }
+    }
+
+    /// The same schedule with the robots' default tuning.
+    pub fn with_default_tuning(mut self) -> Self {
+        self.tuning = Tuning::default();
+        self
     }
 
     /// The network spells of the schedule.

@@ -12,16 +12,16 @@ use coverage_wire::{
     CellKey, ClaimMsg, ClockMsg, DensityMsg, Message, Pattern, Phase, PoseMsg, PositionMsg, Topic,
 };
 
-use super::timing::last_due;
-use super::tuning::{
-    COMPLETE_TIMEOUT, FIRST_CELL_PATIENCE, GROW, GROW_AFTER, HELLO_PERIOD, KEEP_NEIGHBOURS,
-    MAX_POSITION_EVERY, RECHECK, SHRINK_TO, START_RADIUS, WORLD_TIMEOUT,
-};
 use super::*;
 use crate::testing::*;
 use crate::{Input, Net, Rejection, Time};
 
 const X: [f64; 3] = [0.5, 1.5, 2.5];
+
+/// The tuning every test robot runs with: the defaults.
+fn tuning() -> Tuning {
+    Tuning::default()
+}
 
 fn cell_of(id: u32) -> CellKey {
     grid(&scenario(1.0, "lloyd")).cell_of([X[id as usize], 0.5])
@@ -80,7 +80,7 @@ fn realtime_robot(k: u64) -> (RobotNode, Vec<RobotOutput>) {
 }
 
 fn msg(r: &mut RobotNode, ms: u64, topic: Topic, m: &Message) -> Vec<RobotOutput> {
-    r.handle_vec(at(ms), Input::Message { topic, message: m })
+    r.handle_vec(at(ms), Input::message(topic, m))
 }
 
 /// The clock of tick `tick`, naming the three robots of the scenario.

@@ -19,7 +19,7 @@ fn a_starting_robot_listens_watches_around_its_pose_and_checks_its_id_before_say
     assert!(n.contains(&&Net::Serve(Topic::Neighbourhood(cell_of(1), 1))));
     // Two mean spacings (1 m here) reach every cell of this 3 × 1 grid.
     assert_eq!(subscribed_cells(&n).len(), 3);
-    assert_eq!(r.watch_radius(), Some(START_RADIUS));
+    assert_eq!(r.watch_radius(), Some(tuning().start_radius));
     // Nothing is announced before the check.
     assert!(puts(&n).is_empty());
     assert!(!n.iter().any(|n| matches!(n, Net::DeclareToken(_))));
@@ -49,14 +49,17 @@ fn hello_repeats_until_the_first_pose() {
     let mut r = running(&s, 0);
     let mut t = 0;
     for _ in 0..3 {
-        t += HELLO_PERIOD.as_millis() as u64;
+        t += tuning().hello_period.as_millis() as u64;
         let out = r.handle_vec(at(t), Input::Wake);
         assert!(puts(&nets(&out))
             .iter()
             .any(|(topic, _)| *topic == Topic::Hello(0)));
     }
     msg(&mut r, t + 1, Topic::Pose(0), &pose(0, 0, 0));
-    let out = r.handle_vec(at(t + 1 + HELLO_PERIOD.as_millis() as u64), Input::Wake);
+    let out = r.handle_vec(
+        at(t + 1 + tuning().hello_period.as_millis() as u64),
+        Input::Wake,
+    );
     assert!(!puts(&nets(&out))
         .iter()
         .any(|(topic, _)| *topic == Topic::Hello(0)));
@@ -86,13 +89,7 @@ fn a_robot_started_with_id_auto_claims_one_and_retries_until_a_world_answers() {
     let retry = wake(&out).unwrap();
     let q = claim(&r.handle_vec(retry, Input::Wake)).expect("it claims again");
     let granted = Message::Claim(ClaimMsg::new(4));
-    let out = r.handle_vec(
-        retry,
-        Input::Reply {
-            query: q,
-            message: &granted,
-        },
-    );
+    let out = r.handle_vec(retry, Input::reply(q, &granted));
     assert!(out.contains(&RobotOutput::Notice(RobotNotice::Granted(4))));
     assert!(nets(&out).contains(&&Net::Subscribe(Pattern::Exact(Topic::Pose(4)))));
     assert_eq!(r.id(), Some(4));
@@ -132,7 +129,7 @@ fn a_claim_nobody_answers_gives_up_after_the_claim_timeout() {
     assert!(out
         .iter()
         .any(|o| matches!(o, RobotOutput::Finished(Err(RobotError::NoWorld { .. })))));
-    assert!(t.since(at(0)) >= tuning::CLAIM_TIMEOUT);
+    assert!(t.since(at(0)) >= tuning().claim_timeout);
 }
 
 #[test]

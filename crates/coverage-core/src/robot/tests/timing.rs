@@ -44,7 +44,7 @@ fn lockstep_queries_cells_still_short_and_goes_on_uncertified_after_the_timeout(
     let mut r = lockstep_robot();
     let mut out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
-    assert_eq!(wake(&out), Some(Time::ZERO + RECHECK));
+    assert_eq!(wake(&out), Some(Time::ZERO + tuning().recheck));
     let mut queried = Vec::new();
     let mut t = Time::ZERO;
     let mut c = None;
@@ -87,7 +87,7 @@ fn lockstep_queries_cells_still_short_and_goes_on_uncertified_after_the_timeout(
     }
     let c = c.expect("it went on");
     assert!(!c.certified, "robot 2 was never heard");
-    assert!(t.since(Time::ZERO) >= COMPLETE_TIMEOUT);
+    assert!(t.since(Time::ZERO) >= tuning().complete_timeout);
     assert!(queried.iter().all(|q| *q == cell_of(2)), "{queried:?}");
     assert!(!queried.is_empty());
 }
@@ -97,7 +97,7 @@ fn a_fetched_position_completes_the_tick() {
     let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
-    let out = r.handle_vec(Time::ZERO + RECHECK, Input::Wake);
+    let out = r.handle_vec(Time::ZERO + tuning().recheck, Input::Wake);
     let query = nets(&out)
         .into_iter()
         .find_map(|n| match n {
@@ -106,7 +106,7 @@ fn a_fetched_position_completes_the_tick() {
         })
         .unwrap();
     let (_, m) = position(2, 0);
-    let out = r.handle_vec(Time::ZERO + RECHECK, Input::Reply { query, message: &m });
+    let out = r.handle_vec(Time::ZERO + tuning().recheck, Input::reply(query, &m));
     let c = command(&out).expect("the reply completed the tick");
     assert!(c.certified);
 }
@@ -116,7 +116,7 @@ fn real_time_computes_at_the_deadline_and_then_as_soon_as_last_ticks_neighbours_
     // Every robot publishes every tick.
     let mut r = robot_every(1);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    assert!(!r.is_lockstep());
+    assert_eq!(r.pacing(), "realtime");
     let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     let deadline = wake(&out).expect("a deadline");
     assert_eq!(deadline, at(35), "0.35 of dt = 0.1 s");
@@ -294,10 +294,6 @@ fn the_schedule_puts_each_robot_on_one_tick_in_every() {
             }
         }
     }
-    assert!(
-        check_position_every(0).is_err() && check_position_every(MAX_POSITION_EVERY + 1).is_err()
-    );
-    assert!((1..=MAX_POSITION_EVERY).all(|k| check_position_every(k).is_ok()));
 }
 
 #[test]
@@ -306,7 +302,7 @@ fn a_pose_before_the_first_real_time_clock_is_computed_at_its_deadline() {
     let mut r = running(&s, 1);
     // The pose overtakes the clock: the robot waits as lockstep does ...
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
-    assert!(r.is_lockstep());
+    assert_eq!(r.pacing(), "lockstep");
     hear(&mut r, 5, 0, 0);
     hear(&mut r, 6, 2, 0);
     // ... until the clock says real time: then for its deadline, counted
@@ -319,11 +315,20 @@ fn a_pose_before_the_first_real_time_clock_is_computed_at_its_deadline() {
 
 #[test]
 fn real_time_positions_up_to_three_ticks_old_count() {
-    let t = Timing::Realtime(Realtime::default());
+    let config = super::pace::PaceConfig {
+        tuning: tuning(),
+        wait: std::time::Duration::from_millis(10),
+        every: 1,
+        never_forget: false,
+    };
+    let rt = ClockMsg::new(0, 0.0, 0, Phase::Poses, false);
+    let t = super::pace::pace_for(Some(&rt), config);
+    assert_eq!(t.name(), "realtime");
     assert!(t.fresh(7, 10));
     assert!(!t.fresh(6, 10));
     assert!(t.fresh(u64::MAX, 0) || !t.fresh(u64::MAX, 0)); // no overflow
-    let l = Timing::default();
+    let l = super::pace::pace_for(None, config);
+    assert_eq!(l.name(), "lockstep");
     assert!(l.fresh(10, 10));
     assert!(!l.fresh(9, 10));
 }
@@ -336,7 +341,7 @@ fn real_time_first_tick_waits_on_for_a_certified_cell() {
     // start watch, so the deadline brings no command ...
     let out = r.handle_vec(at(35), Input::Wake);
     assert!(command(&out).is_none());
-    assert_eq!(wake(&out), Some(at(0) + FIRST_CELL_PATIENCE));
+    assert_eq!(wake(&out), Some(at(0) + tuning().first_cell_patience));
     // ... and robot 2's position, when it comes, does.
     let c = command(&hear(&mut r, 50, 2, 0)).expect("certified now");
     assert!(c.certified);
@@ -347,14 +352,17 @@ fn real_time_first_tick_waits_on_for_a_certified_cell() {
 fn real_time_first_tick_waits_no_longer_than_its_patience_then_widens() {
     let (mut r, _) = realtime_robot(0);
     assert!(command(&r.handle_vec(at(35), Input::Wake)).is_none());
-    let out = r.handle_vec(at(0) + FIRST_CELL_PATIENCE, Input::Wake);
+    let out = r.handle_vec(at(0) + tuning().first_cell_patience, Input::Wake);
     let c = command(&out).expect("the patience is over");
     assert!(!c.certified, "alone, it cannot certify its cell");
-    // Widened at once, not GROW_AFTER ticks later: to the whole arena
+    // Widened at once, not tuning().grow_after ticks later: to the whole arena
     // from (1.5, 0.5), 2 · √(1.5² + 0.5²).
     let required = 2.0 * (1.5f64.hypot(0.5));
     let radius = r.watch_radius().unwrap();
-    assert!((radius - GROW * required).abs() < 1e-12, "{radius}");
+    assert!(
+        (radius - tuning().grow * required).abs() < 1e-12,
+        "{radius}"
+    );
 }
 
 #[test]
@@ -376,7 +384,7 @@ fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     // ticks, and from tick 4 on the cell is short. The deadline is never
     // waited past, and the watch grows at the third short tick.
     let mut radius = Vec::new();
-    for k in 1..=3 + GROW_AFTER as u64 {
+    for k in 1..=3 + tuning().grow_after as u64 {
         let t = 100 * k;
         msg(&mut r, t, Topic::Clock, &clock(k, false, Vec::new()));
         let out = msg(&mut r, t, Topic::Pose(1), &pose(k, 1, 0));
@@ -388,7 +396,10 @@ fn real_time_widens_the_watch_only_after_three_short_cells_in_a_row() {
     }
     let required = 2.0 * (1.5f64.hypot(0.5));
     assert!(radius[..5].iter().all(|r| *r == narrowed), "{radius:?}");
-    assert!((radius[5] - GROW * required).abs() < 1e-12, "{radius:?}");
+    assert!(
+        (radius[5] - tuning().grow * required).abs() < 1e-12,
+        "{radius:?}"
+    );
 }
 
 /// The lockstep robot with its cell of tick 0 certified (it heard both
@@ -407,7 +418,7 @@ fn the_first_certified_cell_narrows_the_watch_at_once() {
     // Its cell [1, 2] × [0, 1] asks for 2 · √(0.5² + 0.5²).
     let required = 2.0 * 0.5f64.hypot(0.5);
     let now = r.watch_radius().unwrap();
-    assert!((now - SHRINK_TO * required).abs() < 1e-12, "{now}");
+    assert!((now - tuning().shrink_to * required).abs() < 1e-12, "{now}");
 }
 
 #[test]
@@ -421,12 +432,12 @@ fn a_robot_moving_away_keeps_its_last_cells_neighbours_in_its_watch() {
     let moved = Message::Pose(PoseMsg::new(1, 0.1, [0.8, 0.5, 0.0], 0));
     msg(&mut r, 100, Topic::Pose(1), &moved);
     let point = r.robot().and_then(|r| r.point()).unwrap();
-    let reach = KEEP_NEIGHBOURS * (coverage_geometry::Vec2::new(X[2], 0.5) - point).norm();
+    let reach = tuning().keep_neighbours * (coverage_geometry::Vec2::new(X[2], 0.5) - point).norm();
     let radius = r.watch_radius().unwrap();
     assert!(reach > narrowed, "the test must move it beyond its watch");
     assert!(
         (radius - reach).abs() < 1e-12,
         "{radius} for a reach of {reach}"
     );
-    assert!(r.robot().unwrap().watch.block().contains(&cell_of(2)));
+    assert!(r.robot().unwrap().hood.watch.block().contains(&cell_of(2)));
 }

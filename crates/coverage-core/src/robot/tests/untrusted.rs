@@ -84,7 +84,7 @@ fn a_forged_future_pose_is_dropped_and_keeps_no_dead_world_alive() {
     let mut r = running(&s, 0);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     msg(&mut r, 1, Topic::Pose(0), &pose(0, 0, 0));
-    let jump = plausible::pose_jump_ticks(0.1);
+    let jump = plausible::pose_jump_ticks(tuning().pose_jump(), 0.1);
     for forged in [u64::MAX, u64::MAX - 3, jump + 1] {
         msg(&mut r, 2, Topic::Pose(0), &pose(forged, 0, 0));
         assert_eq!(r.tick(), Some(0), "tick {forged} taken");
@@ -95,7 +95,7 @@ fn a_forged_future_pose_is_dropped_and_keeps_no_dead_world_alive() {
     assert_eq!(r.tick(), Some(1));
     // Only what was taken feeds the watchdog: forged poses after the world
     // fell silent do not keep the robot acting on its last pose.
-    let silent = 100 + WORLD_TIMEOUT.as_millis() as u64;
+    let silent = 100 + tuning().world_timeout.as_millis() as u64;
     msg(&mut r, silent - 10, Topic::Pose(0), &pose(u64::MAX, 0, 0));
     msg(
         &mut r,
@@ -116,7 +116,7 @@ fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it()
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
     msg(&mut r, 1, Topic::Pose(0), &pose(40, 0, 0));
     r.handle_vec(
-        Time::ZERO + WORLD_TIMEOUT + Duration::from_millis(2),
+        Time::ZERO + tuning().world_timeout + Duration::from_millis(2),
         Input::Wake,
     );
     assert_eq!(r.tick(), None, "the world is lost");
@@ -129,7 +129,7 @@ fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it()
     // A world that ran far on while the robot was away is taken on its
     // second pose.
     r.handle_vec(
-        at(later + 1) + WORLD_TIMEOUT + Duration::from_millis(2),
+        at(later + 1) + tuning().world_timeout + Duration::from_millis(2),
         Input::Wake,
     );
     assert_eq!(r.tick(), None);

@@ -10,7 +10,7 @@ fn a_robot_that_hears_nothing_from_the_world_for_a_second_commands_no_motion_and
     hear(&mut r, 0, 0, 0);
     assert!(command(&hear(&mut r, 0, 2, 0)).is_some());
     assert_eq!(r.tick(), Some(0));
-    let lost = Time::ZERO + WORLD_TIMEOUT;
+    let lost = Time::ZERO + tuning().world_timeout;
     let out = r.handle_vec(lost, Input::Wake);
     assert!(out.iter().any(|o| matches!(
         o,
@@ -21,7 +21,7 @@ fn a_robot_that_hears_nothing_from_the_world_for_a_second_commands_no_motion_and
     // Late neighbours no longer make it compute.
     assert!(command(&hear(&mut r, 1100, 0, 1)).is_none());
     assert!(command(&hear(&mut r, 1100, 2, 1)).is_none());
-    let out = r.handle_vec(lost + HELLO_PERIOD, Input::Wake);
+    let out = r.handle_vec(lost + tuning().hello_period, Input::Wake);
     let hello = puts(&nets(&out)).into_iter().find_map(|(t, m)| match m {
         Message::Hello(h) if t == Topic::Hello(1) => Some(*h),
         _ => None,
@@ -38,7 +38,7 @@ fn a_lockstep_robot_waiting_for_its_neighbours_does_not_give_the_world_up() {
     let mut r = lockstep_robot();
     msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
     hear(&mut r, 0, 0, 0);
-    let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    let out = r.handle_vec(Time::ZERO + tuning().world_timeout, Input::Wake);
     assert!(!out
         .iter()
         .any(|o| matches!(o, RobotOutput::Notice(RobotNotice::WorldLost { .. }))));
@@ -52,7 +52,7 @@ fn a_real_time_robot_gives_the_world_up_a_second_after_its_pose() {
     hear(&mut r, 2, 2, 0);
     let deadline = wake(&out).unwrap();
     assert!(command(&r.handle_vec(deadline, Input::Wake)).is_some());
-    let out = r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    let out = r.handle_vec(Time::ZERO + tuning().world_timeout, Input::Wake);
     assert!(out
         .iter()
         .any(|o| matches!(o, RobotOutput::Notice(RobotNotice::WorldLost { .. }))));
@@ -65,7 +65,7 @@ fn after_losing_the_world_a_real_time_robot_waits_again_for_a_certified_cell() {
     hear(&mut r, 1, 0, 3);
     hear(&mut r, 2, 2, 3);
     assert!(command(&r.handle_vec(at(35), Input::Wake)).is_some());
-    r.handle_vec(Time::ZERO + WORLD_TIMEOUT, Input::Wake);
+    r.handle_vec(Time::ZERO + tuning().world_timeout, Input::Wake);
     // A restarted world's tick 0, every position forgotten: the deadline
     // alone brings no command, the neighbours' positions do.
     let t = 1500;
@@ -113,7 +113,7 @@ fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_
         .iter()
         .any(|(_, m)| matches!(m, Message::Position(_))));
     let u = update(1);
-    r.handle_vec(at(1), Input::Reply { query, message: &u });
+    r.handle_vec(at(1), Input::reply(query, &u));
     let out = r.handle_vec(at(1), Input::QueryDone { query });
     assert_eq!(r.density_version(), 1);
     assert!(
@@ -184,7 +184,7 @@ fn synced_at_tick_3(answer: &[Message]) -> (RobotNode, Option<coverage_wire::Com
         })
         .expect("it asks the world");
     for m in answer {
-        r.handle_vec(at(1), Input::Reply { query, message: m });
+        r.handle_vec(at(1), Input::reply(query, m));
     }
     r.handle_vec(at(1), Input::QueryDone { query });
     hear(&mut r, 2, 0, 3);
@@ -229,7 +229,7 @@ fn a_robot_keeps_only_the_updates_a_later_tick_needs() {
         msg(&mut r, 0, Topic::Density, &update_at(v, start, 0.05));
     }
     assert_eq!(r.density_version(), 10);
-    let kept = |r: &RobotNode| r.robot().map(|r| r.density.updates.len());
+    let kept = |r: &RobotNode| r.robot().map(|r| r.density.held().updates.len());
     assert_eq!(kept(&r), Some(10));
     // At 0.72 s versions 1–6 are over and 7 is under way: 6 is the state.
     msg(&mut r, 720, Topic::Pose(1), &pose(7, 1, 7));

@@ -70,7 +70,7 @@ fn a_claimed_id_is_given_back_when_its_robot_goes_or_never_comes() {
         "0's robot is gone: 0 is free again"
     );
     // Neither 0's second claim nor 1's was taken up by a robot's token.
-    let later = 5 + crate::world::members::CLAIM_TTL.as_millis() as u64;
+    let later = 5 + crate::world::membership::CLAIM_TTL.as_millis() as u64;
     assert_eq!(grant(&mut w, 4, later), Some(0), "both claims expired");
     assert_eq!(grant(&mut w, 5, later), Some(1));
 }
@@ -79,10 +79,10 @@ fn a_claimed_id_is_given_back_when_its_robot_goes_or_never_comes() {
 fn a_flood_of_claims_is_capped() {
     let mut w = lockstep(scenario(1.0, "lloyd"));
     w.handle_vec(at(0), Input::Start);
-    let granted = (0..crate::world::members::MAX_PENDING_CLAIMS as u64 + 10)
+    let granted = (0..crate::world::membership::MAX_PENDING_CLAIMS as u64 + 10)
         .filter(|q| grant(&mut w, *q, 1).is_some())
         .count();
-    assert_eq!(granted, crate::world::members::MAX_PENDING_CLAIMS);
+    assert_eq!(granted, crate::world::membership::MAX_PENDING_CLAIMS);
 }
 
 #[test]

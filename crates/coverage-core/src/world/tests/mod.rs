@@ -24,12 +24,11 @@ fn lockstep(s: coverage_scenario::Scenario) -> WorldCore {
             tick_timeout: Duration::from_secs(2),
             pace: None,
         }),
-        memo: None,
     })
 }
 
 fn msg(w: &mut WorldCore, ms: u64, topic: Topic, m: &Message) -> Vec<WorldOutput> {
-    w.handle_vec(at(ms), Input::Message { topic, message: m })
+    w.handle_vec(at(ms), Input::message(topic, m))
 }
 
 fn arrive(w: &mut WorldCore, ms: u64, id: u32, pose: Option<[f64; 3]>) -> Vec<WorldOutput> {
@@ -74,7 +73,7 @@ fn answer(w: &mut WorldCore, ms: u64, id: u32, tick: u64, u: [f64; 2]) -> Vec<Wo
 fn observed(out: &[WorldOutput]) -> Vec<TickState> {
     out.iter()
         .filter_map(|o| match o {
-            WorldOutput::Observed(s) => Some((**s).clone()),
+            WorldOutput::Began(s) => Some((**s).clone()),
             _ => None,
         })
         .collect()
@@ -309,9 +308,24 @@ fn the_run_ends_after_its_last_tick_with_the_finished_clock() {
             end = Some(o);
         }
     }
-    let end = end.expect("finished").unwrap();
+    let end = end.expect("finished");
     assert_eq!(end.members.len(), 3);
     assert!(w.is_finished());
+    // The last clock goes out twice more, 20 ms apart, then nothing.
+    assert!(!w.is_done());
+    let finished = |out: &[WorldOutput]| {
+        puts(&world_nets(out))
+            .iter()
+            .filter(|(_, m)| matches!(m, Message::Clock(c) if c.phase == ClockPhase::Finished))
+            .count()
+    };
+    assert_eq!(finished(&w.handle_vec(at(10), Input::Wake)), 0, "too early");
+    assert_eq!(finished(&w.handle_vec(at(21), Input::Wake)), 1);
+    let out = w.handle_vec(at(41), Input::Wake);
+    assert_eq!(finished(&out), 1);
+    assert_eq!(last_wake(&out), None, "the spent timer is not set again");
+    assert!(w.is_done());
+    assert_eq!(finished(&w.handle_vec(at(100), Input::Wake)), 0);
 }
 
 #[test]

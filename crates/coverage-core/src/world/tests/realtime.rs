@@ -11,7 +11,6 @@ fn realtime(s: coverage_scenario::Scenario, clock: RealtimeClock) -> WorldCore {
         expect: None,
         start_timeout: Duration::from_secs(10),
         clocking: Clocking::Realtime(clock),
-        memo: None,
     })
 }
 
@@ -61,7 +60,7 @@ fn real_time_tick_0_waits_no_longer_than_first_tick_wait() {
     let mut w = realtime_started(3, 7);
     answer(&mut w, 20, 0, 0, [0.0, 0.0]);
     let deadline = at(7) + FIRST_TICK_WAIT;
-    assert!(FIRST_TICK_WAIT < crate::robot::tuning::WORLD_TIMEOUT);
+    assert!(FIRST_TICK_WAIT < crate::robot::Tuning::default().world_timeout);
     // The deadline starts the clock with the robots that answered.
     let out = w.handle_vec(deadline, Input::Wake);
     assert_eq!(last_wake(&out), Some(deadline));

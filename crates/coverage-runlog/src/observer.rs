@@ -1,19 +1,20 @@
-//! The world's outside view of the swarm: every cell and its integrals.
+//! The outside view of the swarm: every cell and its integrals, from every
+//! position. No robot ever computes this; the run's record does, from the
+//! poses the world reports.
 
 use rayon::prelude::*;
 
 use coverage_density::{Density, DensityFrame};
 use coverage_geometry::{Cell, CellBuilder, CellError, Rect, SpatialGrid, Vec2};
 use coverage_integrals::{CellIntegrals, Integrator, QuadratureSettings};
-use coverage_robot::IntegralsMemo;
-use std::sync::Arc;
 
 /// With [`Observer::parallel`], at least this many cells are computed on
 /// rayon's pool; fewer cost more to hand out than to compute.
 pub const PARALLEL_THRESHOLD: usize = 48;
 
 /// The outside view of a swarm: every cell and its integrals from all
-/// positions (what the world computes for J and H; robots never do this).
+/// positions (what the run's record computes for J and H; robots never do
+/// this).
 #[derive(Debug, Clone)]
 pub struct Observer {
     domain: Rect,
@@ -28,8 +29,6 @@ pub struct Observer {
     /// The cells of the last observation.
     pub cells: Vec<coverage_geometry::Cell>,
     parallel: bool,
-    /// Shares the integrals with robots in the same process.
-    memo: Option<Arc<IntegralsMemo>>,
     /// Compute only mass, centroid, `J_i` and `H_i`.
     costs_only: bool,
 }
@@ -47,7 +46,6 @@ impl Observer {
             integrals: Vec::new(),
             cells: Vec::new(),
             parallel: false,
-            memo: None,
             costs_only: false,
         }
     }
@@ -64,18 +62,13 @@ impl Observer {
         self.integrator.free_space()
     }
 
-    /// Computes only what the world's figures need: mass, centroid, `J_i`
-    /// and `H_i` (the derivatives are left zero; the same bits for what is
-    /// computed). Ignored with a memo, whose robots need everything.
+    /// Computes only what a run's figures need: mass, centroid, `J_i` and
+    /// `H_i` (the derivatives are left zero; the same bits for what is
+    /// computed). Off, every integral is computed, as a robot computes its
+    /// own (what robots of the same process may take instead of
+    /// integrating again).
     pub fn costs_only(mut self, on: bool) -> Self {
         self.costs_only = on;
-        self
-    }
-
-    /// Integrates every cell in full and records it in `memo`, where robots
-    /// of the same process find their own cell (see [`IntegralsMemo`]).
-    pub fn share_integrals(mut self, memo: Option<Arc<IntegralsMemo>>) -> Self {
-        self.memo = memo;
         self
     }
 
@@ -114,7 +107,7 @@ impl Observer {
         density: &Density,
         t: f64,
     ) -> Result<(f64, f64), CellError> {
-        let full = self.memo.is_some() || !self.costs_only;
+        let full = !self.costs_only;
         let projected: Vec<Vec2> = points
             .iter()
             .map(|p| {
@@ -193,9 +186,6 @@ impl Observer {
                     full,
                 );
             }
-        }
-        if let Some(memo) = &self.memo {
-            memo.record(t, density.latest_version(), &self.cells, &self.integrals);
         }
         let (mut j, mut h) = (0.0, 0.0);
         for g in &self.integrals {

@@ -91,9 +91,9 @@ pub fn open_fraction(s: &str) -> Result<f64, String> {
 }
 
 /// `--position-every`: a whole number of ticks from 1 to
-/// [`coverage_core::robot::tuning::MAX_POSITION_EVERY`].
+/// [`coverage_core::robot::MAX_POSITION_EVERY`].
 pub fn position_every(s: &str) -> Result<u64, String> {
-    ticks_in(s, 1, coverage_core::robot::tuning::MAX_POSITION_EVERY)
+    ticks_in(s, 1, coverage_core::robot::MAX_POSITION_EVERY)
 }
 
 /// A count of ticks from 0 to [`MAX_HOLD_TICKS`].
@@ -196,6 +196,10 @@ mod tests {
         assert_eq!(start_ticks("0"), Ok(0));
         assert_eq!(start_ticks("3"), Ok(3));
         assert_eq!(robot_count("6"), Ok(6));
+        let most = coverage_core::robot::MAX_POSITION_EVERY;
+        assert!(position_every("0").is_err());
+        assert!(position_every(&(most + 1).to_string()).is_err());
+        assert!((1..=most).all(|k| position_every(&k.to_string()) == Ok(k)));
         assert!(host_port("127.0.0.1:0").is_ok());
         assert!(host_port("[::1]:8080").is_ok());
         assert!(host_port("127.0.0.1:99999").is_err());

@@ -7,17 +7,17 @@ use rayon::prelude::*;
 use coverage_geometry::Cell;
 use coverage_integrals::CellIntegrals;
 
-/// The integrals of each robot's cell as the world's observer computed them
+/// The integrals of each robot's cell as the run's observer computed them
 /// this tick, with the cell, the time and the density version: a memo of a
 /// pure function.
 ///
-/// In one process (the in-process simulation) the world's observer and
-/// every robot integrate bit-identical cells under the same density at the
-/// same time: the world first, when the tick begins; each robot then finds
-/// its own cell here instead of integrating it again. A hit is an exact
-/// match of every number the integrals depend on, so the result is the
-/// same bits as integrating. Processes on a network share nothing and have
-/// no memo.
+/// In one process (the in-process simulation) the run's observer and every
+/// robot integrate bit-identical cells under the same density at the same
+/// time: the observer first, when the world reports the tick begun; each
+/// robot then finds its own cell here instead of integrating it again. A
+/// hit is an exact match of every number the integrals depend on, so the
+/// result is the same bits as integrating. Processes on a network share
+/// nothing and have no memo.
 #[derive(Debug, Default)]
 pub struct IntegralsMemo {
     slots: RwLock<Slots>,
@@ -104,10 +104,12 @@ impl IntegralsMemo {
             s.by_id.sort_unstable();
         }
     }
+}
 
+impl coverage_robot::IntegralsSource for IntegralsMemo {
     /// The integrals of `cell` at `t` under `version` into `out`, if the
     /// very same cell was integrated; returns whether it was.
-    pub fn get(&self, cell: &Cell, t: f64, version: u32, out: &mut CellIntegrals) -> bool {
+    fn integrals_of(&self, cell: &Cell, t: f64, version: u32, out: &mut CellIntegrals) -> bool {
         let Ok(s) = self.slots.read() else {
             return false;
         };

@@ -2,17 +2,19 @@
 
 use coverage_wire::{ViewMsg, ViewRobot};
 
-use super::{Observer, TickState};
+use coverage_core::TickState;
 
-/// The frame of the tick observed in `state`, with the cells and centroids
-/// of the same observation.
-pub fn view_frame(state: &TickState, observer: &Observer) -> ViewMsg {
+use crate::{Observation, Observer};
+
+/// The frame of the tick the world began in `state`, with the points, cells
+/// and centroids of its observation `seen` (made by `observer`).
+pub fn view_frame(state: &TickState, seen: &Observation, observer: &Observer) -> ViewMsg {
     let robots: Vec<ViewRobot> = state
         .ids
         .iter()
         .enumerate()
         .map(|(i, id)| {
-            let p = state.points[i];
+            let p = seen.points[i];
             let pose = state.poses[i];
             let centroid = observer
                 .integrals
@@ -45,7 +47,7 @@ pub fn view_frame(state: &TickState, observer: &Observer) -> ViewMsg {
         state.t,
         state.steps,
         state.density_version,
-        state.j,
+        seen.j,
         state.effort_total,
         robots,
         cells,

@@ -1,0 +1,62 @@
+//! The flags of Zenoh's own examples, as every process of the swarm takes
+//! them. Only the flags live here; `coverage-zenoh` turns them into a
+//! session's configuration.
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+/// The flags of Zenoh's own examples, shared by `sim-world`, `robot-node`
+/// and `swarm router`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
+pub struct ZenohArgs {
+    /// A Zenoh configuration file (JSON5). Default: the file named by
+    /// `ZENOH_CONFIG`, else Zenoh's defaults.
+    #[arg(long = "config", value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// `peer`, `client` or `router` (default: router for sim-world, client
+    /// for robot-node).
+    #[arg(long, value_parser = ["peer", "client", "router"])]
+    pub mode: Option<String>,
+    /// Endpoints to connect to, e.g. `tcp/127.0.0.1:7447` (repeatable).
+    #[arg(long = "connect", value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Endpoints to listen on, e.g. `tcp/0.0.0.0:7447` (repeatable).
+    #[arg(long = "listen", value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Disable multicast scouting (use explicit endpoints; needed in Docker).
+    #[arg(long)]
+    pub no_multicast_scouting: bool,
+}
+
+impl ZenohArgs {
+    /// Flags that connect to `endpoint` (a launcher's children), with no
+    /// multicast scouting.
+    pub fn connecting(endpoint: &str) -> Self {
+        Self {
+            connect: vec![endpoint.to_owned()],
+            no_multicast_scouting: true,
+            ..Self::default()
+        }
+    }
+
+    /// Flags that listen on `endpoint` (a launcher's router), with no
+    /// multicast scouting.
+    pub fn listening(endpoint: &str) -> Self {
+        Self {
+            listen: vec![endpoint.to_owned()],
+            no_multicast_scouting: true,
+            ..Self::default()
+        }
+    }
+
+    /// The command line that parses back into these flags.
+    pub fn to_args(&self) -> Vec<OsString> {
+        let mut out = crate::ArgList::default();
+        out.opt("--config", self.config.as_ref());
+        out.opt("--mode", self.mode.as_ref());
+        out.each("--connect", &self.connect);
+        out.each("--listen", &self.listen);
+        out.flag("--no-multicast-scouting", self.no_multicast_scouting);
+        out.into_vec()
+    }
+}

@@ -1,0 +1,412 @@
+//! The robot's neighbourhood: the cells it watches, its neighbours'
+//! positions and `w`s, the members the world's clock named, who was heard
+//! this tick, and its own position as it last made and put it.
+
+use std::collections::btree_map::Entry;
+use std::collections::BTreeMap;
+
+use coverage_geometry::{Rect, Vec2};
+use coverage_laws::Heard;
+use coverage_wire::{CellKey, PositionMsg};
+
+use super::plausible::{self, Members, AHEAD_TICKS, MAX_HEARD};
+use super::watch::Watch;
+use crate::io::Rejection;
+
+/// Counts per grid cell (row-major index) of the positions heard this
+/// tick: a handful of cells, so a short list beats a map, and clearing it
+/// keeps its memory.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CellCounts(Vec<(usize, u16)>);
+
+impl CellCounts {
+    /// Forgets every count.
+    pub fn clear(&mut self) {
+        self.0.clear();
+    }
+
+    /// The count of cell `i`.
+    pub fn get(&self, i: usize) -> u16 {
+        self.0.iter().find(|(c, _)| *c == i).map_or(0, |(_, n)| *n)
+    }
+
+    /// Adds one to cell `i`; returns the new count.
+    pub fn bump(&mut self, i: usize) -> u16 {
+        match self.0.iter_mut().find(|(c, _)| *c == i) {
+            Some((_, n)) => {
+                *n = n.saturating_add(1);
+                *n
+            }
+            None => {
+                self.0.push((i, 1));
+                1
+            }
+        }
+    }
+}
+
+/// A position of the tick under way, counted in its grid cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Counted {
+    /// The grid cell its (projected) point is in.
+    pub cell: CellKey,
+    /// How many of the tick's positions that cell now holds.
+    pub heard: u16,
+}
+
+/// What the robot holds of the robots near it.
+#[derive(Debug, Clone)]
+pub(crate) struct Neighbourhood {
+    /// The arena (positions are projected onto it, as the cells are made).
+    domain: Rect,
+    /// The cells the robot publishes in and listens to.
+    pub watch: Watch,
+    /// Each neighbour's latest position.
+    positions: BTreeMap<u32, PositionMsg>,
+    /// What each neighbour sent in its last second exchange, and its tick.
+    ws: BTreeMap<u32, (u64, Heard)>,
+    /// Who the world's latest clock named: neighbours' messages from
+    /// anyone else are refused.
+    members: Members,
+    /// Position messages of the tick under way heard.
+    heard_count: u32,
+    /// The tick's positions heard per grid cell (row-major index), kept as
+    /// they arrive so that lockstep's completion check is a look-up.
+    heard_in: CellCounts,
+    /// The Delaunay neighbours of the last cell.
+    neighbours: Vec<u32>,
+    /// Of the tick's positions, those of Delaunay neighbours.
+    from_delaunay: u32,
+    /// The robot's position as it last made it: what queries of its key get.
+    latest: Option<PositionMsg>,
+    /// The robot's position as it last put it on the network.
+    published: Option<PositionMsg>,
+    /// Scratch for the positions that count.
+    known: Vec<(u32, Vec2)>,
+}
+
+impl Neighbourhood {
+    /// An empty neighbourhood on `domain`, watched by `watch`.
+    pub fn new(domain: Rect, watch: Watch) -> Self {
+        Self {
+            domain,
+            watch,
+            positions: BTreeMap::new(),
+            ws: BTreeMap::new(),
+            members: Members::default(),
+            heard_count: 0,
+            heard_in: CellCounts::default(),
+            neighbours: Vec::new(),
+            from_delaunay: 0,
+            latest: None,
+            published: None,
+            known: Vec::new(),
+        }
+    }
+
+    /// Keeps a neighbour's position if its tick is plausible at the robot's
+    /// `own` tick (`None`: no pose), its sender a member, and it is not
+    /// older than the one held; a new sender only while there is room. One
+    /// of the tick under way (`current`) heard for the first time is
+    /// counted, and returned.
+    ///
+    /// # Errors
+    /// Why it was refused (to be counted).
+    pub fn take_position(
+        &mut self,
+        m: &PositionMsg,
+        own: Option<u64>,
+        current: Option<u64>,
+        stale: u64,
+    ) -> Result<Option<Counted>, Rejection> {
+        plausible::neighbour_tick(own, m.tick, stale)?;
+        self.members.admits(m.id, m.tick)?;
+        let full = self.positions.len() >= MAX_HEARD;
+        let old = match self.positions.entry(m.id) {
+            Entry::Occupied(mut e) => {
+                let old = e.get().tick;
+                if m.tick < old {
+                    return Ok(None);
+                }
+                e.insert(*m);
+                Some(old)
+            }
+            Entry::Vacant(_) if full => return Err(Rejection::TooMany),
+            Entry::Vacant(e) => {
+                e.insert(*m);
+                None
+            }
+        };
+        Ok((Some(m.tick) == current && old != current).then(|| self.count(m)))
+    }
+
+    /// Keeps a neighbour's `w` (or its term for this robot) of `tick`, if
+    /// plausible at `own`, from a member, with room, and not older.
+    ///
+    /// # Errors
+    /// Why it was refused (to be counted).
+    pub fn take_w(
+        &mut self,
+        tick: u64,
+        h: Heard,
+        own: Option<u64>,
+        stale: u64,
+    ) -> Result<(), Rejection> {
+        self.members.admits(h.id, tick)?;
+        if self.ws.len() >= MAX_HEARD && !self.ws.contains_key(&h.id) {
+            return Err(Rejection::TooMany);
+        }
+        plausible::neighbour_tick(own, tick, stale)?;
+        if self.ws.get(&h.id).is_none_or(|old| tick >= old.0) {
+            self.ws.insert(h.id, (tick, h));
+        }
+        Ok(())
+    }
+
+    /// A clock named the members of tick `named`: unless `keep` (a planted
+    /// bug), what was taken from anyone else goes. Returns whether anything
+    /// went (the tick's positions are then to be counted again).
+    ///
+    /// Each clock replaces the last one's members, as its counts do, and
+    /// never only a later one: a robot without a pose takes a clock of any
+    /// tick, and a forged clock of a far tick that naming nobody would
+    /// otherwise keep every neighbour out for good.
+    pub fn new_members(&mut self, named: u64, ids: &[u32], keep: bool) -> bool {
+        self.members.tick = Some(named);
+        self.members.ids.clear();
+        self.members.ids.extend_from_slice(ids);
+        if keep {
+            return false;
+        }
+        let members = &self.members;
+        let before = (self.positions.len(), self.ws.len());
+        self.positions.retain(|id, m| members.keeps(*id, m.tick));
+        self.ws.retain(|id, (tick, _)| members.keeps(*id, *tick));
+        (self.positions.len(), self.ws.len()) != before
+    }
+
+    /// A pose of `tick` was taken: nothing older than `stale` ticks can
+    /// count again, nor anything beyond what a genuine neighbour sends
+    /// (taken before the robot had a tick to judge them by).
+    pub fn prune(&mut self, tick: u64, stale: u64) {
+        let oldest = tick.saturating_sub(stale);
+        let newest = tick.saturating_add(AHEAD_TICKS);
+        let near = |t: u64| (oldest..=newest).contains(&t);
+        self.positions.retain(|_, m| near(m.tick));
+        self.ws.retain(|_, m| near(m.0));
+    }
+
+    /// Counts the positions held of `tick` afresh (the tick's pose came, or
+    /// a clock's members pruned what was held).
+    pub fn recount(&mut self, tick: u64) {
+        self.heard_in.clear();
+        self.heard_count = 0;
+        let positions = std::mem::take(&mut self.positions);
+        for m in positions.values().filter(|m| m.tick == tick) {
+            self.count(m);
+        }
+        self.positions = positions;
+    }
+
+    /// Counts a position of the tick under way in its grid cell.
+    fn count(&mut self, m: &PositionMsg) -> Counted {
+        self.heard_count += 1;
+        let grid = self.watch.grid;
+        let p = project(&self.domain, Vec2::new(m.point[0], m.point[1]));
+        let cell = grid.cell_of([p.x, p.y]);
+        let heard = self.heard_in.bump(grid.index(cell));
+        Counted { cell, heard }
+    }
+
+    /// How many of the tick's positions grid cell `cell` holds.
+    pub fn heard_in(&self, cell: CellKey) -> u16 {
+        self.heard_in.get(self.watch.grid.index(cell))
+    }
+
+    /// The robot lost the world: it forgets its neighbours and its own
+    /// position.
+    pub fn forget(&mut self) {
+        self.positions.clear();
+        self.ws.clear();
+        self.members = Members::default();
+        self.latest = None;
+        self.published = None;
+    }
+
+    /// The positions for which `fresh(tick)` holds, with their ids.
+    pub fn known(&mut self, fresh: impl Fn(u64) -> bool) -> &[(u32, Vec2)] {
+        self.known.clear();
+        for m in self.positions.values().filter(|m| fresh(m.tick)) {
+            self.known.push((m.id, Vec2::new(m.point[0], m.point[1])));
+        }
+        &self.known
+    }
+
+    /// How far the watch must reach from `site` to keep hearing the last
+    /// cell's Delaunay neighbours (`keep` times the farthest, by its last
+    /// position heard).
+    pub fn reach(&self, site: Vec2, keep: f64) -> f64 {
+        self.neighbours
+            .iter()
+            .filter_map(|j| self.positions.get(j))
+            .map(|m| (Vec2::new(m.point[0], m.point[1]) - site).norm())
+            .fold(0.0, f64::max)
+            * keep
+    }
+
+    /// The last cell's Delaunay neighbours are `neighbours`; counts how many
+    /// of the positions of `tick` came from them.
+    pub fn set_neighbours(&mut self, tick: u64, neighbours: Vec<u32>) {
+        let from = self
+            .positions
+            .values()
+            .filter(|m| m.tick == tick && neighbours.binary_search(&m.id).is_ok())
+            .count();
+        self.from_delaunay = u32::try_from(from).unwrap_or(u32::MAX);
+        self.neighbours = neighbours;
+    }
+
+    /// The last cell's Delaunay neighbours.
+    pub fn neighbours(&self) -> &[u32] {
+        &self.neighbours
+    }
+
+    /// Of the tick's positions, those of Delaunay neighbours.
+    pub fn delaunay_heard(&self) -> u32 {
+        self.from_delaunay
+    }
+
+    /// Position messages of the tick under way heard.
+    pub fn heard_count(&self) -> u32 {
+        self.heard_count
+    }
+
+    /// Neighbour `id`'s latest position.
+    pub fn position(&self, id: u32) -> Option<&PositionMsg> {
+        self.positions.get(&id)
+    }
+
+    /// The ids of the neighbours whose positions are held.
+    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        self.positions.keys().copied()
+    }
+
+    /// The neighbours heard at `since` or later.
+    pub fn heard_since(&self, since: u64) -> impl Iterator<Item = u32> + '_ {
+        self.positions
+            .values()
+            .filter(move |m| m.tick >= since)
+            .map(|m| m.id)
+    }
+
+    /// Neighbour `id`'s last `w`, with its tick.
+    pub fn w(&self, id: u32) -> Option<&(u64, Heard)> {
+        self.ws.get(&id)
+    }
+
+    /// The members the latest clock named, if one came.
+    pub fn members(&self) -> Option<&[u32]> {
+        self.members.tick.map(|_| self.members.ids.as_slice())
+    }
+
+    /// The robot made its position `m`; returns whether it is new (one
+    /// made while it fetched the density is not made again).
+    pub fn make_position(&mut self, m: PositionMsg) -> bool {
+        if self.latest == Some(m) {
+            return false;
+        }
+        self.latest = Some(m);
+        true
+    }
+
+    /// The robot put `m` on the network.
+    pub fn put_position(&mut self, m: PositionMsg) {
+        self.published = Some(m);
+    }
+
+    /// The robot's position as it last made it.
+    pub fn latest(&self) -> Option<PositionMsg> {
+        self.latest
+    }
+
+    /// The robot's position as it last put it.
+    pub fn published(&self) -> Option<&PositionMsg> {
+        self.published.as_ref()
+    }
+}
+
+/// The projection of a point onto the arena (a point that is not finite
+/// stays as it is, for the cell computation to refuse).
+fn project(domain: &Rect, p: Vec2) -> Vec2 {
+    if p.x.is_finite() && p.y.is_finite() {
+        domain.project(p)
+    } else {
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coverage_wire::NeighbourGrid;
+
+    fn hood() -> Neighbourhood {
+        let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
+        let domain = Rect::new([0.0, 3.0], [0.0, 1.0]).unwrap();
+        Neighbourhood::new(domain, Watch::new(grid, 2.0, 4))
+    }
+
+    #[test]
+    fn a_position_of_the_tick_is_counted_once_in_its_cell() {
+        let mut h = hood();
+        let m = PositionMsg::new(2, 5, [2.5, 0.5]);
+        let c = h.take_position(&m, Some(5), Some(5), 3).unwrap().unwrap();
+        assert_eq!((c.cell, c.heard), (CellKey { x: 2, y: 0 }, 1));
+        assert_eq!(h.take_position(&m, Some(5), Some(5), 3), Ok(None));
+        assert_eq!(h.heard_count(), 1);
+        let older = PositionMsg::new(2, 4, [2.4, 0.5]);
+        assert_eq!(h.take_position(&older, Some(5), Some(5), 3), Ok(None));
+        assert_eq!(h.position(2).map(|m| m.tick), Some(5), "older is kept out");
+        h.recount(5);
+        assert_eq!(h.heard_in(CellKey { x: 2, y: 0 }), 1);
+        h.recount(6);
+        assert_eq!(h.heard_count(), 0);
+    }
+
+    #[test]
+    fn only_members_and_plausible_ticks_are_taken() {
+        let mut h = hood();
+        assert!(!h.new_members(5, &[0, 1], false));
+        let stranger = PositionMsg::new(7, 5, [0.5, 0.5]);
+        assert_eq!(
+            h.take_position(&stranger, Some(5), Some(5), 3),
+            Err(Rejection::NotMember)
+        );
+        let far = PositionMsg::new(1, 9, [0.5, 0.5]);
+        assert_eq!(
+            h.take_position(&far, Some(5), Some(5), 3),
+            Err(Rejection::FutureTick)
+        );
+        assert!(h
+            .take_w(5, Heard::new(1, Vec2::zeros()), Some(5), 3)
+            .is_ok());
+        assert!(h.w(1).is_some());
+        // A later clock that names nobody prunes what robot 1 sent.
+        assert!(h.new_members(6, &[], false));
+        assert!(h.w(1).is_none());
+    }
+
+    #[test]
+    fn a_pose_prunes_what_cannot_count_again() {
+        let mut h = hood();
+        for (id, tick) in [(0, 1), (1, 5), (2, 9)] {
+            h.take_position(&PositionMsg::new(id, tick, [0.5, 0.5]), None, None, 3)
+                .unwrap();
+        }
+        h.prune(5, 3);
+        assert_eq!(h.ids().collect::<Vec<_>>(), vec![1]);
+        h.forget();
+        assert_eq!(h.ids().count(), 0);
+        assert!(h.members().is_none());
+    }
+}

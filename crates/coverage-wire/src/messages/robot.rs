@@ -1,0 +1,229 @@
+//! Robot → world: a robot's hello, its command with its counts of the
+//! tick, and the world's answer to a claim for an id.
+
+use serde::{Deserialize, Serialize};
+
+/// A command as it travels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum WireCommand {
+    /// Single integrator: velocity of the point.
+    Velocity([f64; 2]),
+    /// Unicycle: `(v, ω)` before the world's limits.
+    Unicycle {
+        /// m/s.
+        v: f64,
+        /// rad/s.
+        omega: f64,
+    },
+}
+
+/// A robot's network counters (cumulative since it started, except where
+/// noted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct NetStats {
+    /// Position messages received for this tick.
+    pub positions_this_tick: u32,
+    /// Of those, from Delaunay neighbours.
+    pub from_delaunay_this_tick: u32,
+    /// Bytes received.
+    pub bytes_in: u64,
+    /// Bytes sent.
+    pub bytes_out: u64,
+    /// Payloads rejected: by the decoder, and after decoding (all of
+    /// [`NetStats::rejections`]).
+    pub rejected: u64,
+    /// Messages refused after decoding, by reason.
+    pub rejections: Rejections,
+}
+
+/// A receiver's messages refused after decoding, by reason (cumulative),
+/// named as in `network.json`: the reasons of `coverage_core::Rejection`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Rejections {
+    /// Its kind or sender does not fit the key it came on.
+    pub wrong_key: u64,
+    /// A tick further ahead than any genuine one.
+    pub future_tick: u64,
+    /// A tick further behind than any that still counts.
+    pub stale_tick: u64,
+    /// A `Finished` clock that was not plausible yet.
+    pub early_finish: u64,
+    /// A new sender past the most a robot keeps.
+    pub too_many_senders: u64,
+    /// A neighbour's message from an id the world's clock does not name.
+    pub not_member: u64,
+}
+
+impl Rejections {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        [
+            self.wrong_key,
+            self.future_tick,
+            self.stale_tick,
+            self.early_finish,
+            self.too_many_senders,
+            self.not_member,
+        ]
+        .iter()
+        .fold(0u64, |a, b| a.saturating_add(*b))
+    }
+}
+
+/// Robot → world: the command and what the world needs for its metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct CommandMsg {
+    /// Sender.
+    pub id: u32,
+    /// Tick the command answers.
+    pub tick: u64,
+    /// The command.
+    pub command: WireCommand,
+    /// The single-integrator command the law asked for.
+    pub u: [f64; 2],
+    /// The command before the safety constraints (equal to `u` without).
+    pub nominal: [f64; 2],
+    /// QP slack.
+    pub delta: f64,
+    /// `J_i`.
+    pub j: f64,
+    /// Law status (0 ok, 1 infeasible, 2 failed, 3 missing neighbour data,
+    /// 4 degenerate, 5 safety fallback).
+    pub status: u8,
+    /// Whether the cell was certified.
+    pub certified: bool,
+    /// The area of the robot's own cell (m²): the world checks that the
+    /// survivors' cells still partition the arena.
+    pub cell_area: f64,
+    /// Time from the pose's arrival to the command (µs).
+    pub compute_us: u32,
+    /// Delaunay neighbours.
+    pub neighbors: Vec<u32>,
+    /// Network counters.
+    pub stats: NetStats,
+    /// The density version the robot computed with.
+    pub density_version: u32,
+}
+
+/// A robot announcing itself (and, optionally, where it stands).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct HelloMsg {
+    /// The id it claims.
+    pub id: u32,
+    /// Its pose `[x, y, θ]` if it has one (a robot joining a running swarm).
+    pub pose: Option<[f64; 3]>,
+}
+
+/// World → a robot started with `--id auto`: the id it may use. The world
+/// hands out each id once, so two robots can never be given the same one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct ClaimMsg {
+    /// The id granted.
+    pub id: u32,
+}
+
+impl ClaimMsg {
+    /// A grant of `id`.
+    pub fn new(id: u32) -> Self {
+        Self { id }
+    }
+}
+
+impl HelloMsg {
+    /// A hello.
+    pub fn new(id: u32, pose: Option<[f64; 3]>) -> Self {
+        Self { id, pose }
+    }
+}
+
+impl NetStats {
+    /// Counters with the given values.
+    pub fn new(
+        positions_this_tick: u32,
+        from_delaunay_this_tick: u32,
+        bytes_in: u64,
+        bytes_out: u64,
+        rejected: u64,
+    ) -> Self {
+        Self {
+            positions_this_tick,
+            from_delaunay_this_tick,
+            bytes_in,
+            bytes_out,
+            rejected,
+            rejections: Rejections::default(),
+        }
+    }
+
+    /// These counters with the refusals by reason.
+    #[must_use]
+    pub fn with_rejections(mut self, rejections: Rejections) -> Self {
+        self.rejections = rejections;
+        self
+    }
+}
+
+impl CommandMsg {
+    /// A command message.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        id: u32,
+        tick: u64,
+        command: WireCommand,
+        u: [f64; 2],
+        nominal: [f64; 2],
+        delta: f64,
+        j: f64,
+        status: u8,
+        certified: bool,
+        cell_area: f64,
+        compute_us: u32,
+        neighbors: Vec<u32>,
+        stats: NetStats,
+        density_version: u32,
+    ) -> Self {
+        Self {
+            id,
+            tick,
+            command,
+            u,
+            nominal,
+            delta,
+            j,
+            status,
+            certified,
+            cell_area,
+            compute_us,
+            neighbors,
+            stats,
+            density_version,
+        }
+    }
+
+    /// A bare velocity command `u` for `tick`: no cell, no counters, status
+    /// 0 (what a tool, a test or an attacker puts).
+    pub fn velocity(id: u32, tick: u64, u: [f64; 2]) -> Self {
+        Self::new(
+            id,
+            tick,
+            WireCommand::Velocity(u),
+            u,
+            u,
+            0.0,
+            0.0,
+            0,
+            true,
+            0.0,
+            0,
+            Vec::new(),
+            NetStats::default(),
+            0,
+        )
+    }
+}
