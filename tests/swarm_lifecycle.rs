@@ -157,7 +157,7 @@ fn signal_stops_every_process_of_the_run(signal: &str) {
         .args([
             "run",
             "--no-view",
-            "--mode",
+            "--clock",
             "realtime",
             "--no-plots",
             "--scenario",
@@ -328,6 +328,7 @@ fn killing_three_of_twelve_robots_in_real_time_is_survived() {
         .args([
             "run",
             "--no-view",
+            // `--mode`: the documented alias of `--clock` on `swarm run`.
             "--mode",
             "realtime",
             "--no-plots",
