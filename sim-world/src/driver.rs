@@ -93,6 +93,13 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
         for o in out.drain(..) {
             observers.take(&o).await;
             match o {
+                // Once the run is over (its files still to write), a put
+                // that fails loses a repeat of the last clock, not the run.
+                WorldOutput::Net(n) if finished => {
+                    if let Err(e) = link.apply(n).await {
+                        eprintln!("sim-world: {e}");
+                    }
+                }
                 WorldOutput::Net(n) => link.apply(n).await?,
                 WorldOutput::WakeAt(w) => {
                     wake = (w != Time::NEVER).then(|| origin + w.since_origin());

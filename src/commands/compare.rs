@@ -162,5 +162,15 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         elapsed.as_secs_f64(),
         dir.display()
     );
-    Ok(())
+    // Written all the same (they show where the run went wrong), but the
+    // run is no success.
+    match runs
+        .iter()
+        .find_map(|r| r.error.as_ref().map(|e| (r.law.kind, e)))
+    {
+        Some((law, e)) => Err(ProcessError::failure(format!(
+            "{law}: observing the run: {e}; its J and H are not numbers from then on"
+        ))),
+        None => Ok(()),
+    }
 }

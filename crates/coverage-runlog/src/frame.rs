@@ -12,10 +12,9 @@ pub fn view_frame(state: &TickState, seen: &Observation, observer: &Observer) ->
     let robots: Vec<ViewRobot> = state
         .ids
         .iter()
+        .zip(state.poses.iter().zip(&seen.points))
         .enumerate()
-        .map(|(i, id)| {
-            let p = seen.points[i];
-            let pose = state.poses[i];
+        .map(|(i, (id, (&pose, &p)))| {
             let centroid = observer
                 .integrals
                 .get(i)

@@ -34,6 +34,9 @@ pub struct SimRun {
     pub statuses: StatusCounts,
     /// The whole record, as `sim-world` keeps it.
     pub log: RunLog,
+    /// Why an observation failed (a position that is not finite), if one
+    /// did: its J and H are then not numbers.
+    pub error: Option<String>,
 }
 
 impl PartialEq for SimRun {
@@ -164,6 +167,7 @@ fn simulate_on(
             .unwrap_or_default(),
         final_poses: log.last_poses().to_vec(),
         statuses: log.statuses(),
+        error: log.error().map(str::to_owned),
         log,
     }
 }

@@ -105,8 +105,10 @@ pub struct Tuning {
     /// liveliness check) may take (0.2 to 1 s).
     pub query_timeout: Duration,
     /// Silence from the world after which a robot stops and waits for it
-    /// (0.5 to 2 s). A pose may jump ahead of the robot's own tick by up to
-    /// twice this ([`Tuning::pose_jump`]).
+    /// (0.7 to 2 s: above a real-time world's start-tick wait, at most
+    /// [`crate::FIRST_TICK_WAIT`], with room for the clock to arrive). A
+    /// pose may jump ahead of the robot's own tick by up to twice this
+    /// ([`Tuning::pose_jump`]).
     pub world_timeout: Duration,
     /// How often a robot repeats its hello until the world answers (a put
     /// made before the session reached its router is lost; 50 to 500 ms).
@@ -220,7 +222,7 @@ impl Tuning {
     pub const RANGES: &'static [(&'static str, Range)] = &[
         ("stale_ticks", Range::Count(3..=5)),
         ("query_timeout", Range::Seconds(0.2..=1.0)),
-        ("world_timeout", Range::Seconds(0.5..=2.0)),
+        ("world_timeout", Range::Seconds(0.7..=2.0)),
         ("hello_period", Range::Seconds(0.05..=0.5)),
         ("recheck", Range::Seconds(0.01..=0.1)),
         ("complete_timeout", Range::Seconds(0.5..=4.0)),

@@ -310,3 +310,118 @@ impl Pace for Lockstep {
         (!self.timed_out(now) && !all_in).then(|| now + self.recheck)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use coverage_geometry::Rect;
+    use coverage_wire::{NeighbourGrid, PositionMsg};
+
+    use super::*;
+    use crate::robot::watch::Watch;
+
+    /// Robot 1's neighbourhood on a 3 m × 1 m arena of three 1 m cells,
+    /// watching all three from the middle one.
+    fn hood() -> Neighbourhood {
+        let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
+        let arena = Rect::new([0.0, 3.0], [0.0, 1.0]).unwrap();
+        let mut h = Neighbourhood::new(arena, Watch::new(grid, 2.0, 4));
+        h.watch.update(1, [1.5, 0.5], 2.0, &mut Vec::new());
+        h
+    }
+
+    fn look(ms: u64, hood: &Neighbourhood, timer_set: bool) -> Look<'_> {
+        Look {
+            now: Time::ZERO + std::time::Duration::from_millis(ms),
+            hood,
+            arrived: Some(Time::ZERO),
+            fetching: false,
+            timer_set,
+        }
+    }
+
+    fn hear(l: &mut Lockstep, h: &mut Neighbourhood, id: u32, x: f64) {
+        let m = PositionMsg::new(id, 0, [x, 0.5]);
+        let counted = h.take_position(&m, Some(0), Some(0), 3).unwrap().unwrap();
+        l.heard(counted, h);
+    }
+
+    fn counts(l: &mut Lockstep) {
+        let c = ClockMsg::new(0, 0.0, 0, Phase::Poses, true).with_occupancy(vec![1, 1, 1]);
+        assert!(l.clock(&c, true));
+    }
+
+    #[test]
+    fn it_computes_once_everyone_the_counts_announce_is_heard() {
+        let t = Tuning::default();
+        let mut l = Lockstep::new(t);
+        let mut h = hood();
+        counts(&mut l);
+        let recheck = Time::ZERO + t.recheck;
+        assert_eq!(l.begin(0, &look(0, &h, false)), Go::WaitUntil(recheck));
+        hear(&mut l, &mut h, 0, 0.5);
+        assert_eq!(
+            l.position(0, &look(1, &h, true)),
+            Go::Stay,
+            "robot 2 missing"
+        );
+        hear(&mut l, &mut h, 2, 2.5);
+        assert_eq!(l.position(0, &look(2, &h, true)), Go::COMPUTE);
+        assert!(l.complete());
+    }
+
+    #[test]
+    fn the_counts_may_come_after_the_pose_and_a_late_wait_goes_on_short() {
+        let t = Tuning::default();
+        let mut l = Lockstep::new(t);
+        let mut h = hood();
+        assert_eq!(l.begin(0, &look(0, &h, false)), Go::Stay, "no counts yet");
+        hear(&mut l, &mut h, 0, 0.5);
+        counts(&mut l);
+        assert_eq!(
+            l.counts(0, &look(1, &h, false)),
+            Go::WaitUntil(Time::ZERO + std::time::Duration::from_millis(1) + t.recheck)
+        );
+        // Robot 2's cell is short: fetched, then given up on.
+        assert_eq!(
+            l.due(0, &look(30, &h, true)),
+            Go::Fetch(vec![CellKey { x: 2, y: 0 }])
+        );
+        let late = t.complete_timeout.as_millis() as u64 + 1;
+        assert_eq!(
+            l.due(0, &look(late, &h, false)),
+            Go::Compute {
+                radius: None,
+                short: 1
+            }
+        );
+        assert!(!l.complete());
+    }
+
+    #[test]
+    fn a_short_cell_widens_to_farther_cells_by_at_least_its_growth() {
+        let t = Tuning::default();
+        let mut l = Lockstep::new(t);
+        let h = hood();
+        let site = Vec2::new(1.5, 0.5);
+        // Everything is watched already: compute again with the growth.
+        assert_eq!(
+            l.short(0, 1.0, 1.1, 0.0, site, &look(0, &h, false)),
+            Short::Retry(1.0 * t.lockstep_growth)
+        );
+        // A watch of the middle cell alone: the others are fetched first.
+        let mut narrow = hood();
+        narrow.watch.update(1, [1.5, 0.5], 0.1, &mut Vec::new());
+        for _ in 0..4 {
+            narrow.watch.update(1, [1.5, 0.5], 0.1, &mut Vec::new());
+        }
+        match l.short(0, 0.1, 1.5, 0.0, site, &look(0, &narrow, false)) {
+            Short::Widen(cells) => assert!(!cells.is_empty()),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            l.position(0, &look(1, &narrow, false)),
+            Go::Stay,
+            "widening"
+        );
+    }
+}

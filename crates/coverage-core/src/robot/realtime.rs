@@ -271,3 +271,126 @@ mod tests {
         assert_eq!(last_due(5, 7, 0), 7, "0 counts as 1");
     }
 }
+
+#[cfg(test)]
+mod policy_tests {
+    use coverage_geometry::Rect;
+    use coverage_wire::NeighbourGrid;
+
+    use super::*;
+    use crate::robot::watch::Watch;
+    use crate::robot::Tuning;
+
+    fn policy(every: u64) -> Realtime {
+        Realtime::new(PaceConfig {
+            tuning: Tuning::default(),
+            wait: Duration::from_millis(10),
+            every,
+            never_forget: false,
+        })
+    }
+
+    fn hood() -> Neighbourhood {
+        let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
+        let arena = Rect::new([0.0, 3.0], [0.0, 1.0]).unwrap();
+        Neighbourhood::new(arena, Watch::new(grid, 2.0, 4))
+    }
+
+    fn at(ms: u64) -> Time {
+        Time::ZERO + Duration::from_millis(ms)
+    }
+
+    fn look(ms: u64, hood: &Neighbourhood) -> Look<'_> {
+        Look {
+            now: at(ms),
+            hood,
+            arrived: Some(at(0)),
+            fetching: false,
+            timer_set: false,
+        }
+    }
+
+    #[test]
+    fn it_waits_for_everyone_heard_before_or_its_deadline() {
+        let mut r = policy(1);
+        let mut h = hood();
+        assert_eq!(
+            r.begin(0, &look(0, &h)),
+            Go::WaitUntil(at(10)),
+            "nobody heard yet"
+        );
+        assert_eq!(r.due(0, &look(10, &h)), Go::COMPUTE);
+        h.take_position(&PositionMsg::new(0, 0, [0.5, 0.5]), Some(0), Some(0), 3)
+            .unwrap();
+        assert_eq!(r.begin(1, &look(33, &h)), Go::WaitUntil(at(43)));
+        assert_eq!(r.position(1, &look(34, &h)), Go::Stay);
+        h.take_position(&PositionMsg::new(0, 1, [0.5, 0.5]), Some(1), Some(1), 3)
+            .unwrap();
+        assert_eq!(
+            r.position(1, &look(35, &h)),
+            Go::COMPUTE,
+            "robot 0 sent again"
+        );
+    }
+
+    #[test]
+    fn the_first_tick_waits_for_a_certified_cell_then_the_watch_grows_late() {
+        let t = Tuning::default();
+        let mut r = policy(1);
+        let h = hood();
+        let site = Vec2::new(1.5, 0.5);
+        let patience = at(0) + t.first_cell_patience;
+        assert_eq!(
+            r.short(0, 1.0, 2.0, 0.0, site, &look(5, &h)),
+            Short::WaitUntil(patience)
+        );
+        assert_eq!(
+            r.position(0, &look(6, &h)),
+            Go::COMPUTE,
+            "each position may certify it"
+        );
+        let late = t.first_cell_patience.as_millis() as u64;
+        assert_eq!(
+            r.short(0, 1.0, 2.0, 0.0, site, &look(late, &h)),
+            Short::Accept(2.0)
+        );
+        // After the first tick, only a spell of short cells grows the watch.
+        for k in 1..u64::from(t.grow_after) {
+            assert_eq!(
+                r.short(k, 1.0, 2.0, 0.0, site, &look(0, &h)),
+                Short::Accept(1.0)
+            );
+        }
+        let k = u64::from(t.grow_after);
+        assert_eq!(
+            r.short(k, 1.0, 2.0, 0.0, site, &look(0, &h)),
+            Short::Accept(2.0)
+        );
+        r.certified(k + 1);
+        assert_eq!(
+            r.short(k + 2, 1.0, 2.0, 0.0, site, &look(0, &h)),
+            Short::Accept(1.0)
+        );
+    }
+
+    #[test]
+    fn after_its_first_tick_a_robot_publishes_on_its_due_ticks_only() {
+        let mut r = policy(2);
+        assert!(
+            r.publishes(1, 0) && r.publishes(1, 1),
+            "starting: every tick"
+        );
+        r.certified(1);
+        assert!(!r.publishes(1, 2));
+        assert!(r.publishes(1, 3));
+        let mine = PositionMsg::new(1, 3, [1.0, 0.5]);
+        assert_eq!(r.agreed_site(Some(&mine), 4), Some(Vec2::new(1.0, 0.5)));
+        assert_eq!(
+            r.agreed_site(Some(&mine), 7),
+            None,
+            "stale: where it stands"
+        );
+        r.world_lost();
+        assert!(r.publishes(1, 8), "a first tick again");
+    }
+}

@@ -152,7 +152,11 @@ impl WorldCore {
         if matches!(input, Input::Wake) {
             self.wake = None;
         }
+        // Once the run is over, only the last clock's repeats (timers) and
+        // queries' ends are left to do: a robot leaving then is no failure.
+        let over = matches!(self.phase, Phase::Closing { .. } | Phase::Done);
         match input {
+            Input::Message { .. } | Input::Token { .. } if over => {}
             Input::Start if self.phase == Phase::New => self.start(now, out),
             Input::Message { topic, message } => {
                 self.on_message(now, topic, &message.message(), out)

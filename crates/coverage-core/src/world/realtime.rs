@@ -88,8 +88,12 @@ impl WorldClock for RealtimePolicy {
         }
     }
 
+    /// Kept only for a tick not stepped yet (its poses' time is still
+    /// held): a late command for a tick already stepped adds nothing.
     fn command(&mut self, tick: u64, now: Time) {
-        self.arrivals.insert(tick, now);
+        if self.published.contains_key(&tick) {
+            self.arrivals.insert(tick, now);
+        }
     }
 
     /// A start tick is over: tick `k + 1` begins now or `dt` after tick

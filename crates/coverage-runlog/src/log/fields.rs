@@ -46,14 +46,14 @@ impl RunLog {
                 .iter()
                 .map(|f| f.killed_at)
                 .fold(f64::INFINITY, f64::min);
+            // J's level when the first went.
+            let j_before = self.j_at(first.killed_at);
             // A swarm with nobody left has J = 0 and recovered nothing.
             self.metrics
                 .rows()
                 .iter()
                 .zip(&self.robot_counts)
-                .find(|(r, n)| {
-                    **n > 0 && r.t > t0 && r.j <= self.j_at(first.killed_at) + RECOVERY_MARGIN
-                })
+                .find(|(r, n)| **n > 0 && r.t > t0 && r.j <= j_before + RECOVERY_MARGIN)
                 .map(|(r, _)| r.t - t0)
         });
         extra.insert(

@@ -201,8 +201,7 @@ impl RunLog {
         self.metrics.record_clearance(seen.min_obstacle_clearance);
         self.robot_counts.push(s.ids.len());
         self.last_tick = Some(s.k);
-        for (i, id) in s.ids.iter().enumerate() {
-            let p = seen.points[i];
+        for (id, p) in s.ids.iter().zip(&seen.points) {
             let trail = self.trails.entry(*id).or_default();
             trail.push_back([p.x, p.y]);
             while trail.len() > self.trail_length {
@@ -218,29 +217,27 @@ impl RunLog {
             let robots = s
                 .ids
                 .iter()
+                .zip(s.poses.iter().zip(&seen.points))
                 .enumerate()
-                .map(|(i, id)| {
-                    let p = seen.points[i];
-                    SnapshotRobot {
-                        id: *id,
-                        pose: [s.poses[i].x, s.poses[i].y, s.poses[i].theta],
-                        point: [p.x, p.y],
-                        cell: observer
-                            .cells
-                            .get(i)
-                            .map(|c| c.vertices.iter().map(|v| [v.x, v.y]).collect())
-                            .unwrap_or_default(),
-                        centroid: observer
-                            .integrals
-                            .get(i)
-                            .map(|g| [g.centroid.x, g.centroid.y])
-                            .unwrap_or([p.x, p.y]),
-                        trail: self
-                            .trails
-                            .get(id)
-                            .map(|t| t.iter().copied().collect())
-                            .unwrap_or_default(),
-                    }
+                .map(|(i, (id, (pose, p)))| SnapshotRobot {
+                    id: *id,
+                    pose: [pose.x, pose.y, pose.theta],
+                    point: [p.x, p.y],
+                    cell: observer
+                        .cells
+                        .get(i)
+                        .map(|c| c.vertices.iter().map(|v| [v.x, v.y]).collect())
+                        .unwrap_or_default(),
+                    centroid: observer
+                        .integrals
+                        .get(i)
+                        .map(|g| [g.centroid.x, g.centroid.y])
+                        .unwrap_or([p.x, p.y]),
+                    trail: self
+                        .trails
+                        .get(id)
+                        .map(|t| t.iter().copied().collect())
+                        .unwrap_or_default(),
                 })
                 .collect();
             self.snapshots.push(Snapshot {

@@ -320,6 +320,9 @@ fn the_run_ends_after_its_last_tick_with_the_finished_clock() {
             .count()
     };
     assert_eq!(finished(&w.handle_vec(at(10), Input::Wake)), 0, "too early");
+    // Robots that stop now are no failures: the run is over.
+    assert!(lose(&mut w, 12, 0).is_empty());
+    assert!(w.failures().is_empty());
     assert_eq!(finished(&w.handle_vec(at(21), Input::Wake)), 1);
     let out = w.handle_vec(at(41), Input::Wake);
     assert_eq!(finished(&out), 1);
