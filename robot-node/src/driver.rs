@@ -37,6 +37,7 @@ async fn drive(
         pose: setup.pose,
         realtime_wait: setup.realtime_wait,
         position_every: setup.position_every,
+        external_law: setup.law,
         ..RobotConfig::new(setup.id, setup.scenario)
     });
     let origin = tokio::time::Instant::now();

@@ -19,11 +19,26 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    main_with_law(args, None)
+}
+
+/// [`main_with_args`] with a law from outside the workspace (the Python
+/// package's robot) that decides instead of the scenario's whenever it
+/// answers; everything else is robot-node's.
+pub fn main_with_law<I, T>(
+    args: I,
+    law: Option<std::sync::Arc<dyn coverage_robot::ExternalLaw>>,
+) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
     coverage_cli::run_main(
         args,
         |a: &RobotArgs| format!("robot-node {}", a.id),
         |a| {
-            let setup = setup::Setup::new(&a)?;
+            let mut setup = setup::Setup::new(&a)?;
+            setup.law = law;
             coverage_zenoh::block_on(driver::run(setup))
         },
     )

@@ -19,6 +19,8 @@ pub(crate) struct Setup {
     pub(crate) pose: Option<[f64; 3]>,
     pub(crate) realtime_wait: f64,
     pub(crate) position_every: u64,
+    /// A law from outside the workspace, if the process has one.
+    pub(crate) law: Option<std::sync::Arc<dyn coverage_robot::ExternalLaw>>,
 }
 
 impl Setup {
@@ -55,6 +57,7 @@ impl Setup {
             pose,
             realtime_wait: args.timing.realtime_wait,
             position_every: args.timing.position_every,
+            law: None,
         })
     }
 }

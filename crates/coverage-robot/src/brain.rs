@@ -12,7 +12,7 @@ use coverage_scenario::Scenario;
 
 use std::sync::Arc;
 
-use crate::IntegralsSource;
+use crate::{ExternalCommand, ExternalLaw, IntegralsSource, LocalView};
 
 /// What phase 1 found.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +59,13 @@ pub struct RobotBrain {
     /// Integrals already computed in this process (see
     /// [`IntegralsSource`]).
     source: Option<Arc<dyn IntegralsSource>>,
+    /// A law from outside (Python) that decides instead of the scenario's
+    /// when it answers (see [`ExternalLaw`]).
+    external: Option<Arc<dyn ExternalLaw>>,
+    /// The Delaunay neighbours and their positions, for the outside law.
+    neighbours: Vec<(u32, Vec2)>,
+    /// The time of the last integrals.
+    t: f64,
 }
 
 impl RobotBrain {
@@ -103,6 +110,9 @@ impl RobotBrain {
             obstacles,
             clearances: Vec::new(),
             source: None,
+            external: None,
+            neighbours: Vec::new(),
+            t: 0.0,
         }
     }
 
@@ -158,6 +168,12 @@ impl RobotBrain {
         self.safety
             .map(|s| s.range * s.safety_distance)
             .unwrap_or(0.0)
+    }
+
+    /// Lets `law` decide each tick it answers (see [`ExternalLaw`]); the
+    /// integrals are then taken in full, whatever the scenario's law reads.
+    pub fn use_external(&mut self, law: Option<Arc<dyn ExternalLaw>>) {
+        self.external = law;
     }
 
     /// The robot's id.
@@ -225,13 +241,14 @@ impl RobotBrain {
     /// [`coverage_laws::LawKind::needs_centroid_derivatives`]), only the
     /// mass, the centroid, `J_i` and `H_i`.
     pub fn integrate(&mut self, density: &Density, t: f64) {
+        self.t = t;
         if let Some(m) = &self.source {
             if m.integrals_of(&self.cell, t, density.latest_version(), &mut self.integrals) {
                 return;
             }
         }
         density.at_into(t, &mut self.frame);
-        if self.law().kind.needs_centroid_derivatives() {
+        if self.law().kind.needs_centroid_derivatives() || self.external.is_some() {
             self.integrator
                 .integrate_into(&self.cell, &self.frame, &mut self.integrals);
         } else {
@@ -280,6 +297,9 @@ impl RobotBrain {
     /// Phase 2: the law's command at `pose`, with the neighbours' `w_j`
     /// (or terms).
     pub fn decide(&mut self, pose: Pose, neighbor_w: &[Heard]) -> Decision {
+        if let Some(d) = self.decide_outside(pose) {
+            return d;
+        }
         let out = if self.controller.has_safety() {
             // Where it stands, which is the cell's site unless the cell was
             // built around an older position (real time with positions
@@ -290,6 +310,64 @@ impl RobotBrain {
             self.controller.step(&self.integrals, neighbor_w)
         };
         self.command_for(pose, out)
+    }
+
+    /// The outside law's command, if there is one and it answers: a point
+    /// velocity goes through the safety constraints as the built-in laws'
+    /// do; an error or a value that is not finite stops the robot.
+    fn decide_outside(&mut self, pose: Pose) -> Option<Decision> {
+        let law = self.external.clone()?;
+        self.neighbours.clear();
+        for j in self.cell.neighbors() {
+            if let Some(p) = self.cell.peer(j) {
+                self.neighbours.push((j, p));
+            }
+        }
+        let view = LocalView {
+            id: self.id,
+            pose,
+            t: self.t,
+            position: self.cell.site,
+            cell: &self.cell,
+            neighbours: &self.neighbours,
+            integrals: &self.integrals,
+        };
+        let finite = |u: Vec2| u.x.is_finite() && u.y.is_finite();
+        let failed = LawOutput::new(Vec2::zeros(), 0.0, LawStatus::Failed);
+        Some(match law.command(&view)? {
+            Ok(ExternalCommand::Point(u)) if finite(u) => {
+                let out = LawOutput::new(u, 0.0, LawStatus::Ok);
+                let out = if self.controller.has_safety() {
+                    let at = self.project(pose.controlled_point(&self.dynamics));
+                    self.with_surroundings(at, |c, _, input| c.filter(out, input))
+                } else {
+                    out
+                };
+                self.command_for(pose, out)
+            }
+            Ok(ExternalCommand::Direct(command)) => {
+                let u = match command {
+                    Command::Velocity(u) => u,
+                    Command::Unicycle { v, omega } => {
+                        let (s, c) = pose.theta.sin_cos();
+                        let l = self.dynamics.projection_distance;
+                        Vec2::new(v * c - l * omega * s, v * s + l * omega * c)
+                    }
+                };
+                if finite(u) {
+                    Decision {
+                        u,
+                        command,
+                        delta: 0.0,
+                        status: LawStatus::Ok,
+                        nominal: u,
+                    }
+                } else {
+                    self.command_for(pose, failed)
+                }
+            }
+            Ok(ExternalCommand::Point(_)) | Err(_) => self.command_for(pose, failed),
+        })
     }
 
     /// Runs `f` on the controller with what the safety constraints see

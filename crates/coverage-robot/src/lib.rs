@@ -10,10 +10,14 @@
 //! 2. [`RobotBrain::decide`]: run the law (with the neighbours' `w_j` for
 //!    Lee–Neumann, exchanged between the two phases) and turn `u` into the
 //!    command for the robot's dynamics (`(v, ω)` before limits for a
-//!    unicycle; the world enforces the limits).
+//!    unicycle; the world enforces the limits). A driver may inject an
+//!    [`ExternalLaw`] (a law written in Python) that sees the robot's
+//!    [`LocalView`] and gives the command instead.
 
 mod brain;
+mod external;
 mod source;
 
 pub use brain::{Decision, Observation, RobotBrain};
+pub use external::{ExternalCommand, ExternalLaw, LocalView};
 pub use source::IntegralsSource;

@@ -31,6 +31,10 @@ pub struct RobotConfig {
     /// integrating again (`None` over a network; see
     /// [`coverage_robot::IntegralsSource`]).
     pub integrals: Option<std::sync::Arc<dyn coverage_robot::IntegralsSource>>,
+    /// A law from outside the workspace (Python) that decides instead of
+    /// the scenario's whenever it answers ([`coverage_robot::ExternalLaw`]);
+    /// the protocol is the same.
+    pub external_law: Option<std::sync::Arc<dyn coverage_robot::ExternalLaw>>,
 }
 
 impl RobotConfig {
@@ -45,6 +49,7 @@ impl RobotConfig {
             position_every: POSITION_EVERY,
             tuning: Tuning::default(),
             integrals: None,
+            external_law: None,
         }
     }
 

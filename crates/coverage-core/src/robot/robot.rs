@@ -88,6 +88,7 @@ impl Robot {
             NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
         let mut brain = RobotBrain::new(id, scenario, scenario.law);
         brain.share_integrals(config.integrals.clone());
+        brain.use_external(config.external_law.clone());
         let watch = Watch::new(
             grid,
             tuning.start_radius * grid.spacing(),
