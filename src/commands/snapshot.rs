@@ -116,30 +116,49 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             args.time
         )));
     }
-    let name = args.positions.display();
+    let name = args.positions.display().to_string();
     let text = read_capped(&args.positions)
         .map_err(|e| ProcessError::input(format!("{name}: cannot read: {e}")))?;
     let pos: Positions =
         serde_json::from_str(&text).map_err(|e| ProcessError::input(format!("{name}: {e}")))?;
-    if pos.positions.is_empty() {
+    let json = snapshot_json(&scenario, &pos.positions, args.time, &name)?;
+    crate::say_line!("{json}");
+    Ok(())
+}
+
+/// What `swarm snapshot` prints for `positions` (robot id = index) at time
+/// `t`: every robot's cell, integrals and every law's command, as JSON.
+/// `name` (the positions' file) prefixes every error.
+///
+/// # Errors
+/// [`ProcessError::BadInput`] for no position, too many, one outside the
+/// arena or inside an obstacle, or a time that is not finite.
+pub fn snapshot_json(
+    scenario: &coverage_scenario::Scenario,
+    positions: &[[f64; 2]],
+    t: f64,
+    name: &str,
+) -> Result<String, ProcessError> {
+    if !t.is_finite() {
+        return Err(ProcessError::input(format!(
+            "--time: expected a finite number of seconds, got {t}"
+        )));
+    }
+    if positions.is_empty() {
         return Err(ProcessError::input(format!(
             "{name}: positions: expected at least one [x, y]"
         )));
     }
     // Every law's command is computed, Lee's centralized one included.
     let max = coverage_scenario::LEE_CENTRALIZED_MAX_ROBOTS;
-    if pos.positions.len() > max {
+    if positions.len() > max {
         return Err(ProcessError::input(format!(
             "{name}: positions: {} robots; a snapshot computes every law, and lee_centralized runs at most {max}",
-            pos.positions.len()
+            positions.len()
         )));
     }
     let domain = scenario.rect();
-    let points: Vec<Vec2> = pos
-        .positions
-        .iter()
-        .map(|p| Vec2::new(p[0], p[1]))
-        .collect();
+    let points: Vec<Vec2> = positions.iter().map(|p| Vec2::new(p[0], p[1])).collect();
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite() && domain.contains(*p, 0.0)) {
             return Err(ProcessError::input(format!(
@@ -159,8 +178,8 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             )));
         }
     }
-    let cells = compute(&scenario, &points, args.time)
-        .map_err(|e| ProcessError::input(format!("{name}: {e}")))?;
+    let cells =
+        compute(scenario, &points, t).map_err(|e| ProcessError::input(format!("{name}: {e}")))?;
     let ints: Vec<CellIntegrals> = cells.iter().map(|c| c.1.clone()).collect();
     let laws = laws_at(&scenario.law, &ints);
     let robots = cells
@@ -199,15 +218,8 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
                 .unwrap_or(0.0),
         })
         .collect();
-    let out = Out {
-        time: args.time,
-        robots,
-    };
-    crate::say_line!(
-        "{}",
-        serde_json::to_string_pretty(&out).map_err(|e| ProcessError::failure(e.to_string()))?
-    );
-    Ok(())
+    let out = Out { time: t, robots };
+    serde_json::to_string_pretty(&out).map_err(|e| ProcessError::failure(e.to_string()))
 }
 
 /// Every law's command for every robot (with the scenario's parameters).

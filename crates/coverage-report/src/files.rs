@@ -66,14 +66,23 @@ pub fn write_metrics(
     extra: &BTreeMap<String, serde_json::Value>,
 ) -> Result<PathBuf, ReportError> {
     let path = dir.join("metrics.json");
+    let text = metrics_text(scenario, laws, extra);
+    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    Ok(path)
+}
+
+/// The text of `metrics.json` (without its final newline).
+pub fn metrics_text(
+    scenario: &str,
+    laws: &[(&str, LawReport)],
+    extra: &BTreeMap<String, serde_json::Value>,
+) -> String {
     let file = MetricsFile {
         scenario,
         laws: laws.iter().map(|(k, v)| (*k, v)).collect(),
         extra,
     };
-    let text = serde_json::to_string_pretty(&file).unwrap_or_else(|_| "{}".into());
-    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
-    Ok(path)
+    serde_json::to_string_pretty(&file).unwrap_or_else(|_| "{}".into())
 }
 
 /// Writes `dir/timeseries.csv`: one row per law and tick with `t`, `J`, `H`,

@@ -9,7 +9,7 @@ mod plot;
 mod run;
 mod table;
 
-pub use files::{write_metrics, write_timeseries, LawReport, ReportError};
+pub use files::{metrics_text, write_metrics, write_timeseries, LawReport, ReportError};
 pub use plot::{cost_effort_plot, line_plots, snapshot_plot, SweepPoint};
-pub use run::{write_run, PosesFile, RunFiles};
+pub use run::{run_reports, write_run, PosesFile, RunFiles};
 pub use table::summary_table;

@@ -38,20 +38,17 @@ pub enum PosesFile {
     PerLaw,
 }
 
-/// Writes every file of a run into `dir` and returns the summary table.
-/// The scenario written is `scenario` with the density as the run ended
-/// (operator edits included as `[[density.update]]`), so `swarm compare`
-/// on it replays the run.
-///
-/// # Errors
-/// [`ReportError`] naming a file that could not be written.
-pub fn write_run(
-    dir: &Path,
+/// Each law's report and the top-level fields of `metrics.json` for a run
+/// (what [`write_run`] writes there; [`crate::metrics_text`] makes the
+/// file's text of them).
+pub fn run_reports<'a>(
     scenario: &Scenario,
-    runs: &[(&str, &RunLog)],
+    runs: &[(&'a str, &RunLog)],
     files: &RunFiles,
-) -> Result<String, ReportError> {
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+) -> (
+    Vec<(&'a str, LawReport)>,
+    BTreeMap<String, serde_json::Value>,
+) {
     let reports: Vec<(&str, LawReport)> = runs
         .iter()
         .map(|(law, log)| {
@@ -77,6 +74,24 @@ pub fn write_run(
         "dynamics".into(),
         serde_json::to_value(scenario.dynamics.model).unwrap_or_default(),
     );
+    (reports, top)
+}
+
+/// Writes every file of a run into `dir` and returns the summary table.
+/// The scenario written is `scenario` with the density as the run ended
+/// (operator edits included as `[[density.update]]`), so `swarm compare`
+/// on it replays the run.
+///
+/// # Errors
+/// [`ReportError`] naming a file that could not be written.
+pub fn write_run(
+    dir: &Path,
+    scenario: &Scenario,
+    runs: &[(&str, &RunLog)],
+    files: &RunFiles,
+) -> Result<String, ReportError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let (reports, top) = run_reports(scenario, runs, files);
     write_metrics(dir, &scenario.name, &reports, &top)?;
     let series: Vec<(&str, &[TickRow])> = runs
         .iter()

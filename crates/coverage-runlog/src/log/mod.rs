@@ -79,6 +79,8 @@ pub struct RunLog {
     snapshots: Vec<Snapshot>,
     poses: Option<Vec<(Vec<u32>, Vec<Pose>)>>,
     last_poses: Vec<Pose>,
+    last_ids: Vec<u32>,
+    last_commands: Vec<(u32, Option<[f64; 2]>)>,
     net: NetCounters,
     latencies_ms: Vec<f64>,
     lockstep: bool,
@@ -121,6 +123,8 @@ impl RunLog {
             snapshots: Vec::new(),
             poses: options.record_trajectory.then(Vec::new),
             last_poses: Vec::new(),
+            last_ids: Vec::new(),
+            last_commands: Vec::new(),
             net: NetCounters::default(),
             latencies_ms: Vec::new(),
             lockstep,
@@ -212,6 +216,7 @@ impl RunLog {
             frames.push((s.ids.clone(), s.poses.clone()));
         }
         self.last_poses.clone_from(&s.poses);
+        self.last_ids.clone_from(&s.ids);
         for _ in self.snapshot_ticks.iter().filter(|&&k| k == s.k) {
             let observer = self.watch.observer();
             let robots = s
@@ -249,6 +254,15 @@ impl RunLog {
     }
 
     fn record_step(&mut self, s: &TickStep) {
+        self.last_commands.clear();
+        self.last_commands.extend(s.applied.iter().map(|a| {
+            let c = a.command.as_ref().and_then(|c| match c.command {
+                coverage_wire::WireCommand::Velocity(v) => Some(v),
+                coverage_wire::WireCommand::Unicycle { v, omega } => Some([v, omega]),
+                _ => None,
+            });
+            (a.id, c)
+        }));
         for Applied {
             id,
             command,
@@ -336,6 +350,19 @@ impl RunLog {
     /// The poses at the last tick observed, ascending by id.
     pub fn last_poses(&self) -> &[Pose] {
         &self.last_poses
+    }
+
+    /// The commands the world applied at the last step, by robot: `(v, ω)`
+    /// for a unicycle, the velocity for a single integrator, as the robot
+    /// asked (before the world's limits); `None`: no command, no motion.
+    pub fn last_commands(&self) -> &[(u32, Option<[f64; 2]>)] {
+        &self.last_commands
+    }
+
+    /// The members at the last tick observed, ascending: whose are
+    /// [`RunLog::last_poses`] and the observer's cells.
+    pub fn last_ids(&self) -> &[u32] {
+        &self.last_ids
     }
 
     /// Every pose at every tick, if recorded: `(ids, poses)` per tick.
