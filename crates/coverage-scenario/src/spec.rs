@@ -151,37 +151,64 @@ impl Scenario {
         if overrides.is_empty() {
             return Self::parse(text, origin);
         }
-        let mut doc: toml::Table =
+        let doc: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::new(origin, e.message().trim()))?;
+        let mut all = doc.clone();
         for o in overrides {
-            let (key, value) = o.split_once('=').ok_or_else(|| {
-                ScenarioError::new(origin, format!("--set {o}: expected KEY=VALUE"))
-            })?;
-            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-                .ok()
-                .and_then(|mut t| t.remove("v"))
-                .unwrap_or_else(|| toml::Value::String(value.trim().to_owned()));
-            let parts: Vec<&str> = key.trim().split('.').collect();
-            let mut table = &mut doc;
-            for part in &parts[..parts.len() - 1] {
-                table = table
-                    .entry(part.to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                    .as_table_mut()
-                    .ok_or_else(|| {
-                        ScenarioError::new(origin, format!("--set {o}: `{part}` is not a table"))
-                    })?;
+            Self::apply(&mut all, o, origin)?;
+        }
+        let with = format!("{origin} (with --set)");
+        let text = toml::to_string(&all).map_err(|e| ScenarioError::new(origin, e.to_string()))?;
+        match toml::from_str::<Scenario>(&text) {
+            Ok(s) => {
+                s.validate(&with)?;
+                Ok(s)
             }
-            let leaf = parts[parts.len() - 1].to_owned();
-            if value.as_str() == Some("none") {
-                // `KEY=none` removes an optional field.
-                table.remove(&leaf);
-            } else {
-                table.insert(leaf, value);
+            // The line of the text made from the overrides means nothing to
+            // the user: name the override that breaks the scenario alone.
+            Err(e) => {
+                let msg = e.message().trim().to_owned();
+                for o in overrides {
+                    let mut one = doc.clone();
+                    Self::apply(&mut one, o, origin)?;
+                    let alone = toml::to_string(&one).unwrap_or_default();
+                    if toml::from_str::<Scenario>(&alone).is_err() {
+                        return Err(ScenarioError::new(origin, format!("--set {o}: {msg}")));
+                    }
+                }
+                Err(ScenarioError::new(&with, msg))
             }
         }
-        let text = toml::to_string(&doc).map_err(|e| ScenarioError::new(origin, e.to_string()))?;
-        Self::parse(&text, &format!("{origin} (with --set)"))
+    }
+
+    /// Applies one `KEY=VALUE` override to a parsed scenario.
+    fn apply(doc: &mut toml::Table, o: &str, origin: &str) -> Result<(), ScenarioError> {
+        let (key, value) = o
+            .split_once('=')
+            .ok_or_else(|| ScenarioError::new(origin, format!("--set {o}: expected KEY=VALUE")))?;
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.trim().to_owned()));
+        let parts: Vec<&str> = key.trim().split('.').collect();
+        let mut table = doc;
+        for part in &parts[..parts.len() - 1] {
+            table = table
+                .entry(part.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| {
+                    ScenarioError::new(origin, format!("--set {o}: `{part}` is not a table"))
+                })?;
+        }
+        let leaf = parts[parts.len() - 1].to_owned();
+        if value.as_str() == Some("none") {
+            // `KEY=none` removes an optional field.
+            table.remove(&leaf);
+        } else {
+            table.insert(leaf, value);
+        }
+        Ok(())
     }
 
     fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {

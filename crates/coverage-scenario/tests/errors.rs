@@ -99,6 +99,20 @@ fn overrides_apply_before_validation() {
         .to_string();
     assert!(e.contains("kapa"), "{e}");
     assert!(Scenario::from_toml_with(PAPER, "paper", &set(&["nonsense"])).is_err());
+    // A value the schema refuses names its override, not a line of the
+    // text made from the overrides.
+    let e = Scenario::from_toml_with(
+        PAPER,
+        "paper",
+        &set(&["time.duration=5", "law.kind=no_such_law"]),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("paper: --set law.kind=no_such_law: unknown variant `no_such_law`"),
+        "{e}"
+    );
+    assert!(!e.contains("line "), "{e}");
 }
 
 const OBSTACLES: &str = include_str!("../../../configs/obstacles.toml");
