@@ -121,6 +121,12 @@ impl PyLaw {
 }
 
 impl ExternalLaw for PyLaw {
+    /// A Python law sees the whole view; commands given for a tick need
+    /// none of it.
+    fn needs_derivatives(&self) -> bool {
+        self.callable.is_some()
+    }
+
     fn command(&self, view: &LocalView<'_>) -> Option<Result<ExternalCommand, String>> {
         let given = self
             .commands

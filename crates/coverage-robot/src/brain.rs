@@ -171,7 +171,9 @@ impl RobotBrain {
     }
 
     /// Lets `law` decide each tick it answers (see [`ExternalLaw`]); the
-    /// integrals are then taken in full, whatever the scenario's law reads.
+    /// integrals are then taken in full if it reads derivatives
+    /// ([`ExternalLaw::needs_derivatives`]), whatever the scenario's law
+    /// reads.
     pub fn use_external(&mut self, law: Option<Arc<dyn ExternalLaw>>) {
         self.external = law;
     }
@@ -248,13 +250,23 @@ impl RobotBrain {
             }
         }
         density.at_into(t, &mut self.frame);
-        if self.law().kind.needs_centroid_derivatives() || self.external.is_some() {
+        if self.needs_derivatives() {
             self.integrator
                 .integrate_into(&self.cell, &self.frame, &mut self.integrals);
         } else {
             self.integrator
                 .integrate_costs_into(&self.cell, &self.frame, &mut self.integrals);
         }
+    }
+
+    /// Whether this tick's integrals must be taken in full: the scenario's
+    /// law or the outside one reads the centroid's derivatives.
+    pub fn needs_derivatives(&self) -> bool {
+        self.law().kind.needs_centroid_derivatives()
+            || self
+                .external
+                .as_ref()
+                .is_some_and(|e| e.needs_derivatives())
     }
 
     /// The projection of a position onto the arena (non-finite stays as is,

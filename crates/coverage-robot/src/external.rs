@@ -48,4 +48,12 @@ pub trait ExternalLaw: Send + Sync + std::fmt::Debug {
     /// # Errors
     /// Why the law could not give one, in one line.
     fn command(&self, view: &LocalView<'_>) -> Option<Result<ExternalCommand, String>>;
+
+    /// Whether it reads the centroid's rates and derivatives (`Ṁ_i`,
+    /// `∂G_i/∂t`, `∂G_i/∂x`), so that the integrals must be taken in full
+    /// whatever the scenario's law reads. A law that only ever gives direct
+    /// commands does not.
+    fn needs_derivatives(&self) -> bool {
+        true
+    }
 }

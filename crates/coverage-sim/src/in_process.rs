@@ -92,12 +92,14 @@ impl InProcess {
     ) -> Self {
         let mut scenario = scenario.clone();
         scenario.law = law;
-        // The record observes every cell in full once a tick; each robot
-        // takes its own from the memo instead of integrating it again (the
-        // same bits).
-        let log = RunLog::new(&scenario, options, true)
-            .full_integrals()
-            .parallel(true);
+        // The record observes every cell once a tick; each robot takes its
+        // own from the memo instead of integrating it again (the same
+        // bits). In full when a robot reads the derivatives; else only the
+        // mass, centroid, J and H, which are the same bits either way.
+        let full = law.kind.needs_centroid_derivatives()
+            || external.as_ref().is_some_and(|e| e.needs_derivatives());
+        let log = RunLog::new(&scenario, options, true).parallel(true);
+        let log = if full { log.full_integrals() } else { log };
         let log = Arc::new(Mutex::new(log));
         let memo = Arc::new(IntegralsMemo::new());
         let world = WorldCore::new(WorldConfig {
