@@ -388,6 +388,30 @@ fn every_binary_refuses_a_bad_scenario_with_status_2_naming_the_file() {
 }
 
 #[test]
+fn a_prefix_with_a_wildcard_or_an_empty_chunk_is_refused_at_the_flag() {
+    for bin in [common::bin("robot-node"), common::bin("sim-world")] {
+        for bad in ["**", "a/*", "", "a//b"] {
+            let mut c = Command::new(bin);
+            c.arg("--scenario")
+                .arg(root().join("configs/paper.toml"))
+                .args(["--prefix", bad]);
+            if bin.ends_with("robot-node") {
+                c.args(["--id", "0"]);
+            } else {
+                c.arg("--out").arg(tmp("bad-prefix").join("w"));
+            }
+            let out = c.output().unwrap();
+            assert_eq!(out.status.code(), Some(2), "{bin} --prefix {bad:?}");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                err.contains("--prefix") && err.contains("key chunks"),
+                "{bin}: {err}"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_zenoh_thread_layout_zenoh_cannot_read_is_refused_with_status_2() {
     for bin in [common::bin("robot-node"), common::bin("sim-world")] {
         let mut c = Command::new(bin);

@@ -25,7 +25,7 @@ pub struct RobotArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Key prefix of the run (all processes of one run share it).
-    #[arg(long, default_value = "coverage")]
+    #[arg(long, default_value = "coverage", value_parser = flags::key_prefix)]
     pub prefix: String,
     /// Where a joining robot stands, `x,y,θ` (default: its scenario pose, or
     /// the world places it).

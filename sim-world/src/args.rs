@@ -30,7 +30,7 @@ pub struct WorldArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Key prefix of the run (all processes of one run share it).
-    #[arg(long, default_value = "coverage")]
+    #[arg(long, default_value = "coverage", value_parser = flags::key_prefix)]
     pub prefix: String,
     /// Output folder (metrics.json, timeseries.csv, network.json, plots).
     #[arg(long, default_value = "runs/world")]

@@ -146,9 +146,56 @@ pub fn host_port(s: &str) -> Result<String, String> {
     Ok(s.to_owned())
 }
 
+/// The longest `--prefix`, in bytes (a key carries it on every message).
+pub const MAX_PREFIX_BYTES: usize = 200;
+
+/// `--prefix`: one or more key chunks separated by `/` (`coverage`,
+/// `lab/run-3`), none empty, none holding a wildcard or a character Zenoh
+/// reserves (`*`, `$`, `?`, `#`): a prefix that matched other runs' keys
+/// (`**`) would let one world hear every swarm on its router.
+pub fn key_prefix(s: &str) -> Result<String, String> {
+    let expected = "expected one or more key chunks separated by `/`, like `coverage` or \
+                    `lab/run-3`, none empty and without `*`, `$`, `?` or `#`";
+    if s.is_empty() {
+        return Err(format!("{expected}; got an empty prefix"));
+    }
+    if s.len() > MAX_PREFIX_BYTES {
+        return Err(format!(
+            "expected at most {MAX_PREFIX_BYTES} bytes, got {}",
+            s.len()
+        ));
+    }
+    if s.split('/').any(str::is_empty) {
+        return Err(format!("{expected}; {s:?} has an empty chunk"));
+    }
+    if let Some(c) = s
+        .chars()
+        .find(|c| matches!(c, '*' | '$' | '?' | '#') || c.is_control())
+    {
+        return Err(format!("{expected}; {s:?} holds {c:?}"));
+    }
+    Ok(s.to_owned())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_prefix_is_key_chunks_without_wildcards() {
+        for good in ["coverage", "lab/run-3", "coverage/test-12-7447", "a.b_c"] {
+            assert_eq!(key_prefix(good), Ok(good.to_owned()));
+        }
+        for bad in [
+            "", "**", "a/*", "a//b", "/a", "a/", "a$b", "a?b", "a#b", "a\nb",
+        ] {
+            let e = key_prefix(bad).unwrap_err();
+            assert!(e.contains("key chunks"), "{bad}: {e}");
+        }
+        assert!(key_prefix(&"x".repeat(201))
+            .unwrap_err()
+            .contains("200 bytes"));
+    }
 
     #[test]
     fn every_absurd_value_is_refused_with_its_range() {

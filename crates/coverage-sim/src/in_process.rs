@@ -120,11 +120,14 @@ impl InProcess {
         if law.kind == LawKind::LeeCentralized {
             bus.add(Node::central(Central::new(&scenario)));
         } else {
+            // One scenario for every robot: its starting poses alone are
+            // as many as the robots.
+            let shared = Arc::new(scenario.clone());
             for id in 0..scenario.robot_count() as u32 {
                 bus.add(Node::robot(RobotNode::new(RobotConfig {
                     integrals: Some(source.clone()),
                     external_law: external.clone(),
-                    ..RobotConfig::new(Some(id), scenario.clone())
+                    ..RobotConfig::new(Some(id), shared.clone())
                 })));
             }
         }

@@ -3,6 +3,7 @@
 //! which the protocol holds (the fault simulator varies them there).
 
 use std::ops::RangeInclusive;
+use std::sync::Arc;
 use std::time::Duration;
 
 use coverage_scenario::Scenario;
@@ -12,8 +13,10 @@ use coverage_scenario::Scenario;
 pub struct RobotConfig {
     /// Its id, or `None` to ask the world for one (`--id auto`).
     pub id: Option<u32>,
-    /// The scenario (the world runs the same).
-    pub scenario: Scenario,
+    /// The scenario (the world runs the same), shared: robots of one
+    /// process hold one copy, not one each (its starting poses alone are
+    /// as many as the robots).
+    pub scenario: Arc<Scenario>,
     /// Where it stands if it joins a running swarm (`--pose`); else its
     /// scenario pose, else the world places it.
     pub pose: Option<[f64; 3]>,
@@ -40,10 +43,10 @@ pub struct RobotConfig {
 impl RobotConfig {
     /// Robot `id` of `scenario`, with every flag and constant at its
     /// default.
-    pub fn new(id: Option<u32>, scenario: Scenario) -> Self {
+    pub fn new(id: Option<u32>, scenario: impl Into<Arc<Scenario>>) -> Self {
         Self {
             id,
-            scenario,
+            scenario: scenario.into(),
             pose: None,
             realtime_wait: REALTIME_WAIT,
             position_every: POSITION_EVERY,
