@@ -219,12 +219,12 @@ class CoverageParallelEnv(ParallelEnv):
                 raise ValueError(f"actions[robot_{rid}]: expected 2 numbers, got shape {a.shape}")
             v[i] = np.clip(a, -self._limits, self._limits)
         before_j = self._sim.cost()
-        before_ji = self._sim.integrals()["J"]
+        before_ji = self._sim.integrals()["J"] if self.reward == "local" else None
         self._sim.step(v)
         j = self._sim.cost()
         if self.reward == "cost_decrease":
             r = np.full(len(self._sim.ids), before_j - j)
-        elif self.reward == "local":
+        elif before_ji is not None:
             r = before_ji - self._sim.integrals()["J"]
         else:
             r = np.full(len(self._sim.ids), -j * self.scenario.dt)

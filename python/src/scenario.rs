@@ -154,14 +154,6 @@ impl Scenario {
         }))
     }
 
-    /// Whether a law of this name can run on this scenario, or why not.
-    fn check_law(&self, name: &str) -> PyResult<()> {
-        let kind = law_kind(name)?;
-        self.spec
-            .check_law_size(kind)
-            .map_err(|m| value_error(format!("law: {m}")))
-    }
-
     fn __repr__(&self) -> String {
         format!(
             "Scenario({:?}: {} robots, {} ticks of {} s, law {})",

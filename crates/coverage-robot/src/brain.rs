@@ -262,11 +262,7 @@ impl RobotBrain {
     /// Whether this tick's integrals must be taken in full: the scenario's
     /// law or the outside one reads the centroid's derivatives.
     pub fn needs_derivatives(&self) -> bool {
-        self.law().kind.needs_centroid_derivatives()
-            || self
-                .external
-                .as_ref()
-                .is_some_and(|e| e.needs_derivatives())
+        crate::needs_derivatives(self.law().kind, self.external.as_ref())
     }
 
     /// The projection of a position onto the arena (non-finite stays as is,

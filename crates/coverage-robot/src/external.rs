@@ -39,6 +39,17 @@ pub enum ExternalCommand {
     Direct(Command),
 }
 
+/// Whether a robot running `kind`, with `external` if any, must take its
+/// integrals in full (the centroid's rates and derivatives), or the mass,
+/// centroid, `J_i` and `H_i` suffice: the one rule the brain and a driver
+/// that integrates for it (the in-process run's observer) both follow.
+pub fn needs_derivatives(
+    kind: coverage_laws::LawKind,
+    external: Option<&std::sync::Arc<dyn ExternalLaw>>,
+) -> bool {
+    kind.needs_centroid_derivatives() || external.is_some_and(|e| e.needs_derivatives())
+}
+
 /// A law the driver injects into a brain. `None` leaves the tick to the
 /// scenario's law; an error stops the robot for the tick (status
 /// `Failed`, no motion), and the law reports it itself.

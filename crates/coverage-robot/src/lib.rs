@@ -19,5 +19,5 @@ mod external;
 mod source;
 
 pub use brain::{Decision, Observation, RobotBrain};
-pub use external::{ExternalCommand, ExternalLaw, LocalView};
+pub use external::{needs_derivatives, ExternalCommand, ExternalLaw, LocalView};
 pub use source::IntegralsSource;

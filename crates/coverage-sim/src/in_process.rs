@@ -96,8 +96,7 @@ impl InProcess {
         // own from the memo instead of integrating it again (the same
         // bits). In full when a robot reads the derivatives; else only the
         // mass, centroid, J and H, which are the same bits either way.
-        let full = law.kind.needs_centroid_derivatives()
-            || external.as_ref().is_some_and(|e| e.needs_derivatives());
+        let full = coverage_robot::needs_derivatives(law.kind, external.as_ref());
         let log = RunLog::new(&scenario, options, true).parallel(true);
         let log = if full { log.full_integrals() } else { log };
         let log = Arc::new(Mutex::new(log));
@@ -145,11 +144,6 @@ impl InProcess {
     /// The run's last tick, `K`.
     pub fn steps(&self) -> usize {
         self.scenario.steps()
-    }
-
-    /// The scenario that runs (its law is the run's).
-    pub fn scenario(&self) -> &Scenario {
-        &self.scenario
     }
 
     /// Runs until the world begins its next tick (and the record has
