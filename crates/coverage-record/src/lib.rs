@@ -7,6 +7,7 @@
 //! the per-tick [`ViewMsg`] frames and the density schedule from it, which
 //! is what `swarm replay` serves and `swarm snapshot --from` draws.
 
+pub mod check;
 pub mod records;
 
 use std::collections::BTreeMap;
@@ -26,6 +27,10 @@ pub const PROFILE: &str = "coverage-swarm";
 /// Latest simulated time a recording may hold (s; about 115 days): a
 /// larger one is refused as corrupt rather than trusted by a player.
 pub const MAX_TIME: f64 = 1e7;
+/// Largest recording [`read`] accepts (bytes, 4 GiB): it reads the whole
+/// file and keeps a frame per tick, so the cap bounds what it allocates.
+/// A 60 s run of 1 000 robots at 30 ticks/s records about 1 GB.
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
 /// Nanoseconds per second of simulated time (the log time's unit).
 const NANOS: f64 = 1e9;
 const TOPICS: [&str; 6] = [SCENARIO, POSES, CELLS, METRICS, DENSITY, COMMANDS];
@@ -48,6 +53,23 @@ pub enum RecordError {
         path: PathBuf,
         /// What the MCAP library said.
         message: String,
+    },
+    /// The file is larger than [`MAX_FILE_BYTES`].
+    #[error("{path}: {len} bytes, more than the {MAX_FILE_BYTES} a recording may hold")]
+    TooLarge {
+        /// The recording.
+        path: PathBuf,
+        /// Its size.
+        len: u64,
+    },
+    /// The file's framing is broken: a length or offset outside the bytes
+    /// that should hold it, a truncated file, a compressed chunk.
+    #[error("{path}: not a readable MCAP recording: {fault}")]
+    Malformed {
+        /// The recording.
+        path: PathBuf,
+        /// Where and what.
+        fault: check::Malformed,
     },
     /// A message of the recording is not what its topic promises.
     #[error("{path}: message {index} on {topic}: {message}")]
@@ -328,11 +350,49 @@ pub struct Recording {
 /// # Errors
 /// [`RecordError`] naming the file and, for bad content, the message.
 pub fn read(path: &Path) -> Result<Recording, RecordError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+    let bytes = read_capped(path)?;
+    check::check(&bytes).map_err(|e| RecordError::Malformed {
+        path: path.to_owned(),
+        fault: e,
+    })?;
+    // The check above frames every record for the mcap crate; should the
+    // crate still panic on some input, the panic is a refusal, not a crash.
+    std::panic::catch_unwind(|| parse_mcap(path, &bytes)).unwrap_or_else(|_| {
+        Err(RecordError::Mcap {
+            path: path.to_owned(),
+            message: "the MCAP reader failed on this file (malformed)".into(),
+        })
+    })
+}
+
+/// The file's bytes, refused past [`MAX_FILE_BYTES`] before any is read.
+fn read_capped(path: &Path) -> Result<Vec<u8>, RecordError> {
+    use std::io::Read;
+    let io = |source| RecordError::Io {
         path: path.to_owned(),
         source,
-    })?;
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| RecordError::Mcap {
+    };
+    let file = File::open(path).map_err(io)?;
+    let too_big = |len: u64| RecordError::TooLarge {
+        path: path.to_owned(),
+        len,
+    };
+    let len = file.metadata().map_err(io)?.len();
+    if len > MAX_FILE_BYTES {
+        return Err(too_big(len));
+    }
+    let mut bytes = Vec::with_capacity(len as usize); // len <= 4 GiB
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+fn parse_mcap(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> {
+    let stream = mcap::MessageStream::new(bytes).map_err(|e| RecordError::Mcap {
         path: path.to_owned(),
         message: e.to_string(),
     })?;
@@ -430,14 +490,13 @@ pub fn read(path: &Path) -> Result<Recording, RecordError> {
                     ViewRobot::new(r.id, r.pose, r.point, centroid, r.density_version, r.status)
                 })
                 .collect();
-            let polys = if by_id.len() == robots.len() {
-                robots
-                    .iter()
-                    .map(|r| by_id[&r.id].vertices.clone())
-                    .collect()
-            } else {
-                Vec::new()
-            };
+            // Every robot's cell, or none (a frame's robots and cells may
+            // disagree in a damaged file).
+            let polys = robots
+                .iter()
+                .map(|r| by_id.get(&r.id).map(|c| c.vertices.clone()))
+                .collect::<Option<Vec<_>>>()
+                .unwrap_or_default();
             ViewMsg::new(
                 p.tick,
                 p.time,

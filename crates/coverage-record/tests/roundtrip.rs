@@ -76,7 +76,7 @@ fn a_file_that_is_not_a_recording_is_named() {
     let path = std::env::temp_dir().join(format!("not-mcap-{}.mcap", std::process::id()));
     std::fs::write(&path, b"hello").unwrap();
     let e = read(&path).unwrap_err();
-    assert!(matches!(e, RecordError::Mcap { .. }));
+    assert!(matches!(e, RecordError::Malformed { .. }), "{e}");
     assert!(e.to_string().contains(&path.display().to_string()));
     let missing = read(std::path::Path::new("/nonexistent/x.mcap")).unwrap_err();
     assert!(missing.to_string().starts_with("/nonexistent/x.mcap"));
