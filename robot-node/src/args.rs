@@ -153,6 +153,7 @@ mod tests {
             mode: Some("peer".into()),
             connect: vec!["tcp/127.0.0.1:1".into(), "unixsock-stream/a b".into()],
             listen: vec!["tcp/127.0.0.1:2".into()],
+            multicast_scouting: false,
             no_multicast_scouting: true,
         };
         let mut line = vec![OsString::from("robot-node")];

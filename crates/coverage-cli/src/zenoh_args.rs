@@ -17,16 +17,29 @@ pub struct ZenohArgs {
     /// for robot-node).
     #[arg(long, value_parser = ["peer", "client", "router"])]
     pub mode: Option<String>,
-    /// Endpoints to connect to, e.g. `tcp/127.0.0.1:7447` (repeatable).
+    /// Endpoints to connect to (repeatable). Without a configuration file,
+    /// a client connects to `tcp/127.0.0.1:7447` ([`LOOPBACK_ROUTER`]).
     #[arg(long = "connect", value_name = "ENDPOINT")]
     pub connect: Vec<String>,
-    /// Endpoints to listen on, e.g. `tcp/0.0.0.0:7447` (repeatable).
+    /// Endpoints to listen on (repeatable), e.g. `tcp/0.0.0.0:7447` to be
+    /// reached from other hosts. Without a configuration file, a router
+    /// listens on `tcp/127.0.0.1:7447` and a peer on a free loopback port:
+    /// nothing is reachable from another host unless asked for.
     #[arg(long = "listen", value_name = "ENDPOINT")]
     pub listen: Vec<String>,
-    /// Disable multicast scouting (use explicit endpoints; needed in Docker).
+    /// Scout for peers and routers by multicast (off unless asked for, or
+    /// turned on by a configuration file).
+    #[arg(long, conflicts_with = "no_multicast_scouting")]
+    pub multicast_scouting: bool,
+    /// No multicast scouting: the default since it became opt-in; kept so
+    /// that command lines that say it still parse.
     #[arg(long)]
     pub no_multicast_scouting: bool,
 }
+
+/// Where a client connects, and a router listens, when neither flags nor a
+/// configuration file say: the host's own loopback.
+pub const LOOPBACK_ROUTER: &str = "tcp/127.0.0.1:7447";
 
 impl ZenohArgs {
     /// Flags that connect to `endpoint` (a launcher's children), with no
@@ -56,6 +69,7 @@ impl ZenohArgs {
         out.opt("--mode", self.mode.as_ref());
         out.each("--connect", &self.connect);
         out.each("--listen", &self.listen);
+        out.flag("--multicast-scouting", self.multicast_scouting);
         out.flag("--no-multicast-scouting", self.no_multicast_scouting);
         out.into_vec()
     }
