@@ -1,4 +1,6 @@
-//! Operator edits over Zenoh, without a browser: the world schedules them as
+//! Operator edits over Zenoh, without a browser (the world started with
+//! `--edits-from-network`; without it they are refused, see
+//! `plausible_forgeries.rs`): the world schedules them as
 //! versioned density updates, refuses bad ones, every robot computes with
 //! the new version from the same tick (so `swarm compare` on the scenario
 //! the world wrote reproduces the run), and a robot that joins later
@@ -30,7 +32,13 @@ fn edits_become_versioned_updates_that_every_robot_takes_at_the_same_tick() {
     let dir = tmp("edits");
     let scenario = paper(&dir, 5.0, "min_energy");
     let mut procs = Procs::default();
-    let world = start_swarm(&mut procs, &dir, &scenario, &["--pace", "2"], 6);
+    let world = start_swarm(
+        &mut procs,
+        &dir,
+        &scenario,
+        &["--pace", "2", "--edits-from-network"],
+        6,
+    );
     world.wait_for_tick(20);
     let paper_bumps = Density::paper().bumps;
     let mut added = paper_bumps.clone();
@@ -135,7 +143,7 @@ fn a_robot_joining_after_an_edit_fetches_the_updates_it_missed() {
         &mut procs,
         &dir,
         &scenario,
-        &["--pace", "2", "--expect", "5"],
+        &["--pace", "2", "--expect", "5", "--edits-from-network"],
     );
     for id in 0..5 {
         start_robot(&mut procs, &dir, &scenario, &world, id, &[]);
@@ -191,7 +199,13 @@ fn in_real_time_every_robot_takes_an_edit_before_it_starts() {
     let dir = tmp("edits-realtime");
     let scenario = paper(&dir, 4.0, "min_energy");
     let mut procs = Procs::default();
-    let world = start_swarm(&mut procs, &dir, &scenario, &["--clock", "realtime"], 6);
+    let world = start_swarm(
+        &mut procs,
+        &dir,
+        &scenario,
+        &["--clock", "realtime", "--edits-from-network"],
+        6,
+    );
     world.wait_for_tick(15);
     let mut added = Density::paper().bumps;
     added.push(bump(1.15, 0.65, 0.1));

@@ -63,6 +63,12 @@ pub struct WorldArgs {
     /// The recording.
     #[command(flatten)]
     pub record: RecordFlags,
+    /// Take operators' edits put on the network's `<prefix>/operator/edit`
+    /// key (a script, or a view run elsewhere). Off by default: anybody who
+    /// can reach the router can put there, so turn it on where DEPLOY.md's
+    /// access rules say who may. The view this world hosts edits without it.
+    #[arg(long)]
+    pub edits_from_network: bool,
     /// Print `progress K_DONE K_TOTAL` lines on stdout (for launchers).
     #[arg(long)]
     pub progress: bool,
@@ -204,6 +210,7 @@ impl WorldArgs {
             view: None,
             view_access: ViewFlags::default(),
             record: RecordFlags::default(),
+            edits_from_network: false,
             progress: false,
             zenoh: ZenohArgs::default(),
         }
@@ -225,6 +232,7 @@ impl WorldArgs {
         a.opt("--view", self.view.as_ref());
         a.extend(self.view_access.to_args());
         a.extend(self.record.to_args());
+        a.flag("--edits-from-network", self.edits_from_network);
         a.flag("--progress", self.progress);
         a.extend(self.zenoh.to_args());
         a.into_vec()

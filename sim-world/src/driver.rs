@@ -32,7 +32,7 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
     let keys = coverage_wire::Keys::new(&setup.args.prefix);
     let traffic = Traffic::default();
     let (tx, mut rx) = channel(EVENT_QUEUE);
-    let mut link = Link::new(session.clone(), keys.clone(), traffic.clone(), tx);
+    let mut link = Link::new(session.clone(), keys.clone(), traffic.clone(), tx.clone());
     let view_pub = session
         .declare_publisher(keys.key(&Topic::View))
         .await
@@ -53,6 +53,7 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
                 info,
                 setup.scenario.density.clone(),
                 setup.access.clone(),
+                tx,
             )
             .await?;
             {

@@ -61,6 +61,7 @@ impl Setup {
                         .with_start_ticks(timing.start_ticks),
                 ),
             },
+            edits_from_network: self.args.edits_from_network,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The live view, fed over Zenoh like any other observer: it subscribes to
-//! the world's frames and density updates, and puts the operator's edits on
-//! the edit key, where the world's own subscriber picks them up.
+//! the world's frames and density updates; the operator's edits go straight
+//! into the world's own queue of inputs (as `Input::OperatorEdit`), so the
+//! world needs no subscription to the network's edit key for them.
 
 use coverage_density::Density;
 use coverage_view::{View, ViewInfo};
@@ -22,18 +23,21 @@ pub(crate) async fn start(
     info: ViewInfo,
     density: Density,
     access: coverage_view::Access,
+    inputs: tokio::sync::mpsc::Sender<coverage_core::Input>,
 ) -> Result<ViewLink, ProcessError> {
     let (edits_tx, mut edits_rx) = coverage_view::edit_channel();
     let view = View::bind(addr, info, density.clone(), Some(edits_tx), access)
         .await
         .map_err(|e| ProcessError::BadInput(format!("--view {addr}: {e}")))?;
     let traffic = Traffic::default();
-    let (s, k, t) = (session.clone(), keys.clone(), traffic.clone());
     tokio::spawn(async move {
         while let Some(edit) = edits_rx.recv().await {
-            let bytes = t.encode(&Message::Edit(edit));
-            if let Err(e) = s.put(k.edit(), bytes).await {
-                eprintln!("sim-world: view: could not send an edit: {e}");
+            if inputs
+                .send(coverage_core::Input::OperatorEdit(edit))
+                .await
+                .is_err()
+            {
+                break; // the world's loop is over
             }
         }
     });

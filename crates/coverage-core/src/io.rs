@@ -63,6 +63,9 @@ pub enum Input {
     },
     /// The time the core asked to be woken at has come.
     Wake,
+    /// An operator's edit from the driver itself (the view it hosts), which
+    /// needs no authority on the network; robots ignore it.
+    OperatorEdit(coverage_wire::EditMsg),
 }
 
 impl Input {
@@ -211,11 +214,23 @@ pub enum Rejection {
     /// A neighbour's message of a tick whose clock does not name its
     /// sender among the members (a forged id).
     NotMember,
+    /// An id the swarm does not admit (beyond the scenario's robots and
+    /// the spare ids claims are granted from).
+    UnknownId,
+    /// A density update no pose confirmed: of a version a pose named with
+    /// another digest (a forged update), or of a version already held.
+    UnconfirmedDensity,
+    /// A neighbour's position off the arena, or farther from its last one
+    /// than the scenario's limits let it move.
+    ImplausiblePosition,
+    /// An operator's edit on the network's edit key, which the world was
+    /// not started to take (`sim-world --edits-from-network`).
+    EditWithoutAuthority,
 }
 
 impl Rejection {
     /// Where this reason is counted in a [`coverage_wire::Rejections`].
-    pub fn count_in(self, counts: &mut coverage_wire::Rejections) -> &mut u64 {
+    pub fn count_in(self, counts: &mut coverage_wire::Rejections) -> &mut u32 {
         match self {
             Rejection::WrongKey => &mut counts.wrong_key,
             Rejection::FutureTick => &mut counts.future_tick,
@@ -223,6 +238,10 @@ impl Rejection {
             Rejection::EarlyFinish => &mut counts.early_finish,
             Rejection::TooMany => &mut counts.too_many_senders,
             Rejection::NotMember => &mut counts.not_member,
+            Rejection::UnknownId => &mut counts.unknown_id,
+            Rejection::UnconfirmedDensity => &mut counts.unconfirmed_density,
+            Rejection::ImplausiblePosition => &mut counts.implausible_position,
+            Rejection::EditWithoutAuthority => &mut counts.edit_without_authority,
         }
     }
 
@@ -232,7 +251,7 @@ impl Rejection {
         let mut out = coverage_wire::Rejections::default();
         for (why, n) in counts {
             let count = why.count_in(&mut out);
-            *count = count.saturating_add(*n);
+            *count = count.saturating_add(u32::try_from(*n).unwrap_or(u32::MAX));
         }
         out
     }

@@ -17,7 +17,7 @@ mod unicycle;
 
 pub use params::{DynamicsError, DynamicsParams, Model, Saturation};
 pub use pose::Pose;
-pub use unicycle::{limit, to_unicycle, unsaturated_speed, Applied, Command};
+pub use unicycle::{limit, max_point_speed, to_unicycle, unsaturated_speed, Applied, Command};
 
 /// A point or vector in the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -34,6 +34,22 @@ pub fn to_unicycle(params: &DynamicsParams, pose: Pose, u: Vec2) -> (f64, f64) {
     (v, w)
 }
 
+/// The fastest the controlled point can move under the limits (`None`:
+/// nothing limits it, a single integrator without `max_speed`). A unicycle
+/// moves it by `v·h + l·ω·h⊥`, so at most `v_max + l·ω_max`, with `v_max`
+/// the smaller of `max_speed` and both wheels at their limit, and `ω_max`
+/// the smaller of `max_turn_rate` and the wheels turning opposite ways.
+pub fn max_point_speed(params: &DynamicsParams) -> Option<f64> {
+    if params.model == crate::Model::SingleIntegrator {
+        return params.max_speed;
+    }
+    let wheel = params.wheel_radius * params.max_wheel_speed;
+    let v = params.max_speed.map_or(wheel, |s| s.min(wheel));
+    let spin = 2.0 * wheel / params.axle_length;
+    let w = params.max_turn_rate.map_or(spin, |t| t.min(spin));
+    Some(v + params.projection_distance * w)
+}
+
 /// The largest speed of the controlled point that no limit changes, in any
 /// direction and at any heading: below it, [`limit`] returns `(v, ω)`
 /// unchanged, so the applied velocity is the commanded `u`. For a unicycle

@@ -109,6 +109,8 @@ impl InProcess {
                 tick_timeout: IN_PROCESS_TICK_TIMEOUT,
                 pace: None,
             }),
+            // The bus is the run's own: whatever is on it, it put there.
+            edits_from_network: true,
         });
         let sink = LogSink {
             log: log.clone(),

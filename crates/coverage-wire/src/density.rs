@@ -104,6 +104,23 @@ impl From<&DensityUpdate> for DensityMsg {
 }
 
 impl DensityMsg {
+    /// A digest of the update's content: 64-bit FNV-1a over its encoding.
+    /// Each pose names the digest of the version in force, so a robot
+    /// takes an update put on the density key only once a pose confirms
+    /// it, and a forged update of that version sent blind is refused. It
+    /// is no cryptographic hash: one who reads the genuine update can make
+    /// another of the same digest (against that, authentication:
+    /// DEPLOY.md).
+    pub fn digest(&self) -> u64 {
+        const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+        const PRIME: u64 = 0x0100_0000_01b3;
+        // Serialising this plain struct into a Vec cannot fail.
+        let bytes = postcard::to_allocvec(self).unwrap_or_default();
+        bytes
+            .iter()
+            .fold(OFFSET, |h, b| (h ^ u64::from(*b)).wrapping_mul(PRIME))
+    }
+
     /// The update it carries (to be validated by the density it joins).
     pub fn to_update(&self) -> DensityUpdate {
         DensityUpdate {

@@ -109,6 +109,16 @@ impl Robot {
         // Counts older than the robot's pose are stale, and no genuine
         // count runs further ahead than a neighbour's position.
         let current = own.is_none_or(|t| c.tick >= t && c.tick <= t.saturating_add(AHEAD_TICKS));
+        // A clock past the robot's pose that does not name it: the world
+        // dropped it (it fell silent), and it asks to take part again.
+        if current
+            && c.phase == Phase::Poses
+            && own.is_some_and(|t| c.tick > t)
+            && !c.is_member(self.id)
+            && self.timers.may_hello(cx.now)
+        {
+            self.hello(cx);
+        }
         if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
             let keep = self.keeps_stale();
             if self.hood.new_members(c.tick, &c.members, keep) {
@@ -122,6 +132,9 @@ impl Robot {
                 let go = self.ask(cx.now, k, |pace, look| pace.counts(k, look));
                 self.go(cx, k, go);
             }
+        }
+        if let Some(p) = self.world.took_clock(c.tick) {
+            self.on_pose(cx, &p);
         }
         None
     }

@@ -10,6 +10,11 @@ use coverage_laws::Heard;
 use coverage_wire::{CellKey, PositionMsg};
 
 use super::plausible::{self, Members, AHEAD_TICKS, MAX_HEARD};
+
+/// Slack of the physical checks of a neighbour's position, as a share of
+/// the arena's diagonal: genuine positions lie on the arena (projected
+/// onto it) and move by what the limits allow, up to rounding.
+pub const POSITION_TOLERANCE: f64 = 1e-9;
 use super::watch::Watch;
 use crate::io::Rejection;
 
@@ -59,6 +64,10 @@ pub(crate) struct Counted {
 pub(crate) struct Neighbourhood {
     /// The arena (positions are projected onto it, as the cells are made).
     domain: Rect,
+    /// How far a robot's position may move in one tick (m; infinite when
+    /// nothing limits its speed), and the slack of both checks.
+    max_step: f64,
+    slack: f64,
     /// The cells the robot publishes in and listens to.
     pub watch: Watch,
     /// Each neighbour's latest position.
@@ -89,6 +98,8 @@ impl Neighbourhood {
     /// An empty neighbourhood on `domain`, watched by `watch`.
     pub fn new(domain: Rect, watch: Watch) -> Self {
         Self {
+            max_step: f64::INFINITY,
+            slack: POSITION_TOLERANCE * domain.diagonal(),
             domain,
             watch,
             positions: BTreeMap::new(),
@@ -102,6 +113,42 @@ impl Neighbourhood {
             published: None,
             known: Vec::new(),
         }
+    }
+
+    /// The same, refusing a position farther from the sender's last one
+    /// than `max_step` (m) per tick.
+    pub fn with_max_step(mut self, max_step: f64) -> Self {
+        self.max_step = if max_step.is_finite() && max_step >= 0.0 {
+            max_step
+        } else {
+            f64::INFINITY
+        };
+        self
+    }
+
+    /// Whether `m` is a place its sender can be: inside the arena (its
+    /// position is projected onto it) and, from its last position taken,
+    /// no farther than the limits let it move in the ticks between.
+    fn physical(&self, m: &PositionMsg, stale: u64) -> bool {
+        let p = Vec2::from(m.point);
+        if !self.domain.contains(p, self.slack) {
+            return false;
+        }
+        let Some(old) = self.positions.get(&m.id) else {
+            return true;
+        };
+        let ticks = m.tick.saturating_sub(old.tick);
+        if ticks > stale {
+            return true; // too long ago to judge by (it may have rejoined)
+        }
+        // (0 · ∞ is no distance: a repeat of the tick must be where it was.)
+        let moved = if ticks == 0 {
+            0.0
+        } else {
+            self.max_step * ticks as f64
+        };
+        let reach = moved + self.slack;
+        (p - Vec2::from(old.point)).norm() <= reach
     }
 
     /// Keeps a neighbour's position if its tick is plausible at the robot's
@@ -121,6 +168,12 @@ impl Neighbourhood {
     ) -> Result<Option<Counted>, Rejection> {
         plausible::neighbour_tick(own, m.tick, stale)?;
         self.members.admits(m.id, m.tick)?;
+        if self.positions.get(&m.id).is_some_and(|o| m.tick < o.tick) {
+            return Ok(None); // older than the one held
+        }
+        if !self.physical(m, stale) {
+            return Err(Rejection::ImplausiblePosition);
+        }
         let full = self.positions.len() >= MAX_HEARD;
         let old = match self.positions.entry(m.id) {
             Entry::Occupied(mut e) => {
@@ -354,6 +407,44 @@ mod tests {
         let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
         let domain = Rect::new([0.0, 3.0], [0.0, 1.0]).unwrap();
         Neighbourhood::new(domain, Watch::new(grid, 2.0, 4))
+    }
+
+    #[test]
+    fn a_position_off_the_arena_or_beyond_the_speed_limit_is_refused() {
+        let mut h = hood().with_max_step(0.01);
+        let at = |tick, x: f64, y: f64| PositionMsg::new(2, tick, [x, y]);
+        let refused = Err(Rejection::ImplausiblePosition);
+        assert_eq!(
+            h.take_position(&at(5, 1e300, -1e300), Some(5), Some(5), 3),
+            refused
+        );
+        assert_eq!(
+            h.take_position(&at(5, 3.01, 0.5), Some(5), Some(5), 3),
+            refused
+        );
+        assert!(h
+            .take_position(&at(5, 2.5, 0.5), Some(5), Some(5), 3)
+            .is_ok());
+        assert_eq!(
+            h.take_position(&at(5, 2.4, 0.5), Some(5), None, 3),
+            refused,
+            "same tick, elsewhere"
+        );
+        assert_eq!(
+            h.take_position(&at(6, 2.48, 0.5), Some(6), None, 3),
+            refused,
+            "2 cm in a tick"
+        );
+        assert!(
+            h.take_position(&at(7, 2.481, 0.5), Some(7), None, 3)
+                .is_ok(),
+            "1.9 cm in two"
+        );
+        assert!(
+            h.take_position(&at(12, 1.0, 0.5), Some(12), None, 3)
+                .is_ok(),
+            "too long ago to judge"
+        );
     }
 
     #[test]

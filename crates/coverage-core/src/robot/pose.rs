@@ -34,6 +34,7 @@ impl Robot {
             self.timers
                 .set_hello(Some(cx.now + self.tuning.hello_period));
             self.pace.world_lost();
+            self.world.forget_clock();
         }
     }
 
@@ -75,7 +76,17 @@ impl Robot {
                 return;
             }
         }
+        if self.world.hold_if_ahead(p, own) {
+            return; // taken when a clock names its tick
+        }
         self.heard_world(cx.now);
+        let (notices, refused) = self.density.confirm(p.density_version, p.density_digest);
+        for n in notices {
+            cx.notice(n);
+        }
+        for _ in 0..refused {
+            cx.reject(Rejection::UnconfirmedDensity);
+        }
         // The world announces an update before the first pose that names
         // its version; one still in flight is fetched before computing.
         if p.density_version > self.density.version() {
@@ -154,8 +165,16 @@ impl Robot {
             Stage::Syncing(p) => Some(p.time.min(p.tick as f64 * self.fixed.dt)),
             _ => None,
         };
-        for n in self.density.sync(got, waiting) {
+        let named = match &self.stage {
+            Stage::Syncing(p) => Some((p.density_version, p.density_digest)),
+            _ => None,
+        };
+        let (notices, refused) = self.density.sync(got, waiting, named);
+        for n in notices {
             cx.notice(n);
+        }
+        for _ in 0..refused {
+            cx.reject(Rejection::UnconfirmedDensity);
         }
         if let Stage::Syncing(p) = self.stage.clone() {
             let have = self.density.version();

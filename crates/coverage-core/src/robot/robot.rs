@@ -115,7 +115,10 @@ impl Robot {
             brain,
             density: Densities::new(&scenario.density),
             world: WorldLink::default(),
-            hood: Neighbourhood::new(scenario.rect(), watch),
+            hood: Neighbourhood::new(scenario.rect(), watch).with_max_step(
+                coverage_dynamics::max_point_speed(&scenario.dynamics)
+                    .map_or(f64::INFINITY, |v| v * scenario.time.dt),
+            ),
             timers: Timers::default(),
             queries: Queries::default(),
             pace: pace_for(None, pace_config),
@@ -274,9 +277,10 @@ impl Robot {
                 match &*message {
                     Message::Pose(p) if topic == Topic::Pose(self.id) => self.on_pose(cx, p),
                     Message::Clock(c) => return self.on_clock(cx, c),
+                    // Taken once a pose confirms it (see `density`).
                     Message::Density(d) => {
-                        if let Err(n) = self.density.take(d) {
-                            cx.notice(n);
+                        if self.density.offer(d) {
+                            cx.reject(Rejection::UnconfirmedDensity);
                         }
                     }
                     Message::Position(m) if m.id != self.id => {
@@ -348,7 +352,10 @@ impl Robot {
                     return Some(());
                 }
             }
-            Input::Start | Input::Token { .. } | Input::TokenFound { .. } => {}
+            Input::Start
+            | Input::Token { .. }
+            | Input::TokenFound { .. }
+            | Input::OperatorEdit(_) => {}
         }
         None
     }

@@ -38,6 +38,11 @@ impl Timers {
         self.hello = at;
     }
 
+    /// Whether a hello may be said at `now`: none is pending, or it is due.
+    pub fn may_hello(&self, now: Time) -> bool {
+        self.hello.is_none_or(|t| t <= now)
+    }
+
     /// Whether the hello is due at `now`.
     pub fn hello_due(&self, now: Time) -> bool {
         self.hello.is_some_and(|t| t <= now)

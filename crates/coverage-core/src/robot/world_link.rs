@@ -4,6 +4,8 @@
 
 use std::time::Duration;
 
+use coverage_wire::PoseMsg;
+
 use crate::time::Time;
 
 /// What a robot knows of the world's presence.
@@ -24,6 +26,12 @@ pub(crate) struct WorldLink {
     /// A `Finished` clock came that was not plausible yet: it ends the run
     /// once the world's token is gone.
     finish_heard: bool,
+    /// The latest tick of a clock the robot took.
+    clock_tick: Option<u64>,
+    /// A pose ahead of that clock, held until a clock names its tick (the
+    /// world puts a tick's clock before its poses): taken at once, a forged
+    /// pose of a tick ahead would make every genuine one after it old.
+    held: Option<PoseMsg>,
 }
 
 impl WorldLink {
@@ -65,9 +73,36 @@ impl WorldLink {
         self.finish_heard = true;
     }
 
+    /// The robot took a clock of `tick`: a pose held of that tick or an
+    /// earlier one, to take now.
+    pub fn took_clock(&mut self, tick: u64) -> Option<PoseMsg> {
+        self.clock_tick = Some(self.clock_tick.map_or(tick, |t| t.max(tick)));
+        self.held.take_if(|p| p.tick <= tick)
+    }
+
+    /// Whether pose `p`, to a robot at tick `own`, skips a tick and lies
+    /// ahead of every clock taken: then it is held (the latest such), not
+    /// taken. The next tick's pose is never held, so a lost clock costs
+    /// nothing; a forged one of the next tick costs the robot that tick.
+    pub fn hold_if_ahead(&mut self, p: &PoseMsg, own: Option<u64>) -> bool {
+        let skips = own.is_some_and(|t| p.tick > t.saturating_add(1));
+        let ahead = skips && self.clock_tick.is_none_or(|t| p.tick > t);
+        if ahead && self.held.is_none_or(|h| p.tick > h.tick) {
+            self.held = Some(*p);
+        }
+        ahead
+    }
+
+    /// The world was lost: its clock's tick no longer judges poses.
+    pub fn forget_clock(&mut self) {
+        self.clock_tick = None;
+        self.held = None;
+    }
+
     /// The robot took a pose of `tick`.
     pub fn took_pose(&mut self, tick: u64) {
         self.last_tick = Some(tick);
+        self.held = self.held.filter(|h| h.tick > tick);
         self.far_pose = None;
         self.finish_heard = false;
     }
@@ -121,6 +156,21 @@ mod tests {
         assert!(!w.confirmed(500, 61, 3));
         assert!(!w.confirmed(504, 61, 3), "too far after it");
         assert!(w.confirmed(505, 61, 3), "within three ticks of 504");
+    }
+
+    #[test]
+    fn a_pose_that_skips_ahead_of_the_clock_is_held_until_a_clock_names_it() {
+        let mut w = WorldLink::default();
+        w.took_clock(10);
+        let p = |t| PoseMsg::new(t, 0.0, [0.0; 3], 0);
+        assert!(!w.hold_if_ahead(&p(11), Some(10)), "the next tick's: never");
+        assert!(w.hold_if_ahead(&p(65), Some(10)));
+        assert!(!w.hold_if_ahead(&p(10), Some(8)), "of a clock taken");
+        assert_eq!(w.took_clock(11), None);
+        assert_eq!(w.took_clock(65).map(|p| p.tick), Some(65));
+        assert!(w.hold_if_ahead(&p(70), Some(11)));
+        w.forget_clock();
+        assert_eq!(w.took_clock(80), None, "the world lost: nothing held");
     }
 
     #[test]

@@ -46,12 +46,12 @@ impl WorldCore {
                     return;
                 }
                 let awaited = self.awaited();
-                if !self.answers.take(c, awaited) {
+                if !self.answers.take(c, awaited, now) {
                     return;
                 }
                 self.clock.command(c.tick, now);
                 if let Some(tick) = awaited {
-                    if self.answers.all_in(self.membership.len()) {
+                    if self.answers.all_in() {
                         self.tick_answered(now, tick, out);
                     }
                 }
@@ -63,14 +63,18 @@ impl WorldCore {
                     Err(why) => self.reject(why),
                 }
             }
-            Message::Edit(e) => {
-                if self.pending_edit.is_some() {
-                    out.push(WorldOutput::Notice(WorldNotice::EditReplaced));
-                }
-                self.pending_edit = Some(e.clone());
-            }
+            Message::Edit(e) if self.edits_from_network => self.on_edit(e.clone(), out),
+            Message::Edit(_) => self.reject(Rejection::EditWithoutAuthority),
             _ => self.reject(Rejection::WrongKey),
         }
+    }
+
+    /// An operator's edit to schedule (the newest replaces one waiting).
+    pub(super) fn on_edit(&mut self, e: coverage_wire::EditMsg, out: &mut Vec<WorldOutput>) {
+        if self.pending_edit.is_some() {
+            out.push(WorldOutput::Notice(WorldNotice::EditReplaced));
+        }
+        self.pending_edit = Some(e);
     }
 
     pub(super) fn on_token(
@@ -101,7 +105,7 @@ impl WorldCore {
         // waiting for its position, may get the tick's counts again
         // without it.
         if let Some(tick) = awaited {
-            if self.answers.all_in(self.membership.len()) {
+            if self.answers.all_in() {
                 self.tick_answered(now, tick, out);
             } else if self.clock.recounts_on_loss() {
                 self.recount(tick, out);

@@ -20,6 +20,11 @@ pub(super) const MAX_PENDING_CLAIMS: usize = 1024;
 /// Robots alive or said hello that the world keeps track of at most: the
 /// largest scenario's robots twice over (a flood of ids goes no further).
 const MAX_WAITING: usize = 2 * coverage_scenario::MAX_ROBOTS;
+/// Ids beyond the scenario's robots that the world admits (and grants to
+/// `--id auto` robots) at least: ids `0..N + max(N, SPARE_IDS)` take part,
+/// any other is refused (a flood of made-up ids, or a certificate for an
+/// id the swarm never issued, goes no further).
+pub const SPARE_IDS: usize = 64;
 /// A robot placed by the world starts on a point of this many by this many
 /// over the arena.
 const FREE_SPOT_GRID: usize = 32;
@@ -32,7 +37,7 @@ pub(crate) struct Member {
 }
 
 /// The world's book of who takes part.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub(crate) struct Membership {
     members: BTreeMap<u32, Member>,
     hellos: BTreeMap<u32, HelloMsg>,
@@ -40,15 +45,44 @@ pub(crate) struct Membership {
     /// Ids granted to `--id auto` robots, with when: released when the
     /// robot's token goes, or after [`CLAIM_TTL`] if it never showed one.
     claimed: BTreeMap<u32, Time>,
+    /// Ids below this take part (see [`SPARE_IDS`]).
+    id_limit: u32,
+}
+
+/// The ids a swarm of `robots` admits: `0..id_limit(robots)`.
+pub fn id_limit(robots: usize) -> u32 {
+    let n = robots.min(coverage_scenario::MAX_ROBOTS);
+    u32::try_from(n + n.max(SPARE_IDS)).unwrap_or(u32::MAX)
 }
 
 impl Membership {
+    /// The book of a swarm of `robots` (the scenario's).
+    pub fn new(robots: usize) -> Self {
+        Self {
+            members: BTreeMap::new(),
+            hellos: BTreeMap::new(),
+            alive: BTreeSet::new(),
+            claimed: BTreeMap::new(),
+            id_limit: id_limit(robots),
+        }
+    }
+
+    fn known(&self, id: u32) -> Result<(), Rejection> {
+        if id < self.id_limit {
+            Ok(())
+        } else {
+            Err(Rejection::UnknownId)
+        }
+    }
+
     /// A robot said hello; a pose outside `arena` is no place to start.
     ///
     /// # Errors
+    /// [`Rejection::UnknownId`]: an id the swarm does not admit;
     /// [`Rejection::TooMany`]: hellos of ids with no token yet wait, but not
     /// without end.
     pub fn hello(&mut self, h: &HelloMsg, arena: &Rect) -> Result<(), Rejection> {
+        self.known(h.id)?;
         if self.hellos.len() >= MAX_WAITING && !self.hellos.contains_key(&h.id) {
             return Err(Rejection::TooMany);
         }
@@ -63,8 +97,10 @@ impl Membership {
     /// Robot `id`'s token came.
     ///
     /// # Errors
+    /// [`Rejection::UnknownId`]: an id the swarm does not admit;
     /// [`Rejection::TooMany`]: past the most the world keeps track of.
     pub fn came(&mut self, id: u32) -> Result<(), Rejection> {
+        self.known(id)?;
         if self.alive.len() >= MAX_WAITING && !self.members.contains_key(&id) {
             return Err(Rejection::TooMany);
         }
@@ -78,6 +114,13 @@ impl Membership {
     pub fn went(&mut self, id: u32) -> bool {
         self.alive.remove(&id);
         self.claimed.remove(&id);
+        self.hellos.remove(&id);
+        self.members.remove(&id).is_some()
+    }
+
+    /// Member `id` is dropped for its silence while its token lives: to
+    /// take part again it says hello again. Returns whether it was one.
+    pub fn drop_member(&mut self, id: u32) -> bool {
         self.hellos.remove(&id);
         self.members.remove(&id).is_some()
     }
@@ -106,22 +149,21 @@ impl Membership {
         if self.claimed.len() >= MAX_PENDING_CLAIMS {
             return None;
         }
-        let id = self.free_id();
+        let id = self.free_id()?;
         self.claimed.insert(id, now);
         Some(id)
     }
 
-    /// The lowest id nobody holds, was granted, or announced itself with:
-    /// the scenario's poses are used in order, and no id is granted twice.
-    fn free_id(&self) -> u32 {
-        (0..=u32::MAX)
-            .find(|id| {
-                !self.claimed.contains_key(id)
-                    && !self.alive.contains(id)
-                    && !self.members.contains_key(id)
-                    && !self.hellos.contains_key(id)
-            })
-            .unwrap_or(u32::MAX)
+    /// The lowest id the swarm admits that nobody holds, was granted, or
+    /// announced itself with: the scenario's poses are used in order, and
+    /// no id is granted twice.
+    fn free_id(&self) -> Option<u32> {
+        (0..self.id_limit).find(|id| {
+            !self.claimed.contains_key(id)
+                && !self.alive.contains(id)
+                && !self.members.contains_key(id)
+                && !self.hellos.contains_key(id)
+        })
     }
 
     /// Robots that are ready join from `tick`, at their own pose, else
@@ -225,7 +267,7 @@ mod tests {
 
     #[test]
     fn a_robot_is_ready_once_alive_and_greeted_then_admitted_where_it_says() {
-        let mut m = Membership::default();
+        let mut m = Membership::new(6);
         m.came(4).unwrap();
         assert!(!m.enough(1), "no hello yet");
         m.hello(&HelloMsg::new(4, Some([1.0, 0.5, 0.0])), &arena())
@@ -249,7 +291,7 @@ mod tests {
 
     #[test]
     fn claims_grant_the_lowest_free_id_once_and_expire() {
-        let mut m = Membership::default();
+        let mut m = Membership::new(6);
         let t = |s: f64| Time::from_secs_f64(s);
         m.came(0).unwrap();
         assert_eq!(m.claim(t(0.0)), Some(1));
@@ -260,7 +302,7 @@ mod tests {
 
     #[test]
     fn robots_placed_by_the_world_never_share_a_spot() {
-        let mut m = Membership::default();
+        let mut m = Membership::new(6);
         for id in 0..3 {
             m.came(id).unwrap();
             m.hello(&HelloMsg::new(id, None), &arena()).unwrap();

@@ -38,7 +38,9 @@ use clocking::{clock_for, WorldClock};
 use failures::Failures;
 use membership::Membership;
 
+pub use answers::{MEMBER_TIMEOUT, MEMBER_TIMEOUT_TICKS};
 pub use clocking::{Clocking, LockstepClock, RealtimeClock, FIRST_TICK_WAIT, START_TICKS};
+pub use membership::{id_limit, SPARE_IDS};
 pub use output::{
     Applied, Failure, RobotRecord, TickState, TickStep, WorldEnd, WorldNotice, WorldOutput,
 };
@@ -62,6 +64,12 @@ pub struct WorldConfig {
     pub start_timeout: Duration,
     /// Lockstep or real time.
     pub clocking: Clocking,
+    /// Whether operators' edits put on the network's edit key are taken:
+    /// anybody on an open network can put there, so a world takes them only
+    /// when started to (`sim-world --edits-from-network`, with DEPLOY.md's
+    /// access rules to say who may). Its driver's own edits
+    /// ([`Input::OperatorEdit`]: the view it hosts) need no such leave.
+    pub edits_from_network: bool,
 }
 
 /// Where the world is.
@@ -121,19 +129,21 @@ pub struct WorldCore {
     started: Time,
     rejected: BTreeMap<Rejection, u64>,
     wake: Option<Time>,
+    edits_from_network: bool,
 }
 
 impl WorldCore {
     /// A world that has not started.
     pub fn new(config: WorldConfig) -> Self {
         let s = &config.scenario;
+        let robots = s.robot_count();
         Self {
             expect: config.expect.unwrap_or(s.robot_count()),
             start_timeout: config.start_timeout,
             clock: clock_for(&config.clocking, s.time.dt),
             grid: NeighbourGrid::for_arena(s.arena.x, s.arena.y, s.robot_count()),
             scenario: config.scenario,
-            membership: Membership::default(),
+            membership: Membership::new(robots),
             answers: Answers::default(),
             sent: Time::ZERO,
             failures: Failures::default(),
@@ -144,6 +154,7 @@ impl WorldCore {
             started: Time::ZERO,
             rejected: BTreeMap::new(),
             wake: None,
+            edits_from_network: config.edits_from_network,
         }
     }
 
@@ -156,7 +167,8 @@ impl WorldCore {
         // queries' ends are left to do: a robot leaving then is no failure.
         let over = matches!(self.phase, Phase::Closing { .. } | Phase::Done);
         match input {
-            Input::Message { .. } | Input::Token { .. } if over => {}
+            Input::Message { .. } | Input::Token { .. } | Input::OperatorEdit(_) if over => {}
+            Input::OperatorEdit(e) => self.on_edit(e, out),
             Input::Start if self.phase == Phase::New => self.start(now, out),
             Input::Message { topic, message } => {
                 self.on_message(now, topic, &message.message(), out)
@@ -187,6 +199,8 @@ impl WorldCore {
     }
 
     fn start(&mut self, now: Time, out: &mut Vec<WorldOutput>) {
+        // The edit key is heard either way: without leave to take edits
+        // from the network, what comes there is refused and counted.
         for n in [
             Net::DeclareToken(Topic::WorldAlive),
             Net::Subscribe(Pattern::AllCommands),

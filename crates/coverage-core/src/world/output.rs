@@ -187,6 +187,14 @@ pub enum WorldNotice {
     },
     /// A robot's liveliness token went.
     Gone(u32),
+    /// A member that answered no tick for the member timeout was dropped
+    /// (its token may live on: it says hello to take part again).
+    Dropped {
+        /// The robot.
+        id: u32,
+        /// The tick it was dropped at.
+        tick: u64,
+    },
     /// Lockstep: a robot did not answer in time.
     NoAnswer {
         /// The robot.
@@ -233,7 +241,15 @@ impl std::fmt::Display for WorldNotice {
             ),
             WorldNotice::NoAnswer { id, tick } => write!(
                 f,
-                "robot {id} did not answer tick {tick} in time; treated as stopped"
+                "robot {id} did not answer tick {tick} in time; treated as stopped, \
+                 and not waited for until it answers"
+            ),
+            WorldNotice::Dropped { id, tick } => write!(
+                f,
+                "robot {id} dropped at tick {tick}: no command for {} s and {} ticks \
+                 (it says hello to take part again)",
+                super::MEMBER_TIMEOUT.as_secs_f64(),
+                super::MEMBER_TIMEOUT_TICKS
             ),
             WorldNotice::EditReplaced => {
                 write!(f, "a newer edit replaces the one not yet scheduled")

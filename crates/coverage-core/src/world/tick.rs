@@ -26,12 +26,13 @@ impl WorldCore {
     pub(super) fn begin_tick(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
         let steps = self.scenario.steps() as u64;
         // Joins and failures take effect between ticks.
+        self.drop_silent(now, k, out);
         self.admit(k, out);
         if k > 0 && self.clock.steps_as_next_begins() {
             self.step(now, k - 1, out);
         }
         self.schedule_edit(k, out);
-        self.answers.begin(self.membership.ids().collect());
+        self.answers.begin(self.membership.ids().collect(), k, now);
         // The poses go out first, then the report of the tick: whoever
         // observes the swarm from it (the whole partition, J, the files)
         // overlaps the robots' work instead of lengthening every tick.
@@ -55,11 +56,23 @@ impl WorldCore {
         match self.clock.begun(k, now) {
             Ends::Answered(deadline) => {
                 self.phase = Phase::Awaiting { tick: k, deadline };
-                if self.answers.all_in(self.membership.len()) {
+                if self.answers.all_in() {
                     self.tick_answered(now, k, out);
                 }
             }
             Ends::At(at) => self.phase = Phase::Before { tick: k + 1, at },
+        }
+    }
+
+    /// Members silent for the member timeout are dropped, their tokens or
+    /// not (see [`super::answers`]).
+    fn drop_silent(&mut self, now: Time, k: u64, out: &mut Vec<WorldOutput>) {
+        for id in self.answers.timed_out(now, k) {
+            if self.membership.drop_member(id) {
+                self.answers.forget(id, None);
+                self.failures.lost(id, self.run_time);
+                out.push(WorldOutput::Notice(WorldNotice::Dropped { id, tick: k }));
+            }
         }
     }
 
@@ -90,10 +103,16 @@ impl WorldCore {
             Topic::Clock,
             self.clock_msg(k, ClockPhase::Poses),
         )));
-        let version = self.scenario.density.latest_version();
+        let density = &self.scenario.density;
+        let version = density.latest_version();
+        let digest = density
+            .updates
+            .last()
+            .map_or(0, |u| coverage_wire::DensityMsg::from(u).digest());
         for (id, m) in self.membership.iter() {
             let p = m.pose;
-            let msg = Message::Pose(PoseMsg::new(k, t, [p.x, p.y, p.theta], version));
+            let msg = PoseMsg::new(k, t, [p.x, p.y, p.theta], version).with_density_digest(digest);
+            let msg = Message::Pose(msg);
             out.push(WorldOutput::Net(Net::Put(Topic::Pose(id), msg)));
         }
     }
@@ -109,12 +128,14 @@ impl WorldCore {
     }
 
     /// Robots per neighbourhood cell, from where the members stand (the
-    /// cell each one publishes on).
+    /// cell each one publishes on); a silent member is not counted, so
+    /// nobody waits for its position.
     fn occupancy(&self) -> Vec<u16> {
         let domain = self.scenario.rect();
         let points: Vec<[f64; 2]> = self
             .membership
             .iter()
+            .filter(|(id, _)| !self.answers.is_silent(*id))
             .map(|(_, m)| {
                 let p = domain.project(m.pose.controlled_point(&self.scenario.dynamics));
                 [p.x, p.y]
@@ -182,7 +203,8 @@ impl WorldCore {
         for id in ids {
             let latest = self.answers.get(id);
             let on_time = latest.is_some_and(|c| c.tick == tick);
-            if rule.say_missing && !on_time {
+            // Said once, when it falls silent (see `answers`).
+            if rule.say_missing && !on_time && !self.answers.is_silent(id) {
                 out.push(WorldOutput::Notice(WorldNotice::NoAnswer { id, tick }));
             }
             let usable = latest
@@ -207,6 +229,7 @@ impl WorldCore {
             });
         }
         step.latency = self.clock.latency(tick, now, self.sent, step.late);
+        self.answers.close(tick);
         self.effort_total += step.effort * dt;
         step.members = self.membership.len();
         step.failures_pending = self.failures.pending();

@@ -358,5 +358,7 @@ fn world_core(scenario: &Scenario, expect: usize) -> WorldCore {
         expect: Some(expect),
         start_timeout: START_TIMEOUT,
         clocking: Clocking::Realtime(RealtimeClock::new(HOLD_TICKS)),
+        // The schedule's edits stand for an operator with authority.
+        edits_from_network: true,
     })
 }

@@ -20,8 +20,10 @@ pub use world::{ClockMsg, Phase, PoseMsg};
 /// density version they were computed with; 3: lockstep has no
 /// acknowledgements, the counts come with the poses' clock; 4: commands
 /// carry the robot's refusals by reason; 5: terms carry their sender's
-/// `∂G/∂t`; 6: the clock names the tick's members).
-pub const PROTOCOL_VERSION: u16 = 6;
+/// `∂G/∂t`; 6: the clock names the tick's members; 7: refusals of unknown
+/// ids and unconfirmed density updates are counted, a pose names its
+/// density version's digest).
+pub const PROTOCOL_VERSION: u16 = 7;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;

@@ -38,23 +38,32 @@ pub struct NetStats {
     pub rejections: Rejections,
 }
 
-/// A receiver's messages refused after decoding, by reason (cumulative),
+/// A receiver's messages refused after decoding, by reason (cumulative,
+/// saturating at `u32::MAX`: it rides on every command, so it stays small),
 /// named as in `network.json`: the reasons of `coverage_core::Rejection`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct Rejections {
     /// Its kind or sender does not fit the key it came on.
-    pub wrong_key: u64,
+    pub wrong_key: u32,
     /// A tick further ahead than any genuine one.
-    pub future_tick: u64,
+    pub future_tick: u32,
     /// A tick further behind than any that still counts.
-    pub stale_tick: u64,
+    pub stale_tick: u32,
     /// A `Finished` clock that was not plausible yet.
-    pub early_finish: u64,
+    pub early_finish: u32,
     /// A new sender past the most a robot keeps.
-    pub too_many_senders: u64,
+    pub too_many_senders: u32,
     /// A neighbour's message from an id the world's clock does not name.
-    pub not_member: u64,
+    pub not_member: u32,
+    /// An id the swarm does not admit.
+    pub unknown_id: u32,
+    /// A density update no pose of the world confirmed.
+    pub unconfirmed_density: u32,
+    /// A neighbour's position no robot could be at.
+    pub implausible_position: u32,
+    /// An operator's edit from the network that the world does not take.
+    pub edit_without_authority: u32,
 }
 
 impl Rejections {
@@ -67,9 +76,13 @@ impl Rejections {
             self.early_finish,
             self.too_many_senders,
             self.not_member,
+            self.unknown_id,
+            self.unconfirmed_density,
+            self.implausible_position,
+            self.edit_without_authority,
         ]
         .iter()
-        .fold(0u64, |a, b| a.saturating_add(*b))
+        .fold(0u64, |a, b| a.saturating_add(u64::from(*b)))
     }
 }
 

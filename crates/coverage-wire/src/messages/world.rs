@@ -57,6 +57,9 @@ pub struct PoseMsg {
     pub pose: [f64; 3],
     /// Version of the density in force.
     pub density_version: u32,
+    /// [`crate::DensityMsg::digest`] of that version's update (0 for the
+    /// scenario's own density, version 0).
+    pub density_digest: u64,
 }
 
 impl ClockMsg {
@@ -102,6 +105,13 @@ impl PoseMsg {
             time,
             pose,
             density_version,
+            density_digest: 0,
         }
+    }
+
+    /// The same pose naming the digest of its density version's update.
+    pub fn with_density_digest(mut self, digest: u64) -> Self {
+        self.density_digest = digest;
+        self
     }
 }

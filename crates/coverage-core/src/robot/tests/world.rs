@@ -92,10 +92,21 @@ fn update(version: u32) -> Message {
     }))
 }
 
+/// The pose of `tick` naming update `u` (a `Message::Density`) as the
+/// version in force, with its digest, as the world's do.
+fn pose_naming(tick: u64, id: u32, u: &Message) -> Message {
+    let (Message::Density(d), Message::Pose(p)) = (u, pose(tick, id, 0)) else {
+        unreachable!()
+    };
+    let mut p = p.with_density_digest(d.digest());
+    p.density_version = d.version;
+    Message::Pose(p)
+}
+
 #[test]
 fn a_pose_naming_a_density_version_the_robot_lacks_is_taken_once_the_world_gave_it() {
     let mut r = lockstep_robot();
-    let out = msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 1));
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose_naming(0, 1, &update(1)));
     let query = nets(&out)
         .into_iter()
         .find_map(|n| match n {
@@ -150,15 +161,50 @@ fn a_robot_that_cannot_get_the_density_version_commands_no_motion() {
 }
 
 #[test]
-fn density_updates_are_taken_only_in_version_order() {
+fn density_updates_are_taken_in_version_order_once_a_pose_confirms_them() {
     let s = scenario(1.0, "lloyd");
     let mut r = running(&s, 1);
-    msg(&mut r, 0, Topic::Density, &update(2));
-    assert_eq!(r.density_version(), 0, "a gap is not taken");
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
     msg(&mut r, 0, Topic::Density, &update(1));
+    assert_eq!(r.density_version(), 0, "offered: no pose named it yet");
+    msg(&mut r, 0, Topic::Pose(1), &pose_naming(0, 1, &update(1)));
     assert_eq!(r.density_version(), 1);
     msg(&mut r, 0, Topic::Density, &update(1));
     assert_eq!(r.density_version(), 1, "a repeat changes nothing");
+}
+
+#[test]
+fn a_forged_density_update_of_the_next_version_is_refused_and_counted() {
+    let s = scenario(1.0, "lloyd");
+    let mut r = running(&s, 1);
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    // Someone puts a version 1 the world never made; the world's next pose
+    // still names version 0: nothing changes.
+    let forged = update_at(1, 0.0, 0.1);
+    msg(&mut r, 1, Topic::Density, &forged);
+    msg(&mut r, 1, Topic::Clock, &clock(1, true, vec![1, 1, 1]));
+    msg(&mut r, 1, Topic::Pose(1), &pose(1, 1, 0));
+    assert_eq!(r.density_version(), 0);
+    // The world's own version 1 comes; its pose names it: the genuine one
+    // is taken, the forged one refused and counted.
+    msg(&mut r, 2, Topic::Density, &update(1));
+    msg(&mut r, 2, Topic::Clock, &clock(2, true, vec![1, 1, 1]));
+    msg(&mut r, 2, Topic::Pose(1), &pose_naming(2, 1, &update(1)));
+    assert_eq!(r.density_version(), 1);
+    let Message::Density(genuine) = update(1) else {
+        unreachable!()
+    };
+    let held = r
+        .robot()
+        .and_then(|r| r.density.held().updates.last().cloned());
+    assert_eq!(held, Some(genuine.to_update()));
+    // Refused twice: by the pose of tick 1 (version 0), which did not
+    // confirm it, and again when put once more.
+    msg(&mut r, 3, Topic::Density, &forged);
+    msg(&mut r, 3, Topic::Clock, &clock(3, true, vec![1, 1, 1]));
+    msg(&mut r, 3, Topic::Pose(1), &pose_naming(3, 1, &update(1)));
+    assert_eq!(r.rejected().get(&Rejection::UnconfirmedDensity), Some(&2));
 }
 
 fn update_at(version: u32, start: f64, duration: f64) -> Message {
@@ -175,7 +221,11 @@ fn update_at(version: u32, start: f64, duration: f64) -> Message {
 fn synced_at_tick_3(answer: &[Message]) -> (RobotNode, Option<coverage_wire::CommandMsg>) {
     let mut r = running(&scenario(1.0, "lloyd"), 1);
     msg(&mut r, 0, Topic::Clock, &clock(3, true, vec![1, 1, 1]));
-    let out = msg(&mut r, 0, Topic::Pose(1), &pose(3, 1, 5));
+    let newest = answer
+        .iter()
+        .find(|m| matches!(m, Message::Density(d) if d.version == 5))
+        .expect("the answer holds version 5");
+    let out = msg(&mut r, 0, Topic::Pose(1), &pose_naming(3, 1, newest));
     let query = nets(&out)
         .into_iter()
         .find_map(|n| match n {
@@ -224,17 +274,71 @@ fn a_robot_keeps_only_the_updates_a_later_tick_needs() {
     let s = scenario(5.0, "lloyd");
     let mut r = running(&s, 1);
     msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
-    for v in 1..=10u32 {
-        let start = f64::from(v) * 0.1;
-        msg(&mut r, 0, Topic::Density, &update_at(v, start, 0.05));
+    let updates: Vec<Message> = (1..=10u32)
+        .map(|v| update_at(v, f64::from(v) * 0.1, 0.05))
+        .collect();
+    for u in &updates {
+        msg(&mut r, 0, Topic::Density, u);
     }
+    let newest = &updates[9];
+    msg(&mut r, 0, Topic::Clock, &clock(1, false, Vec::new()));
+    msg(&mut r, 0, Topic::Pose(1), &pose_naming(1, 1, newest));
     assert_eq!(r.density_version(), 10);
     let kept = |r: &RobotNode| r.robot().map(|r| r.density.held().updates.len());
     assert_eq!(kept(&r), Some(10));
     // At 0.72 s versions 1–6 are over and 7 is under way: 6 is the state.
-    msg(&mut r, 720, Topic::Pose(1), &pose(7, 1, 7));
+    msg(&mut r, 720, Topic::Clock, &clock(7, false, Vec::new()));
+    msg(&mut r, 720, Topic::Pose(1), &pose_naming(7, 1, newest));
     assert_eq!(kept(&r), Some(5), "6, 7, 8, 9 and 10 are kept");
-    msg(&mut r, 2000, Topic::Pose(1), &pose(20, 1, 10));
+    msg(&mut r, 2000, Topic::Clock, &clock(20, false, Vec::new()));
+    msg(&mut r, 2000, Topic::Pose(1), &pose_naming(20, 1, newest));
     assert_eq!(kept(&r), Some(1));
     assert_eq!(r.density_version(), 10);
+}
+
+#[test]
+fn a_robot_the_clock_no_longer_names_says_hello_again() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    let hello = |out: &[RobotOutput]| {
+        puts(&nets(out))
+            .into_iter()
+            .any(|(t, m)| t == Topic::Hello(1) && matches!(m, Message::Hello(_)))
+    };
+    // A clock of the robot's own tick that names it: nothing to say.
+    assert!(!hello(&msg(
+        &mut r,
+        1,
+        Topic::Clock,
+        &clock(0, true, vec![1, 1, 1])
+    )));
+    // The world dropped it (it fell silent): the next tick's clock names
+    // robots 0 and 2 only, and it asks to take part again, once per hello
+    // period.
+    let without = |tick| {
+        let c = ClockMsg::new(tick, tick as f64 * 0.1, 0, Phase::Poses, true)
+            .with_members([0, 2])
+            .with_occupancy(vec![1, 0, 1]);
+        Message::Clock(c)
+    };
+    assert!(hello(&msg(&mut r, 2, Topic::Clock, &without(1))));
+    assert!(!hello(&msg(&mut r, 3, Topic::Clock, &without(2))));
+    let later = 3 + tuning().hello_period.as_millis() as u64;
+    assert!(hello(&msg(&mut r, later, Topic::Clock, &without(2))));
+}
+
+#[test]
+fn a_forged_pose_ahead_of_the_clock_never_shadows_the_genuine_ones() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    // 8 ticks ahead, inside the pose jump (2 s of 0.1 s ticks): held, not
+    // taken.
+    msg(&mut r, 1, Topic::Pose(1), &pose(8, 1, 0));
+    assert_eq!(r.tick(), Some(0));
+    hear(&mut r, 2, 0, 0);
+    assert!(command(&hear(&mut r, 2, 2, 0)).is_some());
+    msg(&mut r, 3, Topic::Clock, &clock(1, true, vec![1, 1, 1]));
+    msg(&mut r, 3, Topic::Pose(1), &pose(1, 1, 0));
+    assert_eq!(r.tick(), Some(1), "the genuine pose of the clock's tick");
 }

@@ -126,3 +126,39 @@ fn an_edit_flood_keeps_the_history_and_the_scenario_bounded() {
         .count();
     assert_eq!(replies, 1);
 }
+
+#[test]
+fn an_edit_from_the_network_needs_the_worlds_leave_and_its_own_view_does_not() {
+    let mut w = WorldCore::new(WorldConfig {
+        scenario: scenario(1.0, "lloyd"),
+        expect: None,
+        start_timeout: Duration::from_secs(10),
+        clocking: Clocking::Lockstep(LockstepClock {
+            tick_timeout: Duration::from_secs(2),
+            pace: None,
+        }),
+        edits_from_network: false,
+    });
+    w.handle_vec(at(0), Input::Start);
+    for id in 0..3 {
+        arrive(&mut w, 1, id, None);
+    }
+    msg(&mut w, 2, Topic::Edit, &edit());
+    assert_eq!(
+        w.rejected().get(&crate::Rejection::EditWithoutAuthority),
+        Some(&1)
+    );
+    let Message::Edit(e) = edit() else {
+        unreachable!()
+    };
+    w.handle_vec(at(2), Input::OperatorEdit(e));
+    for id in 0..3 {
+        answer(&mut w, 3, id, 0, [0.0, 0.0]);
+    }
+    let out = w.handle_vec(at(3), Input::Wake);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, WorldOutput::Notice(WorldNotice::Scheduled { .. }))),
+        "the view's edit is scheduled"
+    );
+}

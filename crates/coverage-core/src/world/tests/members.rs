@@ -82,7 +82,29 @@ fn a_flood_of_claims_is_capped() {
     let granted = (0..crate::world::membership::MAX_PENDING_CLAIMS as u64 + 10)
         .filter(|q| grant(&mut w, *q, 1).is_some())
         .count();
-    assert_eq!(granted, crate::world::membership::MAX_PENDING_CLAIMS);
+    // Claims are granted from the ids the swarm admits, and no more.
+    let limit = crate::world::id_limit(w.scenario().robot_count()) as usize;
+    assert_eq!(
+        granted,
+        limit.min(crate::world::membership::MAX_PENDING_CLAIMS)
+    );
+}
+
+#[test]
+fn ids_the_swarm_does_not_admit_are_refused_and_counted() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    let limit = crate::world::id_limit(w.scenario().robot_count());
+    arrive(&mut w, 1, limit - 1, None);
+    arrive(&mut w, 1, limit, None);
+    let refused = w.rejected().get(&crate::Rejection::UnknownId).copied();
+    assert_eq!(refused, Some(2), "its token and its hello");
+    w.handle_vec(at(10_001), Input::Wake); // starts with those present
+    let ids: Vec<u32> = w.members().map(|m| m.0).collect();
+    assert!(
+        ids.contains(&(limit - 1)) && !ids.contains(&limit),
+        "{ids:?}"
+    );
 }
 
 #[test]
@@ -125,11 +147,12 @@ fn a_hello_pose_outside_the_arena_is_no_place_to_start_and_hellos_are_capped() {
         w.scenario().rect().contains(Vec2::new(p.x, p.y), 0.0),
         "{p:?}"
     );
-    let before = w
-        .rejected()
-        .get(&crate::Rejection::TooMany)
-        .copied()
-        .unwrap_or(0);
+    let count = |w: &WorldCore| {
+        let r = w.rejected();
+        r.get(&crate::Rejection::TooMany).copied().unwrap_or(0)
+            + r.get(&crate::Rejection::UnknownId).copied().unwrap_or(0)
+    };
+    let before = count(&w);
     for id in 1..=(2 * coverage_scenario::MAX_ROBOTS as u32 + 5) {
         msg(
             &mut w,
@@ -138,10 +161,86 @@ fn a_hello_pose_outside_the_arena_is_no_place_to_start_and_hellos_are_capped() {
             &Message::Hello(HelloMsg::new(id, None)),
         );
     }
-    let after = w
-        .rejected()
-        .get(&crate::Rejection::TooMany)
-        .copied()
-        .unwrap_or(0);
+    let after = count(&w);
     assert!(after >= before + 5, "the flood of hellos was kept");
+}
+
+/// The clock put in `out`, if any.
+fn clock_of(out: &[WorldOutput]) -> Option<coverage_wire::ClockMsg> {
+    puts(&world_nets(out))
+        .into_iter()
+        .find_map(|(t, m)| match (t, m) {
+            (Topic::Clock, Message::Clock(c)) => Some(c.clone()),
+            _ => None,
+        })
+}
+
+#[test]
+fn a_member_that_never_answers_costs_one_tick_timeout_then_is_dropped() {
+    let mut w = lockstep(scenario(10.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    for id in 0..3 {
+        arrive(&mut w, 1, id, None);
+    }
+    answer(&mut w, 2, 0, 0, [0.0, 0.0]);
+    answer(&mut w, 2, 1, 0, [0.0, 0.0]);
+    // Robot 2 holds its token and never answers: tick 0 waits its timeout.
+    let out = w.handle_vec(at(1 + 2000), Input::Wake);
+    assert_eq!(stepped(&out)[0].late, 1);
+    let mut ms = 1 + 2000;
+    let mut dropped_at = None;
+    for k in 1..40u64 {
+        let out = w.handle_vec(at(ms), Input::Wake);
+        if out
+            .iter()
+            .any(|o| matches!(o, WorldOutput::Notice(WorldNotice::Dropped { id: 2, .. })))
+        {
+            dropped_at = Some(k);
+        }
+        let c = clock_of(&out).expect("tick k begins");
+        assert_eq!(c.tick, k);
+        let counted: u16 = c.occupancy.iter().sum();
+        assert_eq!(counted, 2, "tick {k}: nobody waits for robot 2's position");
+        assert_eq!(c.is_member(2), dropped_at.is_none());
+        answer(&mut w, ms, 0, k, [0.0, 0.0]);
+        let out = answer(&mut w, ms, 1, k, [0.0, 0.0]);
+        let s = stepped(&out);
+        assert_eq!(s.len(), 1, "tick {k} steps without waiting for robot 2");
+        assert!(
+            !out.iter()
+                .any(|o| matches!(o, WorldOutput::Notice(WorldNotice::NoAnswer { id: 2, .. }))),
+            "its silence is said once"
+        );
+        ms += 100;
+    }
+    // Dropped once both MEMBER_TIMEOUT and MEMBER_TIMEOUT_TICKS passed.
+    assert_eq!(dropped_at, Some(MEMBER_TIMEOUT_TICKS));
+    assert!(w.failures().iter().any(|f| f.id == 2));
+    // Its hello (the robot asks again when a clock no longer names it)
+    // brings it back at the next tick.
+    arrive(&mut w, ms, 2, None);
+    let out = w.handle_vec(at(ms), Input::Wake);
+    assert!(out
+        .iter()
+        .any(|o| matches!(o, WorldOutput::Notice(WorldNotice::Joined { id: 2, .. }))));
+}
+
+#[test]
+fn a_silent_member_that_answers_the_tick_awaited_is_waited_for_again() {
+    let (mut w, _) = started();
+    answer(&mut w, 2, 0, 0, [0.0, 0.0]);
+    answer(&mut w, 2, 1, 0, [0.0, 0.0]);
+    w.handle_vec(at(2001), Input::Wake); // tick 0 times out
+    let out = w.handle_vec(at(2001), Input::Wake);
+    assert_eq!(clock_of(&out).map(|c| c.tick), Some(1));
+    // Robot 2 is back and answers tick 1 first: now it is waited for.
+    answer(&mut w, 2002, 2, 1, [0.0, 0.0]);
+    answer(&mut w, 2002, 0, 1, [0.0, 0.0]);
+    assert!(stepped(&answer(&mut w, 2002, 1, 1, [0.0, 0.0])).len() == 1);
+    let out = w.handle_vec(at(2002), Input::Wake);
+    let c = clock_of(&out).unwrap();
+    assert_eq!(c.occupancy.iter().sum::<u16>(), 3);
+    answer(&mut w, 2003, 0, 2, [0.0, 0.0]);
+    let out = answer(&mut w, 2003, 1, 2, [0.0, 0.0]);
+    assert!(stepped(&out).is_empty(), "tick 2 waits for robot 2 again");
 }

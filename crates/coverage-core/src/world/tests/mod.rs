@@ -24,6 +24,7 @@ fn lockstep(s: coverage_scenario::Scenario) -> WorldCore {
             tick_timeout: Duration::from_secs(2),
             pace: None,
         }),
+        edits_from_network: true,
     })
 }
 

@@ -11,6 +11,7 @@ fn realtime(s: coverage_scenario::Scenario, clock: RealtimeClock) -> WorldCore {
         expect: None,
         start_timeout: Duration::from_secs(10),
         clocking: Clocking::Realtime(clock),
+        edits_from_network: true,
     })
 }
 
