@@ -226,6 +226,10 @@ pub enum Rejection {
     /// An operator's edit on the network's edit key, which the world was
     /// not started to take (`sim-world --edits-from-network`).
     EditWithoutAuthority,
+    /// A second clock of a lockstep tick whose counts differ from the
+    /// first's after the robot took its pose, or a recount that raises a
+    /// count.
+    ConflictingClock,
 }
 
 impl Rejection {
@@ -242,6 +246,7 @@ impl Rejection {
             Rejection::UnconfirmedDensity => &mut counts.unconfirmed_density,
             Rejection::ImplausiblePosition => &mut counts.implausible_position,
             Rejection::EditWithoutAuthority => &mut counts.edit_without_authority,
+            Rejection::ConflictingClock => &mut counts.conflicting_clock,
         }
     }
 

@@ -127,7 +127,11 @@ impl Robot {
                 }
             }
         }
-        if self.pace.clock(c, current) {
+        let (changed, refused) = self.pace.clock(c, current);
+        if let Some(why) = refused {
+            cx.reject(why);
+        }
+        if changed {
             if let Stage::Gathering(k) = self.stage {
                 let go = self.ask(cx.now, k, |pace, look| pace.counts(k, look));
                 self.go(cx, k, go);

@@ -111,8 +111,9 @@ pub(crate) trait Pace: std::fmt::Debug + Send + Sync {
     fn took_over(&mut self, arrived: Option<Time>) -> Option<Time>;
 
     /// A clock of the world's, `current` if it is of the robot's tick (or a
-    /// little ahead); returns whether it brought the tick's counts.
-    fn clock(&mut self, c: &ClockMsg, current: bool) -> bool;
+    /// little ahead); returns whether it brought the tick's counts, and a
+    /// refusal to count (a clock that conflicts with one already held).
+    fn clock(&mut self, c: &ClockMsg, current: bool) -> (bool, Option<crate::io::Rejection>);
 
     /// A position of the tick under way was counted.
     fn heard(&mut self, counted: Counted, hood: &Neighbourhood);

@@ -76,7 +76,7 @@ impl Robot {
                 return;
             }
         }
-        if self.world.hold_if_ahead(p, own) {
+        if self.world.hold_if_ahead(p) {
             return; // taken when a clock names its tick
         }
         self.heard_world(cx.now);

@@ -150,8 +150,8 @@ impl Pace for Realtime {
         arrived.map(|at| at + self.wait)
     }
 
-    fn clock(&mut self, _: &ClockMsg, _: bool) -> bool {
-        false
+    fn clock(&mut self, _: &ClockMsg, _: bool) -> (bool, Option<crate::io::Rejection>) {
+        (false, None)
     }
 
     fn heard(&mut self, _: Counted, _: &Neighbourhood) {}

@@ -80,13 +80,15 @@ impl WorldLink {
         self.held.take_if(|p| p.tick <= tick)
     }
 
-    /// Whether pose `p`, to a robot at tick `own`, skips a tick and lies
-    /// ahead of every clock taken: then it is held (the latest such), not
-    /// taken. The next tick's pose is never held, so a lost clock costs
-    /// nothing; a forged one of the next tick costs the robot that tick.
-    pub fn hold_if_ahead(&mut self, p: &PoseMsg, own: Option<u64>) -> bool {
-        let skips = own.is_some_and(|t| p.tick > t.saturating_add(1));
-        let ahead = skips && self.clock_tick.is_none_or(|t| p.tick > t);
+    /// Whether pose `p` lies beyond the tick after the latest clock taken:
+    /// then it is held (the latest such), not taken. The tick after the
+    /// clock's is never held, so one lost clock costs nothing; a forged
+    /// pose of that tick costs the robot that tick, and a chain of forged
+    /// poses, each the next, stops there.
+    pub fn hold_if_ahead(&mut self, p: &PoseMsg) -> bool {
+        let ahead = self
+            .clock_tick
+            .is_some_and(|t| p.tick > t.saturating_add(1));
         if ahead && self.held.is_none_or(|h| p.tick > h.tick) {
             self.held = Some(*p);
         }
@@ -163,12 +165,13 @@ mod tests {
         let mut w = WorldLink::default();
         w.took_clock(10);
         let p = |t| PoseMsg::new(t, 0.0, [0.0; 3], 0);
-        assert!(!w.hold_if_ahead(&p(11), Some(10)), "the next tick's: never");
-        assert!(w.hold_if_ahead(&p(65), Some(10)));
-        assert!(!w.hold_if_ahead(&p(10), Some(8)), "of a clock taken");
+        assert!(!w.hold_if_ahead(&p(11)), "the clock's next tick: never");
+        assert!(w.hold_if_ahead(&p(12)), "a chain of next ticks stops");
+        assert!(w.hold_if_ahead(&p(65)));
+        assert!(!w.hold_if_ahead(&p(10)), "of a clock taken");
         assert_eq!(w.took_clock(11), None);
         assert_eq!(w.took_clock(65).map(|p| p.tick), Some(65));
-        assert!(w.hold_if_ahead(&p(70), Some(11)));
+        assert!(w.hold_if_ahead(&p(70)));
         w.forget_clock();
         assert_eq!(w.took_clock(80), None, "the world lost: nothing held");
     }

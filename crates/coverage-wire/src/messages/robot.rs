@@ -64,6 +64,8 @@ pub struct Rejections {
     pub implausible_position: u32,
     /// An operator's edit from the network that the world does not take.
     pub edit_without_authority: u32,
+    /// A second, different clock of a lockstep tick.
+    pub conflicting_clock: u32,
 }
 
 impl Rejections {
@@ -80,6 +82,7 @@ impl Rejections {
             self.unconfirmed_density,
             self.implausible_position,
             self.edit_without_authority,
+            self.conflicting_clock,
         ]
         .iter()
         .fold(0u64, |a, b| a.saturating_add(u64::from(*b)))

@@ -113,7 +113,8 @@ fn a_forged_future_pose_is_dropped_and_keeps_no_dead_world_alive() {
 fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it() {
     let s = scenario(10.0, "lloyd");
     let mut r = running(&s, 0);
-    msg(&mut r, 0, Topic::Clock, &clock(0, false, Vec::new()));
+    // The world's clock comes before each of its poses.
+    msg(&mut r, 0, Topic::Clock, &clock(40, false, Vec::new()));
     msg(&mut r, 1, Topic::Pose(0), &pose(40, 0, 0));
     r.handle_vec(
         Time::ZERO + tuning().world_timeout + Duration::from_millis(2),
@@ -124,6 +125,12 @@ fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it()
     // A forged far pose alone is not taken; the world's own next one is.
     msg(&mut r, later, Topic::Pose(0), &pose(u64::MAX, 0, 0));
     assert_eq!(r.tick(), None);
+    msg(
+        &mut r,
+        later + 1,
+        Topic::Clock,
+        &clock(41, false, Vec::new()),
+    );
     msg(&mut r, later + 1, Topic::Pose(0), &pose(41, 0, 0));
     assert_eq!(r.tick(), Some(41));
     // A world that ran far on while the robot was away is taken on its
@@ -133,8 +140,20 @@ fn a_robot_that_lost_the_world_takes_a_far_pose_only_once_the_next_confirms_it()
         Input::Wake,
     );
     assert_eq!(r.tick(), None);
+    msg(
+        &mut r,
+        later + 3000,
+        Topic::Clock,
+        &clock(90, false, Vec::new()),
+    );
     msg(&mut r, later + 3000, Topic::Pose(0), &pose(90, 0, 0));
     assert_eq!(r.tick(), None);
+    msg(
+        &mut r,
+        later + 3033,
+        Topic::Clock,
+        &clock(91, false, Vec::new()),
+    );
     msg(&mut r, later + 3033, Topic::Pose(0), &pose(91, 0, 0));
     assert_eq!(r.tick(), Some(91));
 }

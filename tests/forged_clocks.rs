@@ -1,0 +1,133 @@
+//! Forged clocks and poses ahead keep lockstep at its pace: right after
+//! each of the world's clocks, an independent Zenoh client puts clocks of
+//! that tick and the next announcing 200 robots in each cell (and recounts
+//! raising the counts), and once a second robot 3's pose at every tick of
+//! the run. The same run
+//! without them, first, is the measure: the attacked rate stays at least
+//! 2/3 of it (before the robots kept the counts of their own tick, such
+//! clocks took lockstep from 30 to 3.6 ticks/s). Its own test binary: the
+//! rates are measured with no other test beside it.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::*;
+use coverage_scenario::Scenario;
+use coverage_wire::{decode, encode, ClockMsg, Message, NeighbourGrid, Phase, PoseMsg};
+
+/// The robot whose poses are forged.
+const VICTIM: u32 = 3;
+/// Robots a forged clock announces in every cell.
+const FLOOD: u16 = 200;
+
+fn load(path: &std::path::Path) -> Scenario {
+    let text = std::fs::read_to_string(path).unwrap();
+    Scenario::from_toml(&text, "scenario.toml").unwrap()
+}
+
+fn rate_of(world: &World) -> f64 {
+    let metrics = json(&world.out.join("metrics.json"));
+    assert_eq!(robots_final(&metrics, "min_energy"), 6, "{metrics}");
+    metrics["laws"]["min_energy"]["ticks_per_second"]
+        .as_f64()
+        .unwrap()
+}
+
+/// Forged clocks of `tick` and the next, with real members and 200 robots
+/// in every cell, as a clock and as a recount.
+fn clocks(scenario: &Scenario, keys: &coverage_wire::Keys, tick: u64) -> Vec<(String, Vec<u8>)> {
+    let grid = NeighbourGrid::for_arena(scenario.arena.x, scenario.arena.y, scenario.robot_count());
+    let members = 0..scenario.robot_count() as u32;
+    let mut out = Vec::new();
+    for k in [tick, tick + 1] {
+        for phase in [Phase::Poses, Phase::Recount] {
+            let c = ClockMsg::new(k, k as f64 * scenario.time.dt, 0, phase, true)
+                .with_members(members.clone())
+                .with_occupancy(vec![FLOOD; grid.len()]);
+            out.push((keys.clock(), encode(&Message::Clock(c))));
+        }
+    }
+    out
+}
+
+/// Robot 3's pose at every tick of the run, where it started.
+fn poses(scenario: &Scenario, keys: &coverage_wire::Keys) -> Vec<(String, Vec<u8>)> {
+    let p = scenario.robots.initial[VICTIM as usize];
+    (0..=scenario.steps() as u64)
+        .map(|tick| {
+            let m = PoseMsg::new(tick, tick as f64 * scenario.time.dt, p, 0);
+            (keys.pose(VICTIM), encode(&Message::Pose(m)))
+        })
+        .collect()
+}
+
+/// For 3 s: right after each of the world's clocks, forged clocks of its
+/// tick and the next; once a second, robot 3's poses.
+async fn attack(s: coverage_zenoh::zenoh::Session, keys: coverage_wire::Keys, scenario: &Scenario) {
+    let sub = s.declare_subscriber(keys.clock()).await.unwrap();
+    let poses = poses(scenario, &keys);
+    let end = Instant::now() + Duration::from_secs(3);
+    let mut last_poses = Instant::now() - Duration::from_secs(1);
+    while Instant::now() < end {
+        let Ok(Ok(sample)) =
+            tokio::time::timeout(Duration::from_millis(200), sub.recv_async()).await
+        else {
+            continue;
+        };
+        let Ok(Message::Clock(c)) = decode(&sample.payload().to_bytes()) else {
+            continue;
+        };
+        if c.phase != Phase::Poses || c.occupancy.contains(&FLOOD) {
+            continue; // not the world's, or not a tick's first clock
+        }
+        for (key, bytes) in clocks(scenario, &keys, c.tick) {
+            s.put(key, bytes).await.unwrap();
+        }
+        if last_poses.elapsed() >= Duration::from_secs(1) {
+            last_poses = Instant::now();
+            for (key, bytes) in &poses {
+                s.put(key, bytes.clone()).await.unwrap();
+            }
+        }
+    }
+}
+
+fn run(forged: bool) -> f64 {
+    let dir = tmp(if forged {
+        "clocks-forged"
+    } else {
+        "clocks-clean"
+    });
+    let path = paper(&dir, 4.0, "min_energy");
+    let scenario = load(&path);
+    let mut procs = Procs::default();
+    let world = start_swarm(&mut procs, &dir, &path, &["--pace", "1"], 6);
+    world.wait_for_tick(3);
+    if forged {
+        with_session(&world, async |s, keys| attack(s, keys, &scenario).await);
+    }
+    wait_world(&mut procs, Duration::from_secs(120));
+    if forged {
+        let network = json(&world.out.join("network.json"));
+        let conflicts: u64 = network["robots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["rejections"]["conflicting_clock"].as_u64().unwrap_or(0))
+            .sum();
+        assert!(conflicts > 0, "no forged clock was refused: {network}");
+    }
+    rate_of(&world)
+}
+
+#[test]
+fn forged_clocks_and_poses_ahead_leave_lockstep_at_two_thirds_of_its_pace() {
+    let clean = run(false);
+    let forged = run(true);
+    eprintln!("rates: clean {clean:.2}, forged {forged:.2} ticks/s");
+    assert!(
+        forged >= clean * 2.0 / 3.0,
+        "{forged:.1} ticks/s under forged clocks against {clean:.1} clean"
+    );
+}
