@@ -8,6 +8,7 @@ use coverage_wire::{CellKey, ClockMsg, Phase, PositionMsg};
 
 use super::neighbourhood::{Counted, Neighbourhood};
 use super::pace::{Go, Look, Pace, Short};
+use super::tick_counts::TickCounts;
 use super::Tuning;
 use crate::io::Rejection;
 use crate::time::Time;
@@ -31,19 +32,8 @@ pub(crate) struct Lockstep {
     recheck: std::time::Duration,
     complete_timeout: std::time::Duration,
     growth: f64,
-    /// The occupancy counts in force (row-major over the neighbourhood
-    /// grid): those of the clock of the robot's tick.
-    occupancy: Vec<u16>,
-    /// The tick they belong to.
-    counts_tick: Option<u64>,
-    /// The tick whose pose the robot took last (`None`: none, or the world
-    /// was lost).
-    tick: Option<u64>,
-    /// The counts of a later tick's clock, and its phase, kept until the
-    /// robot takes that tick's pose: a clock of the next tick (a forged
-    /// one, or the world's own, early) never replaces the counts the robot
-    /// acts on.
-    ahead: Option<(u64, Phase, Vec<u16>)>,
+    /// The occupancy counts of each tick, from its clocks.
+    counts: TickCounts,
     /// When the robot started waiting for the robots the counts announce
     /// (or for its neighbours' `w`).
     waiting_since: Time,
@@ -61,10 +51,7 @@ impl Lockstep {
             recheck: tuning.recheck,
             complete_timeout: tuning.complete_timeout,
             growth: tuning.lockstep_growth,
-            occupancy: Vec::new(),
-            counts_tick: None,
-            tick: None,
-            ahead: None,
+            counts: TickCounts::default(),
             waiting_since: Time::ZERO,
             complete: true,
             missing: None,
@@ -78,7 +65,8 @@ impl Lockstep {
         // The robot's own cell is where its key is: the cell of its site.
         let own = watch.own_cell() == Some(cell);
         let n = self
-            .occupancy
+            .counts
+            .in_force()
             .get(watch.grid.index(cell))
             .copied()
             .unwrap_or(0);
@@ -206,62 +194,24 @@ impl Pace for Lockstep {
     }
 
     fn world_lost(&mut self) {
-        self.tick = None;
-        self.ahead = None;
+        self.counts.forget();
     }
 
     fn took_over(&mut self, _: Option<Time>) -> Option<Time> {
         None
     }
 
-    /// A tick's counts come with its poses' clock, which the world puts
-    /// once, before the poses; a recount of the same tick (a robot was
-    /// lost) replaces them, and only ever lowers them. So the counts in
-    /// force are those of the robot's own tick, and a later tick's wait for
-    /// its pose. Two different clocks of one tick (one of them forged,
-    /// which cannot be told from the other) leave the smaller count of each
-    /// cell: a forged flood of robots never makes the robot wait for
-    /// ghosts, and a forged low count costs it at most that tick's wait.
-    /// Every such conflict but a recount that lowers is counted.
+    /// A tick's counts come with its poses' clock (and its recounts);
+    /// see [`TickCounts::clock`] for which stand.
     fn clock(&mut self, c: &ClockMsg, current: bool) -> (bool, Option<Rejection>) {
         if !(current && matches!(c.phase, Phase::Poses | Phase::Recount)) {
             return (false, None);
         }
-        let later = self.tick.is_some_and(|t| c.tick > t);
-        let held = if later {
-            self.ahead
-                .as_mut()
-                .filter(|(t, _, _)| *t == c.tick)
-                .map(|(_, _, counts)| counts)
-        } else if self.counts_tick == Some(c.tick) {
-            Some(&mut self.occupancy)
-        } else {
-            None
-        };
-        match held {
-            Some(counts) if *counts == c.occupancy => (false, None),
-            Some(counts) => {
-                let recount = c.phase == Phase::Recount && lowers(counts, &c.occupancy);
-                let merged = least(counts, &c.occupancy);
-                let changed = merged != *counts;
-                *counts = merged;
-                let in_force = changed && !later;
-                if in_force {
-                    self.missing = None;
-                }
-                (in_force, (!recount).then_some(Rejection::ConflictingClock))
-            }
-            None if later => {
-                self.ahead = Some((c.tick, c.phase, c.occupancy.clone()));
-                (false, None)
-            }
-            None => {
-                self.occupancy.clone_from(&c.occupancy);
-                self.counts_tick = Some(c.tick);
-                self.missing = None;
-                (true, None)
-            }
+        let (changed, refused) = self.counts.clock(c);
+        if changed {
+            self.missing = None;
         }
+        (changed, refused)
     }
 
     fn heard(&mut self, counted: Counted, hood: &Neighbourhood) {
@@ -281,15 +231,8 @@ impl Pace for Lockstep {
     /// (in either order), it waits for everyone they announce in its
     /// watched cells.
     fn begin(&mut self, k: u64, look: &Look<'_>) -> Go {
-        self.tick = Some(k);
-        if let Some((t, phase, counts)) = self.ahead.take() {
-            if t == k {
-                self.occupancy = counts;
-                self.counts_tick = Some(k);
-                self.missing = None;
-            } else if t > k {
-                self.ahead = Some((t, phase, counts));
-            }
+        if self.counts.begin(k) {
+            self.missing = None;
         }
         self.gathering = Gathering::Counts;
         self.counts(k, look)
@@ -307,7 +250,7 @@ impl Pace for Lockstep {
     }
 
     fn counts(&mut self, k: u64, look: &Look<'_>) -> Go {
-        if self.counts_tick != Some(k) {
+        if self.counts.of() != Some(k) {
             return Go::Stay;
         }
         match self.gathering {
@@ -374,21 +317,6 @@ impl Pace for Lockstep {
     }
 }
 
-/// Whether `new` counts no more robots than `old` in any cell (a recount
-/// after a loss), over the same grid.
-fn lowers(old: &[u16], new: &[u16]) -> bool {
-    old.len() == new.len() && new.iter().zip(old).all(|(n, o)| n <= o)
-}
-
-/// The smaller count of each cell of two clocks over the same grid (one of
-/// another grid is forged: `held` stands).
-fn least(held: &[u16], other: &[u16]) -> Vec<u16> {
-    if held.len() != other.len() {
-        return held.to_vec();
-    }
-    held.iter().zip(other).map(|(a, b)| (*a).min(*b)).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use coverage_geometry::Rect;
@@ -447,7 +375,7 @@ mod tests {
         let flood = clock(1, Phase::Poses, vec![200, 200, 200]);
         assert_eq!(l.clock(&flood, true), (false, None));
         assert_eq!(
-            (l.counts_tick, l.occupancy.clone()),
+            (l.counts.of(), l.counts.in_force().to_vec()),
             (Some(0), vec![1, 1, 1])
         );
         // The world's own clock of tick 1 comes later: the smaller count
@@ -458,7 +386,7 @@ mod tests {
         );
         l.begin(1, &look(1, &h, false));
         assert_eq!(
-            (l.counts_tick, l.occupancy.clone()),
+            (l.counts.of(), l.counts.in_force().to_vec()),
             (Some(1), vec![1, 2, 1])
         );
         // In force, the same: a flood changes nothing, a recount that
@@ -472,7 +400,7 @@ mod tests {
             l.clock(&clock(1, Phase::Recount, vec![1, 1, 1]), true),
             (true, None)
         );
-        assert_eq!(l.occupancy, vec![1, 1, 1]);
+        assert_eq!(l.counts.in_force(), [1, 1, 1]);
     }
 
     #[test]

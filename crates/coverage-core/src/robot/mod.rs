@@ -26,6 +26,7 @@ mod lockstep;
 mod neighbourhood;
 mod output;
 mod pace;
+mod physics;
 pub mod plausible;
 mod pose;
 mod queries;
@@ -33,6 +34,7 @@ mod realtime;
 #[allow(clippy::module_inception)]
 mod robot;
 mod step;
+mod tick_counts;
 mod timers;
 mod watch;
 mod world_link;

@@ -9,12 +9,8 @@ use coverage_geometry::{Rect, Vec2};
 use coverage_laws::Heard;
 use coverage_wire::{CellKey, PositionMsg};
 
+use super::physics::Reach;
 use super::plausible::{self, Members, AHEAD_TICKS, MAX_HEARD};
-
-/// Slack of the physical checks of a neighbour's position, as a share of
-/// the arena's diagonal: genuine positions lie on the arena (projected
-/// onto it) and move by what the limits allow, up to rounding.
-pub const POSITION_TOLERANCE: f64 = 1e-9;
 use super::watch::Watch;
 use crate::io::Rejection;
 
@@ -64,10 +60,8 @@ pub(crate) struct Counted {
 pub(crate) struct Neighbourhood {
     /// The arena (positions are projected onto it, as the cells are made).
     domain: Rect,
-    /// How far a robot's position may move in one tick (m; infinite when
-    /// nothing limits its speed), and the slack of both checks.
-    max_step: f64,
-    slack: f64,
+    /// Where a neighbour can be, from where it was.
+    reach: Reach,
     /// The cells the robot publishes in and listens to.
     pub watch: Watch,
     /// Each neighbour's latest position.
@@ -98,8 +92,7 @@ impl Neighbourhood {
     /// An empty neighbourhood on `domain`, watched by `watch`.
     pub fn new(domain: Rect, watch: Watch) -> Self {
         Self {
-            max_step: f64::INFINITY,
-            slack: POSITION_TOLERANCE * domain.diagonal(),
+            reach: Reach::new(&domain),
             domain,
             watch,
             positions: BTreeMap::new(),
@@ -118,37 +111,8 @@ impl Neighbourhood {
     /// The same, refusing a position farther from the sender's last one
     /// than `max_step` (m) per tick.
     pub fn with_max_step(mut self, max_step: f64) -> Self {
-        self.max_step = if max_step.is_finite() && max_step >= 0.0 {
-            max_step
-        } else {
-            f64::INFINITY
-        };
+        self.reach = self.reach.with_max_step(max_step);
         self
-    }
-
-    /// Whether `m` is a place its sender can be: inside the arena (its
-    /// position is projected onto it) and, from its last position taken,
-    /// no farther than the limits let it move in the ticks between.
-    fn physical(&self, m: &PositionMsg, stale: u64) -> bool {
-        let p = Vec2::from(m.point);
-        if !self.domain.contains(p, self.slack) {
-            return false;
-        }
-        let Some(old) = self.positions.get(&m.id) else {
-            return true;
-        };
-        let ticks = m.tick.saturating_sub(old.tick);
-        if ticks > stale {
-            return true; // too long ago to judge by (it may have rejoined)
-        }
-        // (0 · ∞ is no distance: a repeat of the tick must be where it was.)
-        let moved = if ticks == 0 {
-            0.0
-        } else {
-            self.max_step * ticks as f64
-        };
-        let reach = moved + self.slack;
-        (p - Vec2::from(old.point)).norm() <= reach
     }
 
     /// Keeps a neighbour's position if its tick is plausible at the robot's
@@ -171,7 +135,7 @@ impl Neighbourhood {
         if self.positions.get(&m.id).is_some_and(|o| m.tick < o.tick) {
             return Ok(None); // older than the one held
         }
-        if !self.physical(m, stale) {
+        if !self.reach.allows(m, self.positions.get(&m.id), stale) {
             return Err(Rejection::ImplausiblePosition);
         }
         let full = self.positions.len() >= MAX_HEARD;
