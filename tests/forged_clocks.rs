@@ -1,8 +1,8 @@
-//! Forged clocks and poses ahead keep lockstep at its pace: right after
-//! each of the world's clocks, an independent Zenoh client puts clocks of
-//! that tick and the next announcing 200 robots in each cell (and recounts
-//! raising the counts), and once a second robot 3's pose at every tick of
-//! the run. The same run
+//! Forged clocks, and forged poses ahead, each keep lockstep at its pace:
+//! right after each of the world's clocks, an independent Zenoh client
+//! puts clocks of that tick and the next announcing 200 robots in each
+//! cell (and recounts raising the counts); in another run, once a second,
+//! robot 3's poses of every tick from two to 60 ticks ahead. The same run
 //! without them, first, is the measure: the attacked rate stays at least
 //! 2/3 of it (before the robots kept the counts of their own tick, such
 //! clocks took lockstep from 30 to 3.6 ticks/s). Its own test binary: the
@@ -51,22 +51,43 @@ fn clocks(scenario: &Scenario, keys: &coverage_wire::Keys, tick: u64) -> Vec<(St
     out
 }
 
-/// Robot 3's pose at every tick of the run, where it started.
-fn poses(scenario: &Scenario, keys: &coverage_wire::Keys) -> Vec<(String, Vec<u8>)> {
+/// Robot 3's poses where it started, of every tick from two past `tick`
+/// to a pose jump (2 s) past it: inside the window a pose is judged by,
+/// and beyond the next tick (whose forged pose still costs a robot that
+/// tick: PROTOCOL.md's threat model).
+fn poses(scenario: &Scenario, keys: &coverage_wire::Keys, tick: u64) -> Vec<(String, Vec<u8>)> {
     let p = scenario.robots.initial[VICTIM as usize];
-    (0..=scenario.steps() as u64)
-        .map(|tick| {
-            let m = PoseMsg::new(tick, tick as f64 * scenario.time.dt, p, 0);
+    let jump = (2.0 / scenario.time.dt).ceil() as u64;
+    (tick + 2..=(tick + jump).min(scenario.steps() as u64))
+        .map(|k| {
+            let m = PoseMsg::new(k, k as f64 * scenario.time.dt, p, 0);
             (keys.pose(VICTIM), encode(&Message::Pose(m)))
         })
         .collect()
 }
 
-/// For 3 s: right after each of the world's clocks, forged clocks of its
-/// tick and the next; once a second, robot 3's poses.
-async fn attack(s: coverage_zenoh::zenoh::Session, keys: coverage_wire::Keys, scenario: &Scenario) {
+/// What the attacker forges.
+#[derive(Clone, Copy, PartialEq)]
+enum Lie {
+    /// Nothing: the measure.
+    None,
+    /// Clocks of the tick under way and the next.
+    Clocks,
+    /// Robot 3's poses ahead, once a second.
+    Poses,
+}
+
+/// For 3 s, right after each of the world's clocks: forged clocks of its
+/// tick and the next, or (once a second) robot 3's poses ahead of it. Both
+/// at once are the whole world's stream forged, which only authentication
+/// stops (PROTOCOL.md's threat model).
+async fn attack(
+    s: coverage_zenoh::zenoh::Session,
+    keys: coverage_wire::Keys,
+    scenario: &Scenario,
+    lie: Lie,
+) {
     let sub = s.declare_subscriber(keys.clock()).await.unwrap();
-    let poses = poses(scenario, &keys);
     let end = Instant::now() + Duration::from_secs(3);
     let mut last_poses = Instant::now() - Duration::from_secs(1);
     while Instant::now() < end {
@@ -81,34 +102,38 @@ async fn attack(s: coverage_zenoh::zenoh::Session, keys: coverage_wire::Keys, sc
         if c.phase != Phase::Poses || c.occupancy.contains(&FLOOD) {
             continue; // not the world's, or not a tick's first clock
         }
-        for (key, bytes) in clocks(scenario, &keys, c.tick) {
-            s.put(key, bytes).await.unwrap();
+        if lie == Lie::Clocks {
+            for (key, bytes) in clocks(scenario, &keys, c.tick) {
+                s.put(key, bytes).await.unwrap();
+            }
         }
-        if last_poses.elapsed() >= Duration::from_secs(1) {
+        if lie == Lie::Poses && last_poses.elapsed() >= Duration::from_secs(1) {
             last_poses = Instant::now();
-            for (key, bytes) in &poses {
-                s.put(key, bytes.clone()).await.unwrap();
+            for (key, bytes) in poses(scenario, &keys, c.tick) {
+                s.put(key, bytes).await.unwrap();
             }
         }
     }
 }
 
-fn run(forged: bool) -> f64 {
-    let dir = tmp(if forged {
-        "clocks-forged"
-    } else {
-        "clocks-clean"
+fn run(lie: Lie) -> f64 {
+    let dir = tmp(match lie {
+        Lie::None => "clocks-clean",
+        Lie::Clocks => "clocks-forged",
+        Lie::Poses => "poses-forged",
     });
     let path = paper(&dir, 4.0, "min_energy");
     let scenario = load(&path);
     let mut procs = Procs::default();
     let world = start_swarm(&mut procs, &dir, &path, &["--pace", "1"], 6);
     world.wait_for_tick(3);
-    if forged {
-        with_session(&world, async |s, keys| attack(s, keys, &scenario).await);
+    if lie != Lie::None {
+        with_session(&world, async |s, keys| {
+            attack(s, keys, &scenario, lie).await
+        });
     }
     wait_world(&mut procs, Duration::from_secs(120));
-    if forged {
+    if lie == Lie::Clocks {
         let network = json(&world.out.join("network.json"));
         let conflicts: u64 = network["robots"]
             .as_array()
@@ -123,11 +148,18 @@ fn run(forged: bool) -> f64 {
 
 #[test]
 fn forged_clocks_and_poses_ahead_leave_lockstep_at_two_thirds_of_its_pace() {
-    let clean = run(false);
-    let forged = run(true);
-    eprintln!("rates: clean {clean:.2}, forged {forged:.2} ticks/s");
-    assert!(
-        forged >= clean * 2.0 / 3.0,
-        "{forged:.1} ticks/s under forged clocks against {clean:.1} clean"
-    );
+    let clean = run(Lie::None);
+    for lie in [Lie::Clocks, Lie::Poses] {
+        let forged = run(lie);
+        let name = if lie == Lie::Clocks {
+            "clocks"
+        } else {
+            "poses"
+        };
+        eprintln!("rates: clean {clean:.2}, forged {name} {forged:.2} ticks/s");
+        assert!(
+            forged >= clean * 2.0 / 3.0,
+            "{forged:.1} ticks/s under forged {name} against {clean:.1} clean"
+        );
+    }
 }
