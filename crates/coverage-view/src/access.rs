@@ -11,7 +11,8 @@
 //!   the view's own (`http://` + the request's host) or one of the allowed
 //!   origins (`--view-origin`), else 403: a foreign page the operator
 //!   happens to open cannot reach the swarm (cross-site WebSocket
-//!   hijacking). A client that sends no origin is not a page.
+//!   hijacking). A client that sends no origin is not a page, and may open
+//!   the WebSocket only with the token (the server's guard checks it).
 //! - **Token.** Only a connection that presents the run's operator token
 //!   (`/ws?token=...`, compared in constant time) may edit; any other is
 //!   read-only and told so.

@@ -16,6 +16,7 @@ mod budget;
 mod hub;
 mod page;
 mod server;
+mod slots;
 
 use std::sync::Arc;
 
@@ -26,7 +27,8 @@ use tokio::sync::mpsc;
 pub use access::{check_token, generate_token, Access};
 pub use budget::{EDIT_BURST, EDIT_INTERVAL, EDIT_QUEUE};
 pub use hub::{Hub, ViewInfo, HEAT_SAMPLES, HISTORY_POINTS, TRANSITION_RANGE};
-pub use server::{MAX_CONNECTIONS, MAX_PAGE_MESSAGE, SEND_TIMEOUT};
+pub use server::{MAX_PAGE_MESSAGE, SEND_TIMEOUT};
+pub use slots::{KEPT_HEAD_TIMEOUT, KEPT_PER_PEER, MAX_CONNECTIONS, MAX_PER_PEER, OPERATOR_SLOTS};
 
 /// The environment variable that gives the view's operator token (as
 /// `--view-token` does).

@@ -18,11 +18,11 @@ use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::service::TowerToHyperService;
 use tokio::io::AsyncWriteExt;
 use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use crate::access::{query_value, Access};
 use crate::hub::Hub;
 use crate::page;
+use crate::slots::{Pool, Slot, Slots, BUSY, KEPT_HEAD_TIMEOUT};
 
 /// The page and its script, shipped in the binary.
 const INDEX: &str = include_str!("../assets/index.html");
@@ -32,9 +32,6 @@ const SCRIPT: &str = include_str!("../assets/view.js");
 const MAX_HEAD: usize = 16 * 1024;
 /// A client that sends no complete request head in this time is dropped.
 const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
-/// Connections served at once (pages, requests, handshakes); more are
-/// answered 503 and closed.
-pub const MAX_CONNECTIONS: usize = 256;
 /// A page that takes no frame for this long (it does not read) is dropped.
 pub const SEND_TIMEOUT: Duration = Duration::from_secs(5);
 /// The kernel's send buffer of each connection: what a page that does not
@@ -118,13 +115,6 @@ struct App {
     access: Arc<Access>,
 }
 
-/// A connection's slot: held by whatever serves it, a page's WebSocket
-/// included (it outlives the HTTP exchange that upgraded it).
-#[derive(Clone)]
-struct Slot {
-    _permit: Arc<OwnedSemaphorePermit>,
-}
-
 /// The routes, behind the host, origin and method checks.
 fn router(hub: Arc<Hub>, access: Arc<Access>) -> Router {
     let app = App { hub, access };
@@ -139,33 +129,27 @@ fn router(hub: Arc<Hub>, access: Arc<Access>) -> Router {
         .with_state(app)
 }
 
-/// Accepts connections until the listener fails, at most
-/// [`MAX_CONNECTIONS`] at once, each served by hyper (HTTP/1.1, one request
-/// per connection, a bounded head read in bounded time).
+/// Accepts connections until the listener fails, each on a slot of
+/// [`crate::slots`] and served by hyper (HTTP/1.1, one request per
+/// connection, a bounded head read in bounded time).
 async fn serve(listener: TcpListener, router: Router) {
-    let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    let slots = Slots::new();
     loop {
-        let Ok((stream, _)) = listener.accept().await else {
+        let Ok((stream, peer)) = listener.accept().await else {
             tokio::time::sleep(Duration::from_millis(50)).await;
             continue;
         };
-        let Ok(permit) = slots.clone().try_acquire_owned() else {
+        let Some(slot) = slots.admit(peer.ip()) else {
             tokio::spawn(busy(stream));
             continue;
         };
-        tokio::spawn(connection(
-            stream,
-            router.clone(),
-            Slot {
-                _permit: Arc::new(permit),
-            },
-        ));
+        tokio::spawn(connection(stream, router.clone(), slot));
     }
 }
 
 /// Tells a connection beyond the cap that the view is busy.
 async fn busy(mut stream: TcpStream) {
-    let body = "busy: too many connections to this view\n";
+    let body = BUSY;
     let reply = format!(
         "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
         body.len()
@@ -180,9 +164,14 @@ async fn busy(mut stream: TcpStream) {
 async fn connection(stream: TcpStream, router: Router, slot: Slot) {
     // A client that connects and sends nothing is dropped as one that
     // sends its head too slowly (hyper times the head once it begins).
+    // One on a kept slot must be quick: it holds the operator's room.
+    let head_timeout = match slot.pool {
+        Pool::Reader => HEAD_TIMEOUT,
+        Pool::Kept => KEPT_HEAD_TIMEOUT,
+    };
     let mut first = [0u8; 1];
     if !matches!(
-        tokio::time::timeout(HEAD_TIMEOUT, stream.peek(&mut first)).await,
+        tokio::time::timeout(head_timeout, stream.peek(&mut first)).await,
         Ok(Ok(1..))
     ) {
         return;
@@ -190,7 +179,7 @@ async fn connection(stream: TcpStream, router: Router, slot: Slot) {
     let service = TowerToHyperService::new(router.layer(Extension(slot)));
     let served = hyper::server::conn::http1::Builder::new()
         .timer(TokioTimer::new())
-        .header_read_timeout(HEAD_TIMEOUT)
+        .header_read_timeout(head_timeout)
         .max_buf_size(MAX_HEAD)
         .keep_alive(false)
         .serve_connection(TokioIo::new(stream), service)
@@ -199,8 +188,10 @@ async fn connection(stream: TcpStream, router: Router, slot: Slot) {
 }
 
 /// Every request: its `Host` must be the view's (no DNS rebinding), a
-/// WebSocket's `Origin` the view's own page (no cross-site hijacking), and
-/// the method GET. Nothing the view serves may be cached.
+/// WebSocket's `Origin` the view's own page (no cross-site hijacking) or,
+/// without one, the request must carry the token; the method GET; and a
+/// request on a kept slot the operator's. Nothing the view serves may be
+/// cached.
 async fn guard(State(app): State<App>, req: Request, next: Next) -> Response {
     let refusal = refusal(&app.access, &req);
     let mut response = match refusal {
@@ -217,6 +208,20 @@ async fn guard(State(app): State<App>, req: Request, next: Next) -> Response {
 fn refusal(access: &Access, req: &Request) -> Option<(StatusCode, &'static str)> {
     let header = |name| req.headers().get(name).and_then(|v| v.to_str().ok());
     let host = header(HOST);
+    let given = req.uri().path_and_query().map_or("", |p| p.as_str());
+    let operator = access.may_edit(query_value(given, "token"));
+    let slot = req.extensions().get::<Slot>();
+    if slot.is_some_and(|s| s.pool == Pool::Kept) {
+        if !operator {
+            return Some((
+                StatusCode::SERVICE_UNAVAILABLE,
+                "busy: the view's free slots are kept for its operator\n",
+            ));
+        }
+        if let Some(s) = slot {
+            s.vouched();
+        }
+    }
     if !access.host_allowed(host) {
         Some((
             StatusCode::FORBIDDEN,
@@ -228,6 +233,11 @@ fn refusal(access: &Access, req: &Request) -> Option<(StatusCode, &'static str)>
         Some((
             StatusCode::FORBIDDEN,
             "forbidden: a page of another origin\n",
+        ))
+    } else if req.uri().path() == "/ws" && header(ORIGIN).is_none() && !operator {
+        Some((
+            StatusCode::FORBIDDEN,
+            "forbidden: a WebSocket without an Origin needs the operator's token\n",
         ))
     } else if req.method() != Method::GET && req.method() != Method::HEAD {
         Some((StatusCode::METHOD_NOT_ALLOWED, "only GET\n"))
@@ -242,8 +252,16 @@ fn typed(kind: &'static str, body: impl IntoResponse) -> Response {
     (headers, body).into_response()
 }
 
+/// The page with its script inline: one request opens it, so the
+/// operator's `/?token=...` on a kept slot is the whole page (the script's
+/// own request would carry no token).
+static PAGE: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| INDEX.replace(SCRIPT_TAG, &format!("<script>\n{SCRIPT}</script>")));
+/// Where the page names its script.
+const SCRIPT_TAG: &str = "<script src=\"view.js\"></script>";
+
 async fn index() -> Response {
-    typed("text/html; charset=utf-8", INDEX)
+    typed("text/html; charset=utf-8", PAGE.as_str())
 }
 
 async fn script() -> Response {
@@ -277,4 +295,16 @@ async fn socket(
             page::stream(ws, app.hub, editor).await;
             drop(slot);
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_carries_its_script_whole() {
+        assert_eq!(INDEX.matches(SCRIPT_TAG).count(), 1);
+        assert!(!SCRIPT.contains("</script"), "the script would end early");
+        assert!(PAGE.contains(SCRIPT) && !PAGE.contains(SCRIPT_TAG));
+    }
 }

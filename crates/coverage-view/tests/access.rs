@@ -39,6 +39,16 @@ async fn socket(addr: &str, origin: &str, query: &str) -> Result<Ws, String> {
         .map_err(|e| e.to_string())
 }
 
+/// A WebSocket to `/ws` (with `query`) from a client that sends no
+/// `Origin`: a tool, not a page.
+async fn bare_socket(addr: &str, query: &str) -> Result<Ws, String> {
+    let stream = TcpStream::connect(addr).await.unwrap();
+    tokio_tungstenite::client_async(format!("ws://{addr}/ws{query}"), stream)
+        .await
+        .map(|(ws, _)| ws)
+        .map_err(|e| e.to_string())
+}
+
 async fn next_json(ws: &mut Ws, kind: &str) -> Value {
     loop {
         let m = ws.next().await.unwrap().unwrap();
@@ -84,6 +94,17 @@ async fn only_the_views_own_pages_connect_and_only_the_token_edits() {
         panic!("a foreign origin got a WebSocket");
     };
     assert!(err.contains("403"), "{err}");
+
+    // A client that sends no Origin is not a page: only with the token.
+    let Err(err) = bare_socket(&addr, "").await else {
+        panic!("a WebSocket without Origin or token was served");
+    };
+    assert!(err.contains("403"), "{err}");
+    let mut tool = bare_socket(&addr, &format!("?token={token}"))
+        .await
+        .unwrap();
+    assert_eq!(next_json(&mut tool, "hello").await["editable"], true);
+    drop(tool);
 
     // The view's own page without the token: read-only.
     let own = format!("http://{addr}");

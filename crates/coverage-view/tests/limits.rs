@@ -1,5 +1,6 @@
 //! The view's limits: one edit per interval from a page, no oversized
-//! message, a capped number of connections, and the server on a thread of
+//! message, a capped number of connections with slots kept for the
+//! operator, and the server on a thread of
 //! its own (a caller's runtime that never yields does not stop it).
 
 mod common;
@@ -9,7 +10,8 @@ use std::time::Duration;
 use common::{host_port, info};
 use coverage_density::Density;
 use coverage_view::{
-    generate_token, Access, View, EDIT_BURST, EDIT_INTERVAL, MAX_CONNECTIONS, MAX_PAGE_MESSAGE,
+    generate_token, Access, View, EDIT_BURST, EDIT_INTERVAL, KEPT_HEAD_TIMEOUT, KEPT_PER_PEER,
+    MAX_CONNECTIONS, MAX_PAGE_MESSAGE, MAX_PER_PEER,
 };
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
@@ -105,49 +107,124 @@ async fn a_page_gets_a_burst_of_edits_then_one_per_interval_and_no_oversized_mes
     assert!(rx.try_recv().is_err());
 }
 
-/// The status line the view answers a GET with.
-async fn status(addr: &str) -> String {
-    let mut s = TcpStream::connect(addr).await.unwrap();
-    let req = format!("GET /state.json HTTP/1.1\r\nHost: {addr}\r\n\r\n");
-    s.write_all(req.as_bytes()).await.unwrap();
+/// A connection to `addr` from the loopback address `127.0.0.k`: distinct
+/// peers on one host.
+async fn connect_from(addr: &str, k: u8) -> TcpStream {
+    let socket = tokio::net::TcpSocket::new_v4().unwrap();
+    socket
+        .bind(std::net::SocketAddr::from(([127, 0, 0, k], 0)))
+        .unwrap();
+    socket.connect(addr.parse().unwrap()).await.unwrap()
+}
+
+/// The status line and body the view answers a GET of `path` with, from
+/// `127.0.0.k`.
+async fn get_from(addr: &str, k: u8, path: &str) -> (String, String) {
+    let mut s = connect_from(addr, k).await;
+    let req = format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\n\r\n");
+    let _ = s.write_all(req.as_bytes()).await;
     let mut buf = Vec::new();
     let _ = tokio::time::timeout(Duration::from_secs(5), s.read_to_end(&mut buf)).await;
-    String::from_utf8_lossy(&buf)
-        .lines()
-        .next()
-        .unwrap_or("")
-        .to_owned()
+    let text = String::from_utf8_lossy(&buf).into_owned();
+    let line = text.lines().next().unwrap_or("").to_owned();
+    (line, text)
+}
+
+async fn status(addr: &str) -> String {
+    get_from(addr, 1, "/state.json").await.0
+}
+
+/// The status of `path` from `127.0.0.k` once it is `want`, polled while
+/// the server takes the connections before it in order.
+async fn eventually(addr: &str, k: u8, path: &str, want: &str) -> String {
+    let mut got = String::new();
+    for _ in 0..100 {
+        got = get_from(addr, k, path).await.1;
+        if got.lines().next().unwrap_or("").contains(want) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    got
+}
+
+/// A read-only page's WebSocket from `127.0.0.k`.
+async fn reader_from(addr: &str, k: u8) -> Ws {
+    let mut req = format!("ws://{addr}/ws").into_client_request().unwrap();
+    req.headers_mut()
+        .insert("Origin", format!("http://{addr}").parse().unwrap());
+    let stream = connect_from(addr, k).await;
+    tokio_tungstenite::client_async(req, stream)
+        .await
+        .unwrap()
+        .0
 }
 
 #[tokio::test]
-async fn connections_beyond_the_cap_are_told_busy_and_the_rest_still_served() {
-    let (_view, addr, _, _rx) = live().await;
-    // Idle connections that never send a request hold every slot.
+async fn one_address_holds_its_share_and_no_more() {
+    let (_view, addr, token, _rx) = live().await;
+    // Idle connections that never send a request: one address's share.
     let mut idle = Vec::new();
-    for _ in 0..MAX_CONNECTIONS {
-        idle.push(TcpStream::connect(&addr).await.unwrap());
+    for _ in 0..MAX_PER_PEER {
+        idle.push(connect_from(&addr, 2).await);
     }
-    // The server takes them in order; wait until the last is held.
-    let mut busy = String::new();
-    for _ in 0..50 {
-        busy = status(&addr).await;
-        if busy.contains("503") {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
+    // Its next connection is on a kept slot: only the operator is served.
+    let kept = eventually(&addr, 2, "/state.json", "503").await;
+    assert!(kept.contains("kept for its operator"), "{kept}");
+    // Another address is served; so is the operator from the first one.
+    assert!(get_from(&addr, 3, "/state.json").await.0.contains("200"));
+    let with = format!("/state.json?token={token}");
+    assert!(get_from(&addr, 2, &with).await.0.contains("200"));
+    // A share given back is a share to use.
+    idle.pop();
+    let freed = eventually(&addr, 2, "/state.json", "200").await;
+    assert!(freed.starts_with("HTTP/1.1 200"), "{freed}");
+}
+
+#[tokio::test]
+async fn readers_filling_the_view_leave_the_operator_its_page_and_socket() {
+    let (_view, addr, token, mut rx) = live().await;
+    // Read-only pages from several addresses hold every reader's slot.
+    let per_address = MAX_PER_PEER;
+    let mut readers = Vec::new();
+    for i in 0..MAX_CONNECTIONS {
+        let k = 10 + u8::try_from(i / per_address).unwrap();
+        readers.push(reader_from(&addr, k).await);
     }
-    assert!(busy.contains("503"), "{busy}");
-    // A slot freed is a slot served.
-    idle.truncate(MAX_CONNECTIONS - 1);
-    let mut ok = String::new();
-    for _ in 0..50 {
-        ok = status(&addr).await;
-        if ok.contains("200") {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
+    let busy = eventually(&addr, 60, "/state.json", "503").await;
+    assert!(busy.contains("kept for its operator"), "{busy}");
+    // The operator, even from a reader's address: the page (one request,
+    // its script inline), the state and an editing WebSocket.
+    let (line, page) = get_from(&addr, 10, &format!("/?token={token}")).await;
+    assert!(line.contains("200"), "{line}");
+    assert!(page.contains("new WebSocket("), "the page lacks its script");
+    let state = get_from(&addr, 60, &format!("/state.json?token={token}")).await;
+    assert!(state.0.contains("200"), "{}", state.0);
+    let mut page = operator(&addr, &token).await;
+    assert_eq!(
+        next_json(&mut page, "hello").await.unwrap()["editable"],
+        true
+    );
+    page.send(Message::text(EDIT)).await.unwrap();
+    assert!(next_json(&mut page, "ack").await.is_some());
+    assert!(rx.recv().await.is_some());
+    // Idle sockets on the kept slots are closed quickly, and one address
+    // holds at most its share of them.
+    let mut idle = Vec::new();
+    for _ in 0..KEPT_PER_PEER {
+        idle.push(connect_from(&addr, 61).await);
     }
-    assert!(ok.contains("200"), "{ok}");
+    let refused = eventually(&addr, 61, "/state.json", "503").await;
+    assert!(refused.contains("too many connections"), "{refused}");
+    for mut s in idle {
+        let mut byte = [0u8; 1];
+        let closed = tokio::time::timeout(KEPT_HEAD_TIMEOUT * 3, s.read(&mut byte)).await;
+        assert!(matches!(closed, Ok(Ok(0) | Err(_))), "{closed:?}");
+    }
+    // A reader's slot given back is served to anyone.
+    readers.pop();
+    let freed = eventually(&addr, 60, "/state.json", "200").await;
+    assert!(freed.starts_with("HTTP/1.1 200"), "{freed}");
 }
 
 /// The server has a thread of its own: a caller whose runtime is blocked
