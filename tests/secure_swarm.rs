@@ -4,7 +4,11 @@
 //! another robot) puts on robot 3's keys and on the world's, and an intruder
 //! (a certificate from a foreign CA) tries everything. An observer with a
 //! valid certificate sees the swarm's traffic and never one of their
-//! messages; the intruder receives nothing at all.
+//! messages; the intruder receives nothing at all. On its own keys the
+//! impostor is a phantom member (it holds robot 6's token and says hello,
+//! and never answers) and puts robot 6 off the arena, far and just past
+//! its edge: the robots refuse those positions, the world drops the phantom, and robots
+//! 0 to 5 move exactly as in-process.
 
 mod common;
 
@@ -102,14 +106,39 @@ fn mtls_and_acl_deliver_nothing_from_an_impostor_or_an_intruder() {
     assert_eq!(seen.intruder, 0, "the intruder received samples");
     // Robot 3 was driven by itself alone: the run equals the in-process one.
     let expected = compare_poses(&dir, &scenario, "min_energy");
-    let a = std::fs::read(out.join("poses.csv")).unwrap();
-    let b = std::fs::read(expected).unwrap();
+    let a = std::fs::read_to_string(out.join("poses.csv")).unwrap();
+    let b = std::fs::read_to_string(expected).unwrap();
+    let phantom = format!(",{ROBOTS},");
+    let genuine: Vec<&str> = a.lines().filter(|l| !l.contains(&phantom)).collect();
     assert!(
-        a == b,
+        genuine == b.lines().collect::<Vec<_>>(),
         "the attacked secure run differs from the in-process run"
     );
+    assert!(
+        a.lines().any(|l| l.contains(&phantom)),
+        "the phantom never joined"
+    );
     let m = json(&out.join("metrics.json"));
-    assert_eq!(robots_final(&m, "min_energy"), ROBOTS as usize);
+    assert_eq!(
+        robots_final(&m, "min_energy"),
+        ROBOTS as usize,
+        "the phantom was not dropped"
+    );
+    let network = json(&out.join("network.json"));
+    let refused: u64 = network["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r["rejections"]["implausible_position"]
+                .as_u64()
+                .unwrap_or(0)
+        })
+        .sum();
+    assert!(
+        refused > 0,
+        "robot 6's wild positions were not refused: {network}"
+    );
 }
 
 /// The control: the same attack on a router without access control gets
@@ -139,7 +168,8 @@ fn attacked_run(
     let certs = dir.join("certs");
     let made = Command::new(root().join("scripts/make-certs"))
         .arg(&certs)
-        .arg((ROBOTS + 1).to_string())
+        .arg(ROBOTS.to_string())
+        .env("POOL", "1") // robot 6's certificate: the impostor's
         .output()
         .unwrap();
     assert!(
@@ -180,6 +210,9 @@ fn attacked_run(
             .arg("--config")
             .arg(certs.join("world.json5"))
             .args(["--connect", &endpoint, "--prefix", &prefix, "--poses"])
+            // At the scenario's pace: the phantom's 3 s member timeout
+            // passes within the run.
+            .args(["--pace", "1"])
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(dir.join("world.log")).unwrap())
             .spawn()
@@ -246,8 +279,40 @@ fn attacked_run(
                 targets.push(keys.neighbourhood(coverage_wire::CellKey { x, y }, 3));
             }
         }
+        // The impostor's own keys: robot 6, from the world's tick 3 on.
+        let clock = impostor.declare_subscriber(keys.clock()).await.unwrap();
+        let mut tick = 0;
+        let mut phantom = None;
         let end = Instant::now() + Duration::from_secs(120);
         loop {
+            while let Ok(Some(sample)) = clock.try_recv() {
+                if let Ok(Message::Clock(c)) = coverage_wire::decode(&sample.payload().to_bytes()) {
+                    if c.tick < MARK {
+                        tick = tick.max(c.tick);
+                    }
+                }
+            }
+            if acl && phantom.is_none() && tick >= 3 {
+                let token = impostor.liveliness().declare_token(keys.alive(ROBOTS));
+                let token = token.await.unwrap();
+                let hello = Message::Hello(coverage_wire::HelloMsg::new(ROBOTS, None));
+                impostor
+                    .put(keys.hello(ROBOTS), encode(&hello))
+                    .await
+                    .unwrap();
+                phantom = Some(token);
+            }
+            if phantom.is_some() {
+                for x in 0..4 {
+                    for y in 0..4 {
+                        let key = keys.neighbourhood(coverage_wire::CellKey { x, y }, ROBOTS);
+                        for point in [[1e300, -1e300], [1.7, 0.0], [0.0, -1.1]] {
+                            let m = Message::Position(PositionMsg::new(ROBOTS, tick, point));
+                            impostor.put(key.clone(), encode(&m)).await.ok();
+                        }
+                    }
+                }
+            }
             for attacker in std::iter::once(&impostor).chain(intruder.as_ref()) {
                 for key in &targets {
                     for m in forged(3) {

@@ -114,6 +114,34 @@ fn a_clock_names_its_members_in_order_or_is_refused() {
 }
 
 #[test]
+fn a_clock_gives_one_cell_per_member_or_none() {
+    let c = ClockMsg::new(7, 0.231, 2, Phase::Poses, false).with_members_in([
+        (9, 40),
+        (2, 3),
+        (5, 17),
+        (2, 99),
+    ]);
+    assert_eq!(c.members, vec![2, 5, 9]);
+    assert_eq!(c.member_cells, vec![3, 17, 40]);
+    assert_eq!((c.member_cell(9), c.member_cell(4)), (Some(40), None));
+    assert_eq!(
+        decode(&encode(&Message::Clock(c.clone()))),
+        Ok(Message::Clock(c.clone()))
+    );
+    let mut bad = c.clone();
+    bad.member_cells.pop();
+    assert_eq!(
+        decode(&encode(&Message::Clock(bad))),
+        Err(WireError::MemberCells {
+            cells: 2,
+            members: 3
+        })
+    );
+    let none = ClockMsg::new(7, 0.231, 2, Phase::Poses, false).with_members([1, 2]);
+    assert_eq!(none.member_cell(1), None, "a clock without cells");
+}
+
+#[test]
 fn neighbour_terms_are_bounded_and_addressed() {
     let many = TermsMsg::new(
         3,

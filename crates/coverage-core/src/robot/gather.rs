@@ -3,10 +3,12 @@
 //! what the pacing policy decides.
 
 use coverage_laws::Heard;
-use coverage_wire::{CellKey, ClockMsg, Pattern, Phase, PositionMsg};
+use std::sync::Arc;
+
+use coverage_wire::{CellKey, ClockMsg, Message, Pattern, Phase, PositionMsg};
 
 use super::pace::Go;
-use super::plausible::{self, AHEAD_TICKS};
+use super::plausible::{self, SharedClock, AHEAD_TICKS};
 use super::queries::Pending;
 use super::robot::{Robot, Stage};
 use super::{Ctx, RobotNotice};
@@ -73,7 +75,14 @@ impl Robot {
             .all(|(j, _)| self.hood.w(*j).is_some_and(|w| w.0 == tick))
     }
 
-    pub(super) fn on_clock(&mut self, cx: &mut Ctx<'_>, c: &ClockMsg) -> Option<()> {
+    /// A clock `c` (`shared`: the message as it came, so that in-process
+    /// robots share one copy of its members).
+    pub(super) fn on_clock(
+        &mut self,
+        cx: &mut Ctx<'_>,
+        c: &ClockMsg,
+        shared: Option<Arc<Message>>,
+    ) -> Option<()> {
         let own = self.tick();
         let jump = self.fixed.max_pose_jump;
         if c.phase == Phase::Finished {
@@ -121,7 +130,10 @@ impl Robot {
         }
         if current && matches!(c.phase, Phase::Poses | Phase::Recount) {
             let keep = self.keeps_stale();
-            if self.hood.new_members(c.tick, &c.members, keep) {
+            let clock = shared
+                .and_then(SharedClock::new)
+                .or_else(|| SharedClock::new(Arc::new(Message::Clock(c.clone()))));
+            if clock.is_some_and(|clock| self.hood.new_members(clock, keep)) {
                 if let Some(tick) = self.tick() {
                     self.recount(tick);
                 }
@@ -135,6 +147,11 @@ impl Robot {
             if let Stage::Gathering(k) = self.stage {
                 let go = self.ask(cx.now, k, |pace, look| pace.counts(k, look));
                 self.go(cx, k, go);
+            }
+        }
+        if current && c.phase == Phase::Poses && c.is_member(self.id) {
+            if let Some(p) = self.world.named(c.tick) {
+                self.on_pose(cx, &p);
             }
         }
         if let Some(p) = self.world.took_clock(c.tick) {

@@ -193,6 +193,10 @@ impl Pace for Lockstep {
         self.complete
     }
 
+    fn waits_for_command(&self, k: u64) -> bool {
+        self.counts.of() == Some(k)
+    }
+
     fn world_lost(&mut self) {
         self.counts.forget();
     }

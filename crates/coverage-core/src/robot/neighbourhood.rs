@@ -10,7 +10,7 @@ use coverage_laws::Heard;
 use coverage_wire::{CellKey, PositionMsg};
 
 use super::physics::Reach;
-use super::plausible::{self, Members, AHEAD_TICKS, MAX_HEARD};
+use super::plausible::{self, Members, SharedClock, AHEAD_TICKS, MAX_HEARD};
 use super::watch::Watch;
 use crate::io::Rejection;
 
@@ -66,6 +66,13 @@ pub(crate) struct Neighbourhood {
     pub watch: Watch,
     /// Each neighbour's latest position.
     positions: BTreeMap<u32, PositionMsg>,
+    /// Each neighbour's position of the tick before its latest one taken:
+    /// what its next position is judged by when two copies of the latest
+    /// disagreed (one is forged, and which one cannot be told).
+    anchors: BTreeMap<u32, PositionMsg>,
+    /// Neighbours whose latest tick came in two different copies, with the
+    /// copy refused.
+    contested: BTreeMap<u32, PositionMsg>,
     /// What each neighbour sent in its last second exchange, and its tick.
     ws: BTreeMap<u32, (u64, Heard)>,
     /// Who the world's latest clock named: neighbours' messages from
@@ -96,6 +103,8 @@ impl Neighbourhood {
             domain,
             watch,
             positions: BTreeMap::new(),
+            anchors: BTreeMap::new(),
+            contested: BTreeMap::new(),
             ws: BTreeMap::new(),
             members: Members::default(),
             heard_count: 0,
@@ -132,21 +141,43 @@ impl Neighbourhood {
     ) -> Result<Option<Counted>, Rejection> {
         plausible::neighbour_tick(own, m.tick, stale)?;
         self.members.admits(m.id, m.tick)?;
-        if self.positions.get(&m.id).is_some_and(|o| m.tick < o.tick) {
+        let held = self.positions.get(&m.id);
+        if held.is_some_and(|o| m.tick < o.tick) {
             return Ok(None); // older than the one held
         }
-        if !self.reach.allows(m, self.positions.get(&m.id), stale) {
+        if held.is_some_and(|o| o.tick == m.tick && o.point != m.point) {
+            // Two copies of one tick: one is forged, and which cannot be
+            // told. The first stands for this tick; the next is judged by
+            // either copy or the tick before, so a forged copy costs no
+            // more than this tick.
+            self.contested.entry(m.id).or_insert(*m);
+            return Err(Rejection::ImplausiblePosition);
+        }
+        if !self.near_its_cell(m) {
+            return Err(Rejection::ImplausiblePosition);
+        }
+        let plausible = match self.contested.get(&m.id) {
+            Some(rival) => [Some(rival), held, self.anchors.get(&m.id)]
+                .into_iter()
+                .flatten()
+                .any(|o| self.reach.allows(m, Some(o), stale)),
+            None => self.reach.allows(m, held, stale),
+        };
+        if !plausible {
             return Err(Rejection::ImplausiblePosition);
         }
         let full = self.positions.len() >= MAX_HEARD;
         let old = match self.positions.entry(m.id) {
             Entry::Occupied(mut e) => {
-                let old = e.get().tick;
-                if m.tick < old {
+                let old = *e.get();
+                if m.tick < old.tick {
                     return Ok(None);
                 }
                 e.insert(*m);
-                Some(old)
+                if m.tick > old.tick && self.contested.remove(&m.id).is_none() {
+                    self.anchors.insert(m.id, old);
+                }
+                Some(old.tick)
             }
             Entry::Vacant(_) if full => return Err(Rejection::TooMany),
             Entry::Vacant(e) => {
@@ -188,17 +219,37 @@ impl Neighbourhood {
     /// never only a later one: a robot without a pose takes a clock of any
     /// tick, and a forged clock of a far tick that naming nobody would
     /// otherwise keep every neighbour out for good.
-    pub fn new_members(&mut self, named: u64, ids: &[u32], keep: bool) -> bool {
-        self.members.tick = Some(named);
-        self.members.ids.clear();
-        self.members.ids.extend_from_slice(ids);
+    ///
+    /// A clock that gives the members' cells replaces those held, and what
+    /// was taken far from its sender's cell goes too (taken before any
+    /// clock, when there was nothing to judge it by).
+    pub fn new_members(&mut self, clock: SharedClock, keep: bool) -> bool {
+        let Some(c) = clock.get() else {
+            return false;
+        };
+        self.members.tick = Some(c.tick);
+        let gives_cells = !c.member_cells.is_empty() && c.member_cells.len() == c.members.len();
+        if gives_cells {
+            self.members.cells = Some(clock.clone());
+        }
+        self.members.named = Some(clock);
         if keep {
             return false;
         }
-        let members = &self.members;
         let before = (self.positions.len(), self.ws.len());
+        let far: Vec<u32> = self
+            .positions
+            .values()
+            .filter(|m| !self.near_its_cell(m))
+            .map(|m| m.id)
+            .collect();
+        for id in far {
+            self.positions.remove(&id);
+        }
+        let members = &self.members;
         self.positions.retain(|id, m| members.keeps(*id, m.tick));
         self.ws.retain(|id, (tick, _)| members.keeps(*id, *tick));
+        self.tidy();
         (self.positions.len(), self.ws.len()) != before
     }
 
@@ -211,6 +262,23 @@ impl Neighbourhood {
         let near = |t: u64| (oldest..=newest).contains(&t);
         self.positions.retain(|_, m| near(m.tick));
         self.ws.retain(|_, m| near(m.0));
+        self.tidy();
+    }
+
+    /// Whether `m` lies near the cell the latest clock that gave cells put
+    /// its sender in (no such clock, or the sender not in it: yes).
+    fn near_its_cell(&self, m: &PositionMsg) -> bool {
+        self.members.cell(m.id).is_none_or(|(cell, named)| {
+            self.reach
+                .near_cell(m, &self.watch.grid, cell, m.tick.abs_diff(named))
+        })
+    }
+
+    /// Forgets the anchors of neighbours no longer held.
+    fn tidy(&mut self) {
+        let held = &self.positions;
+        self.anchors.retain(|id, _| held.contains_key(id));
+        self.contested.retain(|id, _| held.contains_key(id));
     }
 
     /// Counts the positions held of `tick` afresh (the tick's pose came, or
@@ -244,6 +312,8 @@ impl Neighbourhood {
     /// position.
     pub fn forget(&mut self) {
         self.positions.clear();
+        self.anchors.clear();
+        self.contested.clear();
         self.ws.clear();
         self.members = Members::default();
         self.latest = None;
@@ -323,7 +393,7 @@ impl Neighbourhood {
 
     /// The members the latest clock named, if one came.
     pub fn members(&self) -> Option<&[u32]> {
-        self.members.tick.map(|_| self.members.ids.as_slice())
+        self.members.tick.map(|_| self.members.ids())
     }
 
     /// The robot made its position `m`; returns whether it is new (one
@@ -366,6 +436,17 @@ fn project(domain: &Rect, p: Vec2) -> Vec2 {
 mod tests {
     use super::*;
     use coverage_wire::NeighbourGrid;
+
+    /// A clock of `tick` naming `ids`, in `cells` (empty: none given).
+    fn named(tick: u64, ids: &[u32], cells: &[u32]) -> SharedClock {
+        let c = coverage_wire::ClockMsg::new(tick, 0.0, 0, coverage_wire::Phase::Poses, false);
+        let c = if cells.is_empty() {
+            c.with_members(ids.iter().copied())
+        } else {
+            c.with_members_in(ids.iter().copied().zip(cells.iter().copied()))
+        };
+        SharedClock::new(std::sync::Arc::new(coverage_wire::Message::Clock(c))).unwrap()
+    }
 
     fn hood() -> Neighbourhood {
         let grid = NeighbourGrid::for_arena([0.0, 3.0], [0.0, 1.0], 3);
@@ -412,6 +493,88 @@ mod tests {
     }
 
     #[test]
+    fn a_position_far_from_the_cell_the_clock_gives_is_refused() {
+        // The grid of `hood()`: 3 × 1 cells of 1 m.
+        let mut h = hood().with_max_step(0.01);
+        h.new_members(named(5, &[2, 4], &[0, 2]), false);
+        let at = |id, tick, x: f64| PositionMsg::new(id, tick, [x, 0.5]);
+        // Robot 2 is in cell 0: never heard, it cannot be put in cell 2 ...
+        assert_eq!(
+            h.take_position(&at(2, 5, 2.5), Some(5), Some(5), 3),
+            Err(Rejection::ImplausiblePosition)
+        );
+        // ... but next to it, or in it, it can.
+        assert!(h.take_position(&at(4, 5, 1.5), Some(5), Some(5), 3).is_ok());
+        assert!(h.take_position(&at(2, 5, 0.5), Some(5), Some(5), 3).is_ok());
+        // A clock without cells (a forged one, say) leaves them as they
+        // were; one not named in them is not checked.
+        h.new_members(named(6, &[2, 7], &[]), false);
+        assert_eq!(
+            h.take_position(&at(2, 6, 2.5), Some(6), Some(6), 3),
+            Err(Rejection::ImplausiblePosition)
+        );
+        assert!(h.take_position(&at(7, 6, 2.5), Some(6), Some(6), 3).is_ok());
+    }
+
+    #[test]
+    fn what_was_taken_before_any_clock_far_from_its_cell_goes_with_the_first() {
+        let mut h = hood().with_max_step(0.01);
+        let at = |id, x: f64| PositionMsg::new(id, 0, [x, 0.5]);
+        assert!(h.take_position(&at(2, 2.5), None, None, 3).is_ok());
+        assert!(h.take_position(&at(4, 0.5), None, None, 3).is_ok());
+        assert!(
+            h.new_members(named(0, &[2, 4], &[0, 0]), false),
+            "robot 2 went"
+        );
+        assert!(h.position(2).is_none() && h.position(4).is_some());
+    }
+
+    #[test]
+    fn a_forged_copy_first_with_nothing_before_it_costs_one_tick() {
+        let mut h = hood().with_max_step(0.01);
+        let at = |tick, x: f64| PositionMsg::new(2, tick, [x, 0.5]);
+        assert!(
+            h.take_position(&at(0, 2.0), None, None, 3).is_ok(),
+            "forged"
+        );
+        assert!(
+            h.take_position(&at(0, 2.5), None, None, 3).is_err(),
+            "genuine"
+        );
+        assert!(
+            h.take_position(&at(2, 2.51), Some(2), Some(2), 3).is_ok(),
+            "judged by the copy refused as well"
+        );
+    }
+
+    #[test]
+    fn a_forged_first_copy_of_a_tick_costs_no_more_than_that_tick() {
+        let mut h = hood().with_max_step(0.01);
+        let at = |tick, x: f64| PositionMsg::new(2, tick, [x, 0.5]);
+        assert!(h.take_position(&at(4, 2.5), Some(4), Some(4), 3).is_ok());
+        // A forged copy of tick 5 comes first, within reach; the genuine
+        // one is refused for this tick ...
+        assert!(h.take_position(&at(5, 2.509), Some(5), Some(5), 3).is_ok());
+        assert_eq!(
+            h.take_position(&at(5, 2.491), Some(5), Some(5), 3),
+            Err(Rejection::ImplausiblePosition)
+        );
+        assert_eq!(h.position(2).map(|m| m.point[0]), Some(2.509));
+        // ... and the genuine next one, 1.8 cm from the forged point but
+        // within two ticks' reach of tick 4, is taken.
+        assert!(h.take_position(&at(6, 2.49), Some(6), Some(6), 3).is_ok());
+        assert!(
+            h.take_position(&at(7, 2.481), Some(7), Some(7), 3).is_ok(),
+            "judged by tick 6 again"
+        );
+        assert_eq!(
+            h.take_position(&at(8, 2.5), Some(8), Some(8), 3),
+            Err(Rejection::ImplausiblePosition),
+            "1.9 cm in one tick"
+        );
+    }
+
+    #[test]
     fn a_position_of_the_tick_is_counted_once_in_its_cell() {
         let mut h = hood();
         let m = PositionMsg::new(2, 5, [2.5, 0.5]);
@@ -431,7 +594,7 @@ mod tests {
     #[test]
     fn only_members_and_plausible_ticks_are_taken() {
         let mut h = hood();
-        assert!(!h.new_members(5, &[0, 1], false));
+        assert!(!h.new_members(named(5, &[0, 1], &[]), false));
         let stranger = PositionMsg::new(7, 5, [0.5, 0.5]);
         assert_eq!(
             h.take_position(&stranger, Some(5), Some(5), 3),
@@ -447,7 +610,7 @@ mod tests {
             .is_ok());
         assert!(h.w(1).is_some());
         // A later clock that names nobody prunes what robot 1 sent.
-        assert!(h.new_members(6, &[], false));
+        assert!(h.new_members(named(6, &[], &[]), false));
         assert!(h.w(1).is_none());
     }
 

@@ -102,6 +102,12 @@ pub(crate) trait Pace: std::fmt::Debug + Send + Sync {
     /// counts announced is missing.
     fn complete(&self) -> bool;
 
+    /// Whether the world waits for the robot's command of tick `k` before
+    /// it sends another tick (lockstep, with `k`'s counts in: the wait for
+    /// positions then ends within its timeout), so that a later pose meant
+    /// now is forged or the world gave up on it.
+    fn waits_for_command(&self, k: u64) -> bool;
+
     /// The world was lost: the next tick the robot computes is a first one.
     fn world_lost(&mut self);
 

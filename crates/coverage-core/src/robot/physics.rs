@@ -1,9 +1,10 @@
 //! Where a neighbour can be: on the arena (a robot's position is projected
-//! onto it, as the cells are made) and, from its last position taken, no
-//! farther than the scenario's limits let it move in the ticks between.
+//! onto it, as the cells are made); from its last position taken, no
+//! farther than the scenario's limits let it move in the ticks between; and
+//! near the grid cell the world's clock puts it in.
 
 use coverage_geometry::{Rect, Vec2};
-use coverage_wire::PositionMsg;
+use coverage_wire::{NeighbourGrid, PositionMsg};
 
 /// Slack of the physical checks of a neighbour's position, as a share of
 /// the arena's diagonal: genuine positions lie on the arena (projected
@@ -63,5 +64,22 @@ impl Reach {
             self.max_step * ticks as f64
         };
         (p - Vec2::from(old.point)).norm() <= moved + self.slack
+    }
+
+    /// Whether `m` lies within one grid cell, and what the limits let its
+    /// sender move in `ticks`, of `cell` (row-major), the cell the world's
+    /// clock puts it in. (The clock's cell and the position's differ by a
+    /// cell at most for float rounding on a border, and by what it moved
+    /// between their ticks.) Nothing limits a robot's speed: anywhere.
+    pub fn near_cell(&self, m: &PositionMsg, grid: &NeighbourGrid, cell: u32, ticks: u64) -> bool {
+        let moved = self.max_step * ticks as f64 / grid.size;
+        if !moved.is_finite() || moved > f64::from(grid.nx.max(grid.ny)) {
+            return true;
+        }
+        let nx = i64::from(grid.nx.max(1));
+        let (cx, cy) = (i64::from(cell) % nx, i64::from(cell) / nx);
+        let at = grid.cell_of(m.point);
+        let reach = 1 + moved.ceil() as i64;
+        (i64::from(at.x) - cx).abs() <= reach && (i64::from(at.y) - cy).abs() <= reach
     }
 }

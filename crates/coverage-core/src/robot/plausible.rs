@@ -24,7 +24,10 @@
 //! The windows are a robot's tuning: `stale` below is
 //! [`super::Tuning::stale_ticks`].
 
+use std::sync::Arc;
 use std::time::Duration;
+
+use coverage_wire::{ClockMsg, Message};
 
 use crate::io::Rejection;
 
@@ -64,13 +67,37 @@ pub fn neighbour_tick(own: Option<u64>, sent: u64, stale: u64) -> Result<(), Rej
     }
 }
 
+/// A clock message as the robot got it: shared, so that in-process robots
+/// hold one copy of a tick's members and cells between them, not one each.
+#[derive(Debug, Clone)]
+pub struct SharedClock(Arc<Message>);
+
+impl SharedClock {
+    /// `m`, if it is a clock.
+    pub fn new(m: Arc<Message>) -> Option<Self> {
+        matches!(*m, Message::Clock(_)).then_some(Self(m))
+    }
+
+    /// The clock.
+    pub fn get(&self) -> Option<&ClockMsg> {
+        match &*self.0 {
+            Message::Clock(c) => Some(c),
+            _ => None,
+        }
+    }
+}
+
 /// The members the world's latest clock named, and its tick.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default)]
 pub struct Members {
     /// The clock's tick (`None`: no clock yet).
     pub tick: Option<u64>,
-    /// Its members, strictly ascending (as the decoder checks).
-    pub ids: Vec<u32>,
+    /// The clock that named them (strictly ascending, as the decoder
+    /// checks).
+    pub named: Option<SharedClock>,
+    /// The latest clock that gave the members' grid cells (a clock without
+    /// them, a forged one say, leaves them as they were).
+    pub cells: Option<SharedClock>,
 }
 
 impl Members {
@@ -92,9 +119,23 @@ impl Members {
         self.admits(id, sent).is_ok()
     }
 
+    /// The members named, ascending (empty before any clock).
+    pub fn ids(&self) -> &[u32] {
+        self.named
+            .as_ref()
+            .and_then(SharedClock::get)
+            .map_or(&[], |c| c.members.as_slice())
+    }
+
     /// Whether `id` is named.
     pub fn is_member(&self, id: u32) -> bool {
-        self.ids.binary_search(&id).is_ok()
+        self.ids().binary_search(&id).is_ok()
+    }
+
+    /// The grid cell a clock last put `id` in, and that clock's tick.
+    pub fn cell(&self, id: u32) -> Option<(u32, u64)> {
+        let c = self.cells.as_ref()?.get()?;
+        Some((c.member_cell(id)?, c.tick))
     }
 }
 

@@ -79,6 +79,11 @@ impl Robot {
         if self.world.hold_if_ahead(p) {
             return; // taken when a clock names its tick
         }
+        if let Stage::Gathering(k) | Stage::Exchanging(k) = self.stage {
+            if self.pace.waits_for_command(k) && self.world.hold_while_computing(k, p) {
+                return; // taken once its command for `k` is out
+            }
+        }
         self.heard_world(cx.now);
         let (notices, refused) = self.density.confirm(p.density_version, p.density_digest);
         for n in notices {

@@ -137,6 +137,11 @@ impl Pace for Realtime {
         true
     }
 
+    /// The world steps at its own pace: a later pose means it moved on.
+    fn waits_for_command(&self, _: u64) -> bool {
+        false
+    }
+
     /// With no neighbour left, its next tick is a first one.
     fn world_lost(&mut self) {
         self.first_tick = None;

@@ -269,6 +269,10 @@ impl Robot {
     pub fn handle(&mut self, cx: &mut Ctx<'_>, input: Input) -> Option<()> {
         match input {
             Input::Message { topic, message } => {
+                let shared = match &message {
+                    crate::io::Payload::Shared(m) => Some(m.clone()),
+                    _ => None,
+                };
                 let message = message.message();
                 if !message.fits(&topic) {
                     cx.reject(Rejection::WrongKey);
@@ -276,7 +280,7 @@ impl Robot {
                 }
                 match &*message {
                     Message::Pose(p) if topic == Topic::Pose(self.id) => self.on_pose(cx, p),
-                    Message::Clock(c) => return self.on_clock(cx, c),
+                    Message::Clock(c) => return self.on_clock(cx, c, shared),
                     // Taken once a pose confirms it (see `density`).
                     Message::Density(d) => {
                         if self.density.offer(d) {

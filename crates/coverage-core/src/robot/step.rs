@@ -194,6 +194,9 @@ impl Robot {
         };
         let msg = self.command(cx, tick, &p, arrived, d, status);
         cx.net(Net::Put(Topic::Command(self.id), Message::Command(msg)));
+        if let Some(next) = self.world.command_out() {
+            self.on_pose(cx, &next);
+        }
     }
 
     fn command(

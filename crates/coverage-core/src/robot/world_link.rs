@@ -32,6 +32,14 @@ pub(crate) struct WorldLink {
     /// world puts a tick's clock before its poses): taken at once, a forged
     /// pose of a tick ahead would make every genuine one after it old.
     held: Option<PoseMsg>,
+    /// The latest tick whose clock named this robot a member: the world
+    /// waits for its command of that tick.
+    named: Option<u64>,
+    /// A pose after the tick the robot still computes, while the world
+    /// waits for its command (in lockstep): held until the command is out
+    /// or a clock says the world moved on, so that a forged pose of the
+    /// next tick does not cost the robot the tick it is computing.
+    next: Option<PoseMsg>,
 }
 
 impl WorldLink {
@@ -99,12 +107,43 @@ impl WorldLink {
     pub fn forget_clock(&mut self) {
         self.clock_tick = None;
         self.held = None;
+        self.named = None;
+        self.next = None;
+    }
+
+    /// A clock of `tick` named this robot a member. Returns a pose held
+    /// while the world waited for an earlier tick's command: the world
+    /// moved on, so it is taken now.
+    pub fn named(&mut self, tick: u64) -> Option<PoseMsg> {
+        self.named = Some(self.named.map_or(tick, |t| t.max(tick)));
+        self.next.take_if(|p| p.tick <= tick)
+    }
+
+    /// Whether pose `p` comes while the robot computes tick `k`, whose
+    /// clock named it: the world waits for that command before it sends
+    /// another tick, so `p` is held (the first of the earliest tick) until
+    /// [`Self::command_out`].
+    pub fn hold_while_computing(&mut self, k: u64, p: &PoseMsg) -> bool {
+        if p.tick <= k || self.named != Some(k) {
+            return false;
+        }
+        if self.next.is_none_or(|n| p.tick < n.tick) {
+            self.next = Some(*p);
+        }
+        true
+    }
+
+    /// The robot's command for its tick is out: the pose held meanwhile,
+    /// to take now.
+    pub fn command_out(&mut self) -> Option<PoseMsg> {
+        self.next.take()
     }
 
     /// The robot took a pose of `tick`.
     pub fn took_pose(&mut self, tick: u64) {
         self.last_tick = Some(tick);
         self.held = self.held.filter(|h| h.tick > tick);
+        self.next = self.next.filter(|h| h.tick > tick);
         self.far_pose = None;
         self.finish_heard = false;
     }
@@ -174,6 +213,29 @@ mod tests {
         assert!(w.hold_if_ahead(&p(70)));
         w.forget_clock();
         assert_eq!(w.took_clock(80), None, "the world lost: nothing held");
+    }
+
+    #[test]
+    fn a_pose_while_the_world_waits_for_the_command_is_held_until_it_is_out() {
+        let mut w = WorldLink::default();
+        let p = |t, x| PoseMsg::new(t, 0.0, [x, 0.0, 0.0], 0);
+        assert!(!w.hold_while_computing(4, &p(5, 0.0)), "not named: taken");
+        assert_eq!(w.named(4), None);
+        assert!(!w.hold_while_computing(4, &p(4, 0.0)), "its own tick");
+        assert!(w.hold_while_computing(4, &p(6, 1.0)));
+        assert!(
+            w.hold_while_computing(4, &p(5, 2.0)),
+            "an earlier tick wins"
+        );
+        assert!(w.hold_while_computing(4, &p(5, 3.0)), "the first of a tick");
+        assert_eq!(w.command_out(), Some(p(5, 2.0)));
+        assert_eq!(w.command_out(), None);
+        // A clock that names the robot later: the world moved on.
+        assert!(w.hold_while_computing(4, &p(5, 2.0)));
+        assert_eq!(w.named(5), Some(p(5, 2.0)));
+        assert!(!w.hold_while_computing(4, &p(6, 0.0)), "named at 5, not 4");
+        w.forget_clock();
+        assert!(!w.hold_while_computing(5, &p(6, 0.0)));
     }
 
     #[test]

@@ -6,9 +6,10 @@
 //! for again, nor counted among the robots its neighbours wait for, until
 //! it answers a tick the world waits for; and one that has answered none of
 //! the last [`MEMBER_TIMEOUT_TICKS`] ticks for [`MEMBER_TIMEOUT`] is
-//! dropped, its liveliness token or not. A robot that hangs (or an id that
-//! holds a token and never answers) thus costs one tick timeout, not one
-//! per tick.
+//! dropped, its liveliness token or not. A robot that hangs thus costs one
+//! tick timeout, not one per tick; one that joins a run under way is
+//! silent until it answers, so an id that holds a token and says hello but
+//! never answers costs none.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
@@ -79,6 +80,13 @@ impl Answers {
                 self.silent.insert(*id);
             }
         }
+    }
+
+    /// Member `id` joined a run under way: it is silent until it answers a
+    /// tick the world waits for (an id that holds a token and says hello
+    /// but never answers costs no tick at all).
+    pub fn newcomer(&mut self, id: u32) {
+        self.silent.insert(id);
     }
 
     /// Whether member `id` is silent.

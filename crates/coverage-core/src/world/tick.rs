@@ -42,11 +42,12 @@ impl WorldCore {
             self.publish_poses(k, out);
         }
         let (answers, members) = (&self.answers, &self.membership);
+        // A silent member's last command is no view of the swarm now: a
+        // hung robot does not keep a lost one listed.
         self.failures.detect(self.run_time, |lost| {
-            answers
-                .latest()
-                .iter()
-                .any(|(id, c)| members.is_member(*id) && c.neighbors.contains(&lost))
+            answers.latest().iter().any(|(id, c)| {
+                members.is_member(*id) && !answers.is_silent(*id) && c.neighbors.contains(&lost)
+            })
         });
         out.push(WorldOutput::Began(Box::new(self.tick_state(k, steps))));
         if k >= steps {
@@ -88,6 +89,8 @@ impl WorldCore {
         for id in joined {
             if tick > 0 {
                 out.push(WorldOutput::Notice(WorldNotice::Joined { id, tick }));
+                // It earns its place by answering (see `answers`).
+                self.answers.newcomer(id);
             }
             self.failures.rejoined(id, t);
         }
@@ -124,7 +127,18 @@ impl WorldCore {
         let clock: ClockMsg = self
             .clock
             .message(k, t, version, phase, &|| self.occupancy());
-        Message::Clock(clock.with_members(self.membership.ids()))
+        Message::Clock(clock.with_members_in(self.member_cells()))
+    }
+
+    /// Each member and the grid cell its controlled point is in (projected
+    /// onto the arena, as robots make their positions and the counts are).
+    fn member_cells(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let domain = self.scenario.rect();
+        self.membership.iter().map(move |(id, m)| {
+            let p = domain.project(m.pose.controlled_point(&self.scenario.dynamics));
+            let cell = self.grid.index(self.grid.cell_of([p.x, p.y]));
+            (id, u32::try_from(cell).unwrap_or(u32::MAX))
+        })
     }
 
     /// Robots per neighbourhood cell, from where the members stand (the
@@ -213,7 +227,10 @@ impl WorldCore {
             let Some(m) = self.membership.get_mut(id).filter(|m| m.joined_at <= tick) else {
                 continue; // lost during the tick (and perhaps back since)
             };
-            if !on_time {
+            // A silent member was late once, when it fell silent: a robot
+            // that hangs, or an id that never answers, does not make every
+            // tick after it late.
+            if !on_time && !self.answers.is_silent(id) {
                 step.late += 1;
             }
             let (next, a) = apply(&dynamics, m.pose, to_command(usable.as_ref()), dt);

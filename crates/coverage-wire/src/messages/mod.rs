@@ -23,7 +23,7 @@ pub use world::{ClockMsg, Phase, PoseMsg};
 /// `∂G/∂t`; 6: the clock names the tick's members; 7: refusals of unknown
 /// ids and unconfirmed density updates are counted, a pose names its
 /// density version's digest).
-pub const PROTOCOL_VERSION: u16 = 7;
+pub const PROTOCOL_VERSION: u16 = 8;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;
@@ -115,6 +115,14 @@ pub enum WireError {
     /// A clock's members not strictly ascending.
     #[error("clock names its members out of order (at position {0})")]
     MembersOutOfOrder(usize),
+    /// A clock's member cells, given, are not one per member.
+    #[error("clock gives {cells} member cells for {members} members")]
+    MemberCells {
+        /// Cells given.
+        cells: usize,
+        /// Members named.
+        members: usize,
+    },
 }
 
 /// Encodes `message` in an envelope of the current version.
@@ -163,6 +171,12 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if let Message::Clock(c) = &env.message {
         if let Some(i) = c.members.windows(2).position(|w| w[0] >= w[1]) {
             return Err(WireError::MembersOutOfOrder(i + 1));
+        }
+        if !c.member_cells.is_empty() && c.member_cells.len() != c.members.len() {
+            return Err(WireError::MemberCells {
+                cells: c.member_cells.len(),
+                members: c.members.len(),
+            });
         }
     }
     Ok(env.message)

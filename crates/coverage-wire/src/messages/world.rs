@@ -43,6 +43,12 @@ pub struct ClockMsg {
     /// messages of this tick or older only from these ids: a flood of
     /// forged ids is refused before it takes room or counts as heard.
     pub members: Vec<u32>,
+    /// Each member's neighbourhood grid cell (row-major index) where the
+    /// tick begins, in the order of `members` (empty: not given; else as
+    /// many, as the decoder checks). A robot refuses a neighbour's position
+    /// far from the cell the world puts it in, so a forged position cannot
+    /// place a robot where its receiver never heard it (since protocol 8).
+    pub member_cells: Vec<u32>,
 }
 
 /// World → robot `i` only: its own pose.
@@ -73,6 +79,7 @@ impl ClockMsg {
             lockstep,
             occupancy: Vec::new(),
             members: Vec::new(),
+            member_cells: Vec::new(),
         }
     }
 
@@ -83,6 +90,23 @@ impl ClockMsg {
         self.members.sort_unstable();
         self.members.dedup();
         self
+    }
+
+    /// The same clock naming the tick's members and the grid cell of each
+    /// (any order: sorted by id, the first of a repeated id kept).
+    pub fn with_members_in(mut self, members: impl IntoIterator<Item = (u32, u32)>) -> Self {
+        let mut pairs: Vec<(u32, u32)> = members.into_iter().collect();
+        pairs.sort_by_key(|p| p.0);
+        pairs.dedup_by_key(|p| p.0);
+        self.members = pairs.iter().map(|p| p.0).collect();
+        self.member_cells = pairs.iter().map(|p| p.1).collect();
+        self
+    }
+
+    /// The grid cell the clock puts member `id` in, if it gives cells.
+    pub fn member_cell(&self, id: u32) -> Option<u32> {
+        let i = self.members.binary_search(&id).ok()?;
+        self.member_cells.get(i).copied()
     }
 
     /// Whether robot `id` is one of the tick's members.

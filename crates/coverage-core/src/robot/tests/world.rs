@@ -342,3 +342,32 @@ fn a_forged_pose_ahead_of_the_clock_never_shadows_the_genuine_ones() {
     msg(&mut r, 3, Topic::Pose(1), &pose(1, 1, 0));
     assert_eq!(r.tick(), Some(1), "the genuine pose of the clock's tick");
 }
+
+#[test]
+fn a_forged_next_pose_while_lockstep_computes_its_tick_waits_for_the_command() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    hear(&mut r, 1, 0, 0);
+    // A forged pose of tick 1 while robot 2's position is still awaited:
+    // the world waits for the command of tick 0, so it is held.
+    let out = msg(&mut r, 1, Topic::Pose(1), &pose(1, 1, 0));
+    assert!(command(&out).is_none());
+    assert_eq!(r.tick(), Some(0), "still computing tick 0");
+    // The tick completes: its command goes out, then the held pose is taken.
+    let out = hear(&mut r, 2, 2, 0);
+    assert_eq!(command(&out).map(|c| c.tick), Some(0));
+    assert_eq!(r.tick(), Some(1));
+}
+
+#[test]
+fn a_next_pose_after_a_clock_of_the_world_moving_on_is_taken_at_once() {
+    let mut r = lockstep_robot();
+    msg(&mut r, 0, Topic::Clock, &clock(0, true, vec![1, 1, 1]));
+    msg(&mut r, 0, Topic::Pose(1), &pose(0, 1, 0));
+    // The world gave up on tick 0 (its clock of tick 1 names the robot):
+    // the pose of tick 1 is taken while tick 0 still waits.
+    msg(&mut r, 1, Topic::Clock, &clock(1, true, vec![1, 1, 1]));
+    msg(&mut r, 1, Topic::Pose(1), &pose(1, 1, 0));
+    assert_eq!(r.tick(), Some(1));
+}

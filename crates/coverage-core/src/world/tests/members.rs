@@ -226,6 +226,39 @@ fn a_member_that_never_answers_costs_one_tick_timeout_then_is_dropped() {
 }
 
 #[test]
+fn a_robot_that_joins_a_run_under_way_is_waited_for_once_it_answers() {
+    let (mut w, _) = started();
+    for id in 0..3 {
+        answer(&mut w, 2, id, 0, [0.0, 0.0]);
+    }
+    // Robot 7 holds its token and says hello, and never answers.
+    arrive(&mut w, 2, 7, None);
+    let out = w.handle_vec(at(3), Input::Wake);
+    let c = clock_of(&out).unwrap();
+    assert!(c.is_member(7));
+    assert_eq!(c.occupancy.iter().sum::<u16>(), 3, "nobody waits for it");
+    for id in 0..2 {
+        answer(&mut w, 3, id, 1, [0.0, 0.0]);
+    }
+    let out = answer(&mut w, 3, 2, 1, [0.0, 0.0]);
+    assert_eq!(stepped(&out).len(), 1, "tick 1 steps without robot 7");
+    // Once it answers a tick the world waits for, it is waited for.
+    let out = w.handle_vec(at(4), Input::Wake);
+    assert_eq!(clock_of(&out).map(|c| c.tick), Some(2));
+    answer(&mut w, 4, 7, 2, [0.0, 0.0]);
+    for id in 0..3 {
+        answer(&mut w, 4, id, 2, [0.0, 0.0]);
+    }
+    let out = w.handle_vec(at(5), Input::Wake);
+    let c = clock_of(&out).unwrap();
+    assert_eq!(c.occupancy.iter().sum::<u16>(), 4);
+    for id in 0..3 {
+        assert!(stepped(&answer(&mut w, 5, id, 3, [0.0, 0.0])).is_empty());
+    }
+    assert_eq!(stepped(&answer(&mut w, 5, 7, 3, [0.0, 0.0])).len(), 1);
+}
+
+#[test]
 fn a_silent_member_that_answers_the_tick_awaited_is_waited_for_again() {
     let (mut w, _) = started();
     answer(&mut w, 2, 0, 0, [0.0, 0.0]);
@@ -243,4 +276,24 @@ fn a_silent_member_that_answers_the_tick_awaited_is_waited_for_again() {
     answer(&mut w, 2003, 0, 2, [0.0, 0.0]);
     let out = answer(&mut w, 2003, 1, 2, [0.0, 0.0]);
     assert!(stepped(&out).is_empty(), "tick 2 waits for robot 2 again");
+}
+
+/// The clock names every member and its grid cell: at the most robots a
+/// scenario accepts, on the paper's arena, with a robot or so per cell, it
+/// still fits one payload (about 50 KB of the 64 KB a decoder takes).
+#[test]
+fn a_clock_of_the_most_robots_a_scenario_accepts_fits_one_payload() {
+    use coverage_wire::{encode, ClockMsg, NeighbourGrid, Phase, MAX_PAYLOAD};
+    let n = coverage_scenario::MAX_ROBOTS;
+    let grid = NeighbourGrid::for_arena([-1.6, 1.6], [-1.0, 1.0], n);
+    let cells = grid.len() as u32;
+    let c = ClockMsg::new(1 << 40, 1e6, 1000, Phase::Poses, true)
+        .with_members_in((0..n as u32).map(|id| (id, cells - 1 - id % cells)))
+        .with_occupancy(vec![2; grid.len()]);
+    let bytes = encode(&Message::Clock(c)).len();
+    assert!(bytes <= MAX_PAYLOAD, "{bytes} bytes for {n} members");
+    assert!(
+        bytes > MAX_PAYLOAD / 2,
+        "{bytes}: the members and cells are in it"
+    );
 }
