@@ -37,6 +37,8 @@ fn two_thousand_fault_schedules_hold_every_invariant() {
         "world restarts",
         "edits",
         "network spells",
+        "forged messages",
+        "robots hung",
     ] {
         assert!(out.contains(kind), "no schedule had {kind}: {out}");
     }

@@ -58,6 +58,8 @@ fn kind(f: &Fault) -> &'static str {
         Fault::Join { .. } => "joins",
         Fault::PauseWorld(_) => "world stalls",
         Fault::ResumeWorld => "world resumes",
+        Fault::Hang(_) => "robots hung",
+        Fault::Unhang(_) => "robots unhung",
         Fault::RestartWorld => "world restarts",
         Fault::Edit(_) => "edits",
         Fault::Network(_) => "network spells",

@@ -37,12 +37,27 @@ fn seeded_fault_schedules_hold_every_invariant() {
 /// And two where a restarted world's tick 0 waited half a second for
 /// robots that never answered, and the tiling was checked at tick 1, when
 /// a robot had not yet heard a neighbour silent on tick 0 (533, 949: the
-/// check now wants two quiet ticks, not only 0.5 s).
+/// check now wants two quiet ticks, not only 0.5 s). And those the lying
+/// robots found: a forged position put a robot, on the key of a far cell,
+/// where robots that never heard it took it (1: clocks now give each
+/// member's cell); a hung robot's last command kept a killed one listed
+/// (242, 461, 544, 1142, 1262, 1425, 1742: a silent member's command no
+/// longer counts); and a robot back from a hang was judged by its first
+/// cell, computed before it heard its neighbours (125, 141, 1161, 1322,
+/// 1740: a member that answers again after none is a disturbance, as one
+/// admitted is). And, in the first run of 10 000 with them, a forged
+/// position of tick 0 taken while a restarted world had not begun, after
+/// which the genuine copy and its successors were refused for several
+/// ticks (2828, 5042, 8169: the next tick is now judged by either copy);
+/// and a position far from its cell taken before any clock, or after a
+/// forged clock without cells (2925, 5997, 8195: cells stay until a clock
+/// gives others, and a clock's cells prune what lies far from them).
 #[test]
 fn the_seeds_that_once_broke_an_invariant_hold_it() {
     let s = faults();
     for seed in [
-        533, 949, 6258, 6571, 6869, 6946, 7283, 7519, 7542, 9576, 9706,
+        1, 125, 141, 242, 461, 533, 544, 949, 1142, 1161, 1262, 1322, 1425, 1740, 1742, 2828, 2925,
+        5042, 5997, 6258, 6571, 6869, 6946, 7283, 7519, 7542, 8169, 8195, 9576, 9706,
     ] {
         let r = run_seed(&s, seed);
         assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);

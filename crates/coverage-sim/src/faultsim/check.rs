@@ -4,7 +4,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
 use coverage_core::robot::STATUS_MISSING_DENSITY;
-use coverage_core::{Time, WorldCore, WorldOutput};
+use coverage_core::{Time, WorldCore, WorldNotice, WorldOutput};
 use coverage_dynamics::Pose;
 use coverage_scenario::Scenario;
 use coverage_wire::{Message, Topic};
@@ -129,6 +129,8 @@ pub(crate) struct Checker {
     poses: BTreeMap<u32, Pose>,
     /// The members of the last tick observed.
     members: Vec<u32>,
+    /// The members the last step had no command of, ascending.
+    idle: Vec<u32>,
     ticks: u64,
     violations: Vec<Violation>,
     seen: BTreeSet<Invariant>,
@@ -151,6 +153,7 @@ impl Checker {
             js: Vec::new(),
             poses: BTreeMap::new(),
             members: Vec::new(),
+            idle: Vec::new(),
             ticks: 0,
             violations: Vec::new(),
             seen: BTreeSet::new(),
@@ -351,6 +354,28 @@ impl Checker {
     }
 
     fn stepped(&mut self, now: Time, s: &coverage_core::TickStep) {
+        // A member that had no command to apply (it hung, or joined and
+        // has not computed yet) and answers on time now has just found its
+        // neighbours, as a robot admitted at this tick has.
+        let answering: Vec<u32> = s
+            .applied
+            .iter()
+            .filter(|a| a.on_time)
+            .map(|a| a.id)
+            .collect();
+        if answering
+            .iter()
+            .any(|id| self.idle.binary_search(id).is_ok())
+        {
+            self.disturbed(now);
+        }
+        self.idle = s
+            .applied
+            .iter()
+            .filter(|a| a.command.is_none())
+            .map(|a| a.id)
+            .collect();
+        self.idle.sort_unstable();
         if let Some(gap) = s.partition_gap(self.arena_area) {
             let quiet = self.quiet_for(now) >= QUIET && self.had_quiet_ticks(now);
             if quiet && gap > TILING_TOLERANCE {
@@ -423,6 +448,9 @@ impl WorldSink for CheckSink {
         match (out, seen) {
             (WorldOutput::Began(s), Some(seen)) => c.observed(now, s, &seen, world),
             (WorldOutput::Stepped(s), _) => c.stepped(now, s),
+            // A member the world dropped (it hung) is lost as a killed one
+            // is: the survivors need their quiet time.
+            (WorldOutput::Notice(WorldNotice::Dropped { .. }), _) => c.disturbed(now),
             _ => {}
         }
     }

@@ -16,9 +16,10 @@ use coverage_core::robot::{MAX_POSITION_EVERY, POSITION_EVERY};
 use coverage_core::{
     Clocking, RealtimeClock, RobotConfig, RobotNode, Time, WorldConfig, WorldCore,
 };
+use coverage_density::{Bump, DensityUpdate, Weight};
 use coverage_scenario::Scenario;
 use coverage_wire::{
-    ClockMsg, CommandMsg, Message, NeighbourGrid, Phase, PoseMsg, PositionMsg, Topic,
+    ClockMsg, CommandMsg, DensityMsg, Message, NeighbourGrid, Phase, PoseMsg, PositionMsg, Topic,
 };
 
 use crate::bus::{Bus, Node, NodeId, Traffic};
@@ -245,6 +246,7 @@ impl<'a> Sim<'a> {
 
     fn apply(&mut self, at: Time, fault: Fault) {
         let disturbs = !matches!(fault, Fault::Edit(_) | Fault::Network(_) | Fault::Forge(_));
+        // (A hung robot disturbs: the world drops it, and takes it again.)
         match fault {
             Fault::Kill(id) => {
                 if let Some(n) = self.robots.get(&id) {
@@ -267,6 +269,16 @@ impl<'a> Sim<'a> {
             Fault::Join { id, pose } => self.start_robot(id, Some(pose), None),
             Fault::PauseWorld(_) => self.bus.pause(self.world),
             Fault::ResumeWorld => self.bus.resume(self.world),
+            Fault::Hang(id) => {
+                if let Some(n) = self.robots.get(&id) {
+                    self.bus.pause(*n);
+                }
+            }
+            Fault::Unhang(id) => {
+                if let Some(n) = self.robots.get(&id) {
+                    self.bus.resume(*n);
+                }
+            }
             Fault::RestartWorld => {
                 self.bus.kill(self.world);
                 let live = self
@@ -341,8 +353,63 @@ impl<'a> Sim<'a> {
                 Topic::Clock,
                 Message::Clock(ClockMsg::new(u64::MAX, 1e9, 0, Phase::Poses, false)),
             ),
+            Forgery::FarPosition(id, on_own) => {
+                let (tick, _, _) = self.world_now();
+                let a = self.scenario.rect();
+                let q = point(id);
+                // Across the arena's middle from where it stands, on the
+                // key of the cell there or of the cell it stands in (where
+                // its neighbours know it), as the seed says.
+                let far = [a.min.x + a.max.x - q[0], a.min.y + a.max.y - q[1]];
+                let cell = grid.cell_of(if on_own { q } else { far });
+                (
+                    Topic::Neighbourhood(cell, id),
+                    Message::Position(PositionMsg::new(id, tick, far)),
+                )
+            }
+            Forgery::NextDensity => {
+                let (_, version, _) = self.world_now();
+                let a = self.scenario.rect();
+                let bump = Bump {
+                    center: [a.min.x, a.min.y],
+                    width: 0.2,
+                    weight: Weight::constant(900.0),
+                    orbit: None,
+                };
+                let update = DensityUpdate {
+                    version: version + 1,
+                    start: 0.0,
+                    duration: 0.2,
+                    bumps: vec![bump],
+                };
+                (Topic::Density, Message::Density(DensityMsg::from(&update)))
+            }
+            Forgery::NextClock => {
+                let (tick, version, members) = self.world_now();
+                let next = tick.saturating_add(1);
+                let occupancy = vec![200; grid.len()];
+                (
+                    Topic::Clock,
+                    Message::Clock(
+                        ClockMsg::new(next, next as f64 * dt, version, Phase::Poses, false)
+                            .with_members(members)
+                            .with_occupancy(occupancy),
+                    ),
+                )
+            }
         };
         self.bus.inject(topic, message);
+    }
+
+    /// The world's last tick published, its density version and its
+    /// members (what a liar on the network sees).
+    fn world_now(&self) -> (u64, u32, Vec<u32>) {
+        let Some(w) = self.bus.node(self.world).and_then(Node::as_world) else {
+            return (0, 0, Vec::new());
+        };
+        let tick = w.published().unwrap_or(0);
+        let members = w.members().map(|(id, _)| id).collect();
+        (tick, w.density().latest_version(), members)
     }
 
     fn disturbed(&mut self, at: Time) {

@@ -86,6 +86,11 @@ pub enum Fault {
     PauseWorld(Duration),
     /// ... and goes on (SIGCONT).
     ResumeWorld,
+    /// A robot hangs (SIGSTOP): it holds its liveliness token and answers
+    /// nothing, for longer than the world waits for a silent member ...
+    Hang(u32),
+    /// ... and goes on, with what waited for it.
+    Unhang(u32),
     /// The world is killed and a new one started on the same bus: it runs
     /// its own clock from tick 0.
     RestartWorld,
@@ -113,11 +118,30 @@ pub enum Forgery {
     Finished,
     /// A clock with counts at tick `u64::MAX`.
     FutureClock,
+    /// Robot `id`'s position of the world's tick across the arena from
+    /// where it stands (on the arena, beyond its speed: a plausible lie),
+    /// on the key of the cell there (where robots that never heard it
+    /// listen) or, if `true`, of the cell it stands in.
+    FarPosition(u32, bool),
+    /// A density update of the next version, put blind: no pose names its
+    /// digest.
+    NextDensity,
+    /// The clock of the world's next tick, naming its members, with 200
+    /// robots in every cell.
+    NextClock,
 }
+
+/// How long a hung robot stays hung: past the world's wait for a silent
+/// member (3 s and 30 ticks: `MEMBER_TIMEOUT`).
+pub const HANG: Duration = Duration::from_secs(4);
 
 /// Forgeries are drawn from their own stream of the seed, so adding them
 /// left every other fault of a seed's schedule as it was.
 const FORGERY_STREAM: u64 = 0x0f0f_1234_5678_9abc;
+
+/// Lying robots (plausible forgeries and a robot that hangs) come from a
+/// stream of their own: adding them left every earlier schedule as it was.
+const LIAR_STREAM: u64 = 0x11a2_5eed_0bad_cafe;
 
 /// The robots' tuning is drawn from a stream of its own too, so that it
 /// leaves every fault of a seed's schedule as it was.
@@ -280,6 +304,25 @@ impl Schedule {
                     _ => Forgery::FutureClock,
                 };
                 faults.push((secs(t), Fault::Forge(f)));
+            }
+        }
+        let mut liar = Rng::new(seed ^ LIAR_STREAM);
+        if liar.chance(0.5) {
+            for _ in 0..1 + liar.below(4) {
+                let t = liar.range(FAULT_WINDOW.0, FAULT_WINDOW.1);
+                let id = liar.below(n.max(1) as usize) as u32;
+                let f = match liar.below(4) {
+                    0 => Fault::Forge(Forgery::FarPosition(id, liar.chance(0.5))),
+                    1 => Fault::Forge(Forgery::NextDensity),
+                    2 => Fault::Forge(Forgery::NextClock),
+                    _ => {
+                        let back = t + HANG.as_secs_f64();
+                        faults.push((secs(back), Fault::Unhang(id)));
+                        quiet_from = quiet_from.max(secs(back));
+                        Fault::Hang(id)
+                    }
+                };
+                faults.push((secs(t), f));
             }
         }
         faults.sort_by_key(|a| a.0);
