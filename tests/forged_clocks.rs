@@ -5,8 +5,9 @@
 //! robot 3's poses of every tick from two to 60 ticks ahead. The same run
 //! without them, first, is the measure: the attacked rate stays at least
 //! 2/3 of it (before the robots kept the counts of their own tick, such
-//! clocks took lockstep from 30 to 3.6 ticks/s). Its own test binary: the
-//! rates are measured with no other test beside it.
+//! clocks took lockstep from 30 to 3.6 ticks/s); a real-time swarm under
+//! the same forgeries keeps 2/3 of its share of ticks on time. Its own test
+//! binary: the rates are measured with no other test beside it.
 
 mod common;
 
@@ -116,16 +117,27 @@ async fn attack(
     }
 }
 
-fn run(lie: Lie) -> f64 {
-    let dir = tmp(match lie {
+/// A lockstep run's rate (ticks/s), or with `realtime` a real-time run's
+/// on-time share, under `lie`.
+fn run(lie: Lie, realtime: bool) -> f64 {
+    let name = match lie {
         Lie::None => "clocks-clean",
         Lie::Clocks => "clocks-forged",
         Lie::Poses => "poses-forged",
-    });
+    };
+    let dir = tmp(&format!(
+        "{name}{}",
+        if realtime { "-realtime" } else { "" }
+    ));
     let path = paper(&dir, 4.0, "min_energy");
     let scenario = load(&path);
     let mut procs = Procs::default();
-    let world = start_swarm(&mut procs, &dir, &path, &["--pace", "1"], 6);
+    let flags: &[&str] = if realtime {
+        &["--clock", "realtime"]
+    } else {
+        &["--pace", "1"]
+    };
+    let world = start_swarm(&mut procs, &dir, &path, flags, 6);
     world.wait_for_tick(3);
     if lie != Lie::None {
         with_session(&world, async |s, keys| {
@@ -133,6 +145,13 @@ fn run(lie: Lie) -> f64 {
         });
     }
     wait_world(&mut procs, Duration::from_secs(120));
+    if realtime {
+        let metrics = json(&world.out.join("metrics.json"));
+        assert_eq!(robots_final(&metrics, "min_energy"), 6, "{metrics}");
+        return metrics["laws"]["min_energy"]["on_time_share"]
+            .as_f64()
+            .unwrap();
+    }
     if lie == Lie::Clocks {
         let network = json(&world.out.join("network.json"));
         let conflicts: u64 = network["robots"]
@@ -146,11 +165,15 @@ fn run(lie: Lie) -> f64 {
     rate_of(&world)
 }
 
+/// Lockstep keeps 2/3 of its rate; then a real-time swarm under the same
+/// forgeries (the attacker's clocks are lockstep's, counts and all) keeps
+/// 2/3 of its share of ticks on time. One after the other, so that nothing
+/// runs beside a measure.
 #[test]
-fn forged_clocks_and_poses_ahead_leave_lockstep_at_two_thirds_of_its_pace() {
-    let clean = run(Lie::None);
+fn forged_clocks_and_poses_ahead_cost_neither_clock_a_third_of_its_pace() {
+    let clean = run(Lie::None, false);
     for lie in [Lie::Clocks, Lie::Poses] {
-        let forged = run(lie);
+        let forged = run(lie, false);
         let name = if lie == Lie::Clocks {
             "clocks"
         } else {
@@ -160,6 +183,15 @@ fn forged_clocks_and_poses_ahead_leave_lockstep_at_two_thirds_of_its_pace() {
         assert!(
             forged >= clean * 2.0 / 3.0,
             "{forged:.1} ticks/s under forged {name} against {clean:.1} clean"
+        );
+    }
+    let clean = run(Lie::None, true);
+    for lie in [Lie::Clocks, Lie::Poses] {
+        let forged = run(lie, true);
+        eprintln!("real time: on time {clean:.3} clean, {forged:.3} forged");
+        assert!(
+            forged >= clean * 2.0 / 3.0,
+            "on-time share {forged:.3} under forgeries against {clean:.3} clean"
         );
     }
 }

@@ -103,6 +103,14 @@ impl Robot {
             });
             return None;
         }
+        if !self.pace.fits(c) && self.world.took_a_clock() {
+            // A world keeps its clock, and a new one is met only after the
+            // old one is lost: once the robot took a clock of this world,
+            // one of the other policy is forged (it would make a real-time
+            // robot wait for lockstep's counts, or the reverse).
+            cx.reject(Rejection::ConflictingClock);
+            return None;
+        }
         self.heard_world(cx.now);
         if !self.pace.fits(c) {
             // The world's clock says the other policy: it takes over,

@@ -81,6 +81,11 @@ impl WorldLink {
         self.finish_heard = true;
     }
 
+    /// Whether the robot took a clock since it last lost the world.
+    pub fn took_a_clock(&self) -> bool {
+        self.clock_tick.is_some()
+    }
+
     /// The robot took a clock of `tick`: a pose held of that tick or an
     /// earlier one, to take now.
     pub fn took_clock(&mut self, tick: u64) -> Option<PoseMsg> {

@@ -371,3 +371,19 @@ fn a_next_pose_after_a_clock_of_the_world_moving_on_is_taken_at_once() {
     msg(&mut r, 1, Topic::Pose(1), &pose(1, 1, 0));
     assert_eq!(r.tick(), Some(1));
 }
+
+#[test]
+fn a_clock_of_the_other_policy_from_a_world_the_robot_follows_is_refused() {
+    let (mut r, _) = realtime_robot(4);
+    assert_eq!(r.pacing(), "realtime");
+    for tick in [4, 5] {
+        msg(
+            &mut r,
+            1,
+            Topic::Clock,
+            &clock(tick, true, vec![200, 200, 200]),
+        );
+        assert_eq!(r.pacing(), "realtime", "a forged lockstep clock of {tick}");
+    }
+    assert_eq!(r.rejected().get(&Rejection::ConflictingClock), Some(&2));
+}
