@@ -69,8 +69,10 @@ fn a_phantom_member_costs_neither_lockstep_nor_real_time_their_pace() {
     let clean = rate(&run("lockstep", false));
     let haunted = rate(&run("lockstep", true));
     eprintln!("lockstep: clean {clean:.2}, with a phantom {haunted:.2} ticks/s");
+    // The bound is 2/3. One tick timeout for the phantom, as before
+    // newcomers earned their place, left 0.76 of the pace; none leaves all.
     assert!(
-        haunted >= clean * 2.0 / 3.0,
+        haunted >= clean * 0.9,
         "{haunted:.1} ticks/s with a phantom member against {clean:.1} clean"
     );
     let share = |m: &serde_json::Value| m["on_time_share"].as_f64().unwrap();

@@ -103,11 +103,12 @@ impl Robot {
             });
             return None;
         }
-        if !self.pace.fits(c) && self.world.took_a_clock() {
+        if !self.pace.fits(c) && self.pose.is_some() && self.world.took_a_clock() {
             // A world keeps its clock, and a new one is met only after the
-            // old one is lost: once the robot took a clock of this world,
-            // one of the other policy is forged (it would make a real-time
-            // robot wait for lockstep's counts, or the reverse).
+            // old one is lost: once the robot follows a world (a pose and a
+            // clock of it), one of the other policy is forged (it would make
+            // a real-time robot wait for lockstep's counts, or the reverse).
+            // Without a pose the next genuine clock sets the policy again.
             cx.reject(Rejection::ConflictingClock);
             return None;
         }

@@ -150,7 +150,14 @@ impl Neighbourhood {
             // told. The first stands for this tick; the next is judged by
             // either copy or the tick before, so a forged copy costs no
             // more than this tick.
-            self.contested.entry(m.id).or_insert(*m);
+            // The rival is kept only if it passes what a first copy would.
+            let anchor = self.anchors.get(&m.id);
+            if !self.contested.contains_key(&m.id)
+                && self.near_its_cell(m)
+                && (anchor.is_none() || self.reach.allows(m, anchor, stale))
+            {
+                self.contested.insert(m.id, *m);
+            }
             return Err(Rejection::ImplausiblePosition);
         }
         if !self.near_its_cell(m) {

@@ -120,8 +120,14 @@ impl WorldLink {
     /// while the world waited for an earlier tick's command: the world
     /// moved on, so it is taken now.
     pub fn named(&mut self, tick: u64) -> Option<PoseMsg> {
-        self.named = Some(self.named.map_or(tick, |t| t.max(tick)));
-        self.next.take_if(|p| p.tick <= tick)
+        let before = self.named;
+        self.named = Some(before.map_or(tick, |t| t.max(tick)));
+        if before.is_some_and(|b| tick <= b) {
+            return None; // a repeat: the robot still computes
+        }
+        // The world moved on: a pose held of its tick (or before) is taken
+        // now, one of a later tick goes (it waits for its own clock).
+        self.next.take().filter(|p| p.tick <= tick)
     }
 
     /// Whether pose `p` comes while the robot computes tick `k`, whose
@@ -148,7 +154,8 @@ impl WorldLink {
     pub fn took_pose(&mut self, tick: u64) {
         self.last_tick = Some(tick);
         self.held = self.held.filter(|h| h.tick > tick);
-        self.next = self.next.filter(|h| h.tick > tick);
+        // Held for the tick the robot computed: a pose taken ends that.
+        self.next = None;
         self.far_pose = None;
         self.finish_heard = false;
     }
@@ -237,8 +244,13 @@ mod tests {
         assert_eq!(w.command_out(), None);
         // A clock that names the robot later: the world moved on.
         assert!(w.hold_while_computing(4, &p(5, 2.0)));
+        assert_eq!(w.named(4), None, "a repeat of the tick's clock");
         assert_eq!(w.named(5), Some(p(5, 2.0)));
         assert!(!w.hold_while_computing(4, &p(6, 0.0)), "named at 5, not 4");
+        // A pose two ahead, held, goes when the next clock names the robot.
+        assert!(w.hold_while_computing(5, &p(7, 0.0)));
+        assert_eq!(w.named(6), None);
+        assert_eq!(w.command_out(), None);
         w.forget_clock();
         assert!(!w.hold_while_computing(5, &p(6, 0.0)));
     }

@@ -8,8 +8,8 @@
 //! the last [`MEMBER_TIMEOUT_TICKS`] ticks for [`MEMBER_TIMEOUT`] is
 //! dropped, its liveliness token or not. A robot that hangs thus costs one
 //! tick timeout, not one per tick; one that joins a run under way is
-//! silent until it answers, so an id that holds a token and says hello but
-//! never answers costs none.
+//! silent until its first command, so an id that holds a token and says
+//! hello but never answers costs none.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
@@ -35,6 +35,9 @@ pub(crate) struct Answers {
     count: usize,
     /// Members that missed a tick and have not answered one awaited since.
     silent: BTreeSet<u32>,
+    /// Of those, members that joined a run under way and have sent no
+    /// command yet: the first, of any tick, earns their place.
+    newcomers: BTreeSet<u32>,
     /// How many of the tick's members are waited for (not silent).
     waited: usize,
     /// When, and at which tick, each member last sent a new command (or
@@ -59,6 +62,14 @@ impl Answers {
     /// it was taken.
     pub fn take(&mut self, c: &CommandMsg, awaited: Option<u64>, now: Time) -> bool {
         let newer = self.latest.get(&c.id).is_none_or(|old| c.tick > old.tick);
+        if newer && self.newcomers.remove(&c.id) {
+            // A newcomer's first command, even one the world did not wait
+            // for (it waits for its neighbours, who do not wait for it): it
+            // is waited for from now on.
+            if self.silent.remove(&c.id) && self.tick_ids.binary_search(&c.id).is_ok() {
+                self.waited += 1;
+            }
+        }
         if newer {
             // Newer than the member's last: its first answer of the tick.
             if awaited == Some(c.tick) {
@@ -82,11 +93,12 @@ impl Answers {
         }
     }
 
-    /// Member `id` joined a run under way: it is silent until it answers a
-    /// tick the world waits for (an id that holds a token and says hello
-    /// but never answers costs no tick at all).
+    /// Member `id` joined a run under way: it is silent until it sends its
+    /// first command (an id that holds a token and says hello but never
+    /// answers costs no tick at all).
     pub fn newcomer(&mut self, id: u32) {
         self.silent.insert(id);
+        self.newcomers.insert(id);
     }
 
     /// Whether member `id` is silent.
@@ -114,6 +126,7 @@ impl Answers {
     /// starts afresh (its old command, and the neighbours it listed, must
     /// not stand for the new one).
     pub fn forget(&mut self, id: u32, awaited: Option<u64>) {
+        self.newcomers.remove(&id);
         let waited = !self.silent.remove(&id) && self.tick_ids.binary_search(&id).is_ok();
         if let Some(c) = self.latest.remove(&id) {
             if awaited == Some(c.tick) {

@@ -19,6 +19,9 @@ use crate::time::Time;
 pub const FINISHED_REPEATS: usize = 3;
 /// How far apart.
 pub const FINISHED_GAP: std::time::Duration = std::time::Duration::from_millis(20);
+/// Members up to which a clock with their cells surely fits one payload
+/// (about 5 bytes a member): beyond, the clock is measured first.
+const CELLS_CHECKED_ABOVE: usize = 8192;
 
 impl WorldCore {
     /// Tick `k` begins: joins, the step of the tick before where the clock
@@ -127,7 +130,15 @@ impl WorldCore {
         let clock: ClockMsg = self
             .clock
             .message(k, t, version, phase, &|| self.occupancy());
-        Message::Clock(clock.with_members_in(self.member_cells()))
+        let with_cells = Message::Clock(clock.clone().with_members_in(self.member_cells()));
+        // Past some 13 000 members the cells would take the clock beyond
+        // one payload: it goes without them (robots keep the last they had).
+        if self.membership.len() > CELLS_CHECKED_ABOVE
+            && coverage_wire::encode(&with_cells).len() > coverage_wire::MAX_PAYLOAD
+        {
+            return Message::Clock(clock.with_members(self.membership.ids()));
+        }
+        with_cells
     }
 
     /// Each member and the grid cell its controlled point is in (projected

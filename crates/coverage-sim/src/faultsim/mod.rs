@@ -391,7 +391,8 @@ impl<'a> Sim<'a> {
                 (
                     Topic::Clock,
                     Message::Clock(
-                        ClockMsg::new(next, next as f64 * dt, version, Phase::Poses, false)
+                        // Lockstep's, counts and all, to a real-time swarm.
+                        ClockMsg::new(next, next as f64 * dt, version, Phase::Poses, true)
                             .with_members(members)
                             .with_occupancy(occupancy),
                     ),

@@ -127,7 +127,8 @@ pub enum Forgery {
     /// digest.
     NextDensity,
     /// The clock of the world's next tick, naming its members, with 200
-    /// robots in every cell.
+    /// robots in every cell: a lockstep clock, to the simulator's real-time
+    /// swarm.
     NextClock,
 }
 

@@ -242,13 +242,15 @@ fn a_robot_that_joins_a_run_under_way_is_waited_for_once_it_answers() {
     }
     let out = answer(&mut w, 3, 2, 1, [0.0, 0.0]);
     assert_eq!(stepped(&out).len(), 1, "tick 1 steps without robot 7");
-    // Once it answers a tick the world waits for, it is waited for.
+    // Its first command, even one of a tick already stepped, earns its
+    // place: it is waited for from then on.
     let out = w.handle_vec(at(4), Input::Wake);
     assert_eq!(clock_of(&out).map(|c| c.tick), Some(2));
-    answer(&mut w, 4, 7, 2, [0.0, 0.0]);
+    answer(&mut w, 4, 7, 1, [0.0, 0.0]);
     for id in 0..3 {
         answer(&mut w, 4, id, 2, [0.0, 0.0]);
     }
+    assert!(stepped(&answer(&mut w, 4, 7, 2, [0.0, 0.0])).len() == 1);
     let out = w.handle_vec(at(5), Input::Wake);
     let c = clock_of(&out).unwrap();
     assert_eq!(c.occupancy.iter().sum::<u16>(), 4);
@@ -280,7 +282,8 @@ fn a_silent_member_that_answers_the_tick_awaited_is_waited_for_again() {
 
 /// The clock names every member and its grid cell: at the most robots a
 /// scenario accepts, on the paper's arena, with a robot or so per cell, it
-/// still fits one payload (about 50 KB of the 64 KB a decoder takes).
+/// still fits one payload (about 50 KB of the 64 KB a decoder takes); with
+/// every id a world admits it fits only without the cells.
 #[test]
 fn a_clock_of_the_most_robots_a_scenario_accepts_fits_one_payload() {
     use coverage_wire::{encode, ClockMsg, NeighbourGrid, Phase, MAX_PAYLOAD};
@@ -296,4 +299,14 @@ fn a_clock_of_the_most_robots_a_scenario_accepts_fits_one_payload() {
         bytes > MAX_PAYLOAD / 2,
         "{bytes}: the members and cells are in it"
     );
+    // With every id a world admits (claims past the scenario's), the cells
+    // would not fit: the world's clock goes without them, and fits.
+    let most = crate::world::id_limit(n);
+    let c = ClockMsg::new(1 << 40, 1e6, 1000, Phase::Poses, true)
+        .with_members(0..most)
+        .with_occupancy(vec![2; grid.len()]);
+    let bytes = encode(&Message::Clock(c.clone())).len();
+    assert!(bytes <= MAX_PAYLOAD, "{bytes} bytes for {most} members");
+    let with = c.with_members_in((0..most).map(|id| (id, id % cells)));
+    assert!(encode(&Message::Clock(with)).len() > MAX_PAYLOAD);
 }
