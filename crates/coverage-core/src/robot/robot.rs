@@ -269,8 +269,11 @@ impl Robot {
     pub fn handle(&mut self, cx: &mut Ctx<'_>, input: Input) -> Option<()> {
         match input {
             Input::Message { topic, message } => {
+                // A clock is kept as it came (shared among in-process robots).
                 let shared = match &message {
-                    crate::io::Payload::Shared(m) => Some(m.clone()),
+                    crate::io::Payload::Shared(m) if matches!(**m, Message::Clock(_)) => {
+                        Some(m.clone())
+                    }
                     _ => None,
                 };
                 let message = message.message();
