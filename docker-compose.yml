@@ -17,6 +17,8 @@
 #   CLOCK          lockstep (default, deterministic) or realtime
 #   START_TIMEOUT  seconds the world waits for the scenario's robots (default 60)
 #   IMAGE          image to run (default coverage-swarm:latest)
+#   TRANSPORT      udp (default: a real-time run's per-tick messages best
+#                  effort on UDP beside TCP; PROTOCOL.md, "Two paths") or tcp
 #
 # Multicast scouting is off everywhere: every process connects to the router
 # over an explicit TCP endpoint (tcp/router:7447).
@@ -32,7 +34,8 @@ x-swarm: &swarm
 services:
   router:
     <<: *swarm
-    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447", "--no-multicast-scouting"]
+    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447", "--no-multicast-scouting",
+              "--transport=${TRANSPORT:-udp}"]
 
   world:
     <<: *swarm
@@ -59,6 +62,7 @@ services:
       - --mode=client
       - --connect=tcp/router:7447
       - --no-multicast-scouting
+      - --transport=${TRANSPORT:-udp}
 
   robot:
     <<: *swarm
@@ -73,6 +77,7 @@ services:
       - --scenario=/configs/${SCENARIO:-paper.toml}
       - --connect=tcp/router:7447
       - --no-multicast-scouting
+      - --transport=${TRANSPORT:-udp}
 
 networks:
   swarm: {}

@@ -255,6 +255,9 @@ fn compose_up_runs_a_swarm_of_six_containers_to_completion() {
     // At real time, so that the live view published from the world's
     // container can be watched from the host meanwhile.
     p.set_env("PACE", "1");
+    // Over TCP with UDP beside it: lockstep sends everything reliably on
+    // either, and the run is still the in-process one, bit for bit.
+    p.set_env("TRANSPORT", "udp"); // the default, said
     let port: u16 = p.env_value("VIEW_PORT").parse().unwrap();
     let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let watcher = {

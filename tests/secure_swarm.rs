@@ -154,6 +154,14 @@ fn without_access_control_the_impostor_gets_through() {
     assert_eq!(seen.intruder, 0, "the intruder received samples");
 }
 
+/// The swarm's `--transport`: the attacked run with access control goes
+/// over QUIC with datagrams beside its streams (`--transport udp`), the
+/// control over plain QUIC; the observer and the attackers connect plainly
+/// to both.
+fn transport(acl: bool) -> [&'static str; 2] {
+    ["--transport", if acl { "udp" } else { "tcp" }]
+}
+
 /// Runs the attacked swarm; with `acl` false the router's access control
 /// is removed and the run stops at the first forged delivery.
 fn attacked_run(
@@ -195,6 +203,7 @@ fn attacked_run(
         .arg("--config")
         .arg(certs.join("router.json5"))
         .args(["--listen", &listen])
+        .args(transport(acl))
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(dir.join("router.log")).unwrap())
         .spawn()
@@ -210,6 +219,7 @@ fn attacked_run(
             .arg("--config")
             .arg(certs.join("world.json5"))
             .args(["--connect", &endpoint, "--prefix", &prefix, "--poses"])
+            .args(transport(acl))
             // At the scenario's pace: the phantom's 3 s member timeout
             // passes within the run.
             .args(["--pace", "1"])
@@ -226,6 +236,7 @@ fn attacked_run(
                 .arg("--config")
                 .arg(certs.join(format!("robot-{id}.json5")))
                 .args(["--connect", &endpoint, "--prefix", &prefix])
+                .args(transport(acl))
                 .stdout(Stdio::null())
                 .stderr(std::fs::File::create(dir.join(format!("robot-{id}.log"))).unwrap())
                 .spawn()

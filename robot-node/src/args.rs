@@ -155,6 +155,7 @@ mod tests {
             listen: vec!["tcp/127.0.0.1:2".into()],
             multicast_scouting: false,
             no_multicast_scouting: true,
+            transport: coverage_cli::Transport::Udp,
         };
         let mut line = vec![OsString::from("robot-node")];
         line.extend(a.to_args());

@@ -17,7 +17,8 @@ pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
         .await
         .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))?;
     let (tx, rx) = channel(EVENT_QUEUE);
-    let link = Link::new(session.clone(), setup.keys.clone(), Traffic::default(), tx);
+    let link = Link::new(session.clone(), setup.keys.clone(), Traffic::default(), tx)
+        .with_best_effort_link(coverage_zenoh::has_best_effort_link(&setup.config));
     let who = setup.id.map_or("auto".to_owned(), |id| id.to_string());
     let run = drive(setup, link.declare_senders(), rx).await;
     // The last handle: close it here, in bounded time, not in its drop.
@@ -93,6 +94,7 @@ async fn drive(
         core.handle(now(), ev, &mut out);
         // Once per tick, by the tick the core took (never a forged one).
         if let (true, Some(tick)) = (pose, core.tick()) {
+            link.set_lockstep(core.pacing() == "lockstep");
             link.tend_senders(tick, core.members()).await;
         }
     }

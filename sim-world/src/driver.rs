@@ -32,9 +32,19 @@ async fn drive(setup: Setup, session: Session) -> Result<(), ProcessError> {
     let keys = coverage_wire::Keys::new(&setup.args.prefix);
     let traffic = Traffic::default();
     let (tx, mut rx) = channel(EVENT_QUEUE);
-    let mut link = Link::new(session.clone(), keys.clone(), traffic.clone(), tx.clone());
+    let mut link = Link::new(session.clone(), keys.clone(), traffic.clone(), tx.clone())
+        .with_best_effort_link(coverage_zenoh::has_best_effort_link(&setup.config));
+    let lockstep = matches!(setup.args.timing.clock, coverage_cli::Clock::Lockstep);
+    link.set_lockstep(lockstep);
+    // The view's frame is one of a tick: best effort in real time.
+    let view_reliability = if lockstep {
+        coverage_zenoh::zenoh::qos::Reliability::Reliable
+    } else {
+        coverage_zenoh::zenoh::qos::Reliability::BestEffort
+    };
     let view_pub = session
         .declare_publisher(keys.key(&Topic::View))
+        .reliability(view_reliability)
         .await
         .map_err(failed)?;
     let view = match &setup.args.view {

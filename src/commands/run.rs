@@ -73,8 +73,10 @@ pub struct Args {
     pub record: RecordFlags,
     /// How the run's processes reach the world's router on this host: a
     /// Unix socket (`unix`, the default: less work per message than TCP on
-    /// loopback; BENCHMARKS.md, "Unix socket and TCP") or TCP on loopback
-    /// (`tcp`).
+    /// loopback; BENCHMARKS.md, "Unix socket and TCP"), TCP on loopback
+    /// (`tcp`), or TCP with UDP beside it for a real-time run's per-tick
+    /// messages (`udp`: what a lossy network needs; BENCHMARKS.md, "Lossy
+    /// networks").
     #[arg(long, value_enum, default_value_t = Transport::Unix)]
     pub transport: Transport,
 }
@@ -86,6 +88,18 @@ pub enum Transport {
     Unix,
     /// TCP on loopback, on a free port.
     Tcp,
+    /// TCP and UDP on loopback, on a port free for both.
+    Udp,
+}
+
+impl Transport {
+    /// What the run's children say with `--transport`.
+    fn zenoh(self) -> coverage_cli::Transport {
+        match self {
+            Transport::Udp => coverage_cli::Transport::Udp,
+            Transport::Unix | Transport::Tcp => coverage_cli::Transport::Tcp,
+        }
+    }
 }
 
 /// Longest Unix socket path `swarm run` uses (Linux allows 107 bytes).
@@ -114,7 +128,27 @@ fn router_endpoint(
             }
         }
     }
-    Ok((format!("tcp/127.0.0.1:{}", free_port()?), None))
+    let port = match transport {
+        Transport::Udp => free_port_pair()?,
+        Transport::Unix | Transport::Tcp => free_port()?,
+    };
+    Ok((format!("tcp/127.0.0.1:{port}"), None))
+}
+
+/// A port on 127.0.0.1 free for TCP and for UDP.
+///
+/// # Errors
+/// [`ProcessError`] (failure) if none was found in a few tries.
+pub fn free_port_pair() -> Result<u16, ProcessError> {
+    for _ in 0..64 {
+        let port = free_port()?;
+        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
+            return Ok(port);
+        }
+    }
+    Err(ProcessError::failure(
+        "cannot find a port on 127.0.0.1 free for both TCP and UDP",
+    ))
 }
 
 /// The view's address: `--view`, else the documented default if it is
@@ -302,7 +336,10 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         },
         record: args.record.clone(),
         progress: true,
-        zenoh: ZenohArgs::listening(&endpoint),
+        zenoh: ZenohArgs {
+            transport: args.transport.zenoh(),
+            ..ZenohArgs::listening(&endpoint)
+        },
         ..WorldArgs::new(&scenario_path, &prefix, &dir)
     };
     let mut world = Command::new(&world_bin);
@@ -327,7 +364,10 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     for id in 0..scenario.robot_count() as u32 {
         let robot = RobotArgs {
             timing: args.robots.clone(),
-            zenoh: ZenohArgs::connecting(&endpoint),
+            zenoh: ZenohArgs {
+                transport: args.transport.zenoh(),
+                ..ZenohArgs::connecting(&endpoint)
+            },
             ..RobotArgs::new(RobotId::Fixed(id), &scenario_path, &prefix)
         };
         let child = Command::new(&robot_bin)

@@ -25,4 +25,4 @@ pub use error::{
 pub use launcher::{launcher_gone, launcher_pid, LAUNCHER_GRACE, LAUNCHER_PID_ENV};
 pub use main_helper::{exit_status, run_main};
 pub use scenario_file::{parse_scenario, read_scenario, MAX_SCENARIO_BYTES};
-pub use zenoh_args::{ZenohArgs, LOOPBACK_ROUTER};
+pub use zenoh_args::{Transport, ZenohArgs, LOOPBACK_ROUTER};

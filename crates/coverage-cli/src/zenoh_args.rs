@@ -35,6 +35,39 @@ pub struct ZenohArgs {
     /// that command lines that say it still parse.
     #[arg(long)]
     pub no_multicast_scouting: bool,
+    /// How the messages of a tick travel: `udp` adds, beside each `tcp/`
+    /// endpoint, a UDP one at the same address and port, on which a
+    /// real-time run's per-tick messages go best effort (a loss costs one
+    /// message, never a retransmission's wait); `tcp` puts everything on
+    /// TCP. Over `tls/` and `quic/` endpoints `udp` opens QUIC with
+    /// datagrams beside its streams, authenticated as TLS is. Lockstep runs send everything reliably on
+    /// either (PROTOCOL.md, "Two paths"). Both ends must say the same.
+    #[arg(long, value_enum, default_value_t = Transport::DEFAULT)]
+    pub transport: Transport,
+}
+
+/// How the messages of a tick travel (`--transport`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Transport {
+    /// Everything on the reliable links (TCP, or TLS).
+    #[default]
+    Tcp,
+    /// A real-time run's per-tick messages on a best-effort link beside the
+    /// reliable one (UDP beside TCP; QUIC datagrams beside its streams).
+    Udp,
+}
+
+impl Transport {
+    /// The transport a flag left unsaid stands for.
+    pub const DEFAULT: Transport = Transport::Tcp;
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Tcp => "tcp",
+            Transport::Udp => "udp",
+        }
+    }
 }
 
 /// Where a client connects, and a router listens, when neither flags nor a
@@ -71,6 +104,9 @@ impl ZenohArgs {
         out.each("--listen", &self.listen);
         out.flag("--multicast-scouting", self.multicast_scouting);
         out.flag("--no-multicast-scouting", self.no_multicast_scouting);
+        if self.transport != Transport::DEFAULT {
+            out.opt("--transport", Some(&self.transport.name()));
+        }
         out.into_vec()
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use coverage_wire::{CommandMsg, Rejections};
+use coverage_wire::{CommandMsg, Losses, Rejections};
 
 /// Percentile `q` of sorted values.
 pub(crate) fn percentile<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
@@ -30,6 +30,7 @@ struct Net {
     rejections: Rejections,
     compute_us: Vec<u32>,
     missing: u64,
+    losses: Losses,
 }
 
 /// Every robot's counters, by id.
@@ -54,7 +55,21 @@ impl NetCounters {
         n.bytes_out = c.stats.bytes_out;
         n.rejected = c.stats.rejected;
         n.rejections = c.stats.rejections;
+        n.losses = c.stats.losses;
         n.compute_us.push(c.compute_us);
+    }
+
+    /// The robots' counts of the messages of a tick they never took, summed
+    /// (each robot's as its last command gave them).
+    pub fn losses(&self) -> LossTotals {
+        let mut t = LossTotals::default();
+        for n in self.0.values() {
+            t.pose += u64::from(n.losses.pose);
+            t.pose_replaced += u64::from(n.losses.pose_replaced);
+            t.clock += u64::from(n.losses.clock);
+            t.position += u64::from(n.losses.position);
+        }
+        t
     }
 
     /// `network.json`, with the world's own counts of rejected payloads.
@@ -83,6 +98,7 @@ impl NetCounters {
                     compute_us_p50: percentile(&c, 0.5).unwrap_or(0),
                     compute_us_p99: percentile(&c, 0.99).unwrap_or(0),
                     missed_ticks: n.missing,
+                    losses: n.losses,
                 }
             })
             .collect();
@@ -118,6 +134,21 @@ pub struct NetRobot {
     compute_us_p50: u32,
     compute_us_p99: u32,
     missed_ticks: u64,
+    /// The messages of a tick it never took, by kind.
+    losses: Losses,
+}
+
+/// The robots' counts of the messages of a tick they never took.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LossTotals {
+    /// Poses skipped (lost or replaced).
+    pub pose: u64,
+    /// Of those, replaced by a newer one before they were taken.
+    pub pose_replaced: u64,
+    /// Clocks skipped.
+    pub clock: u64,
+    /// Neighbours' positions missed.
+    pub position: u64,
 }
 
 /// `network.json`.

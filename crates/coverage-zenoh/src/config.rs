@@ -1,12 +1,99 @@
 //! Zenoh's flags ([`coverage_cli::ZenohArgs`]) turned into a session's
 //! configuration.
 
-use coverage_cli::ZenohArgs;
+use coverage_cli::{Transport, ZenohArgs};
 
 fn json_list(items: &[String]) -> String {
     let quoted: Vec<String> = items.iter().map(|s| format!("{s:?}")).collect();
     format!("[{}]", quoted.join(","))
 }
+
+/// The links a reliable endpoint stands for under `transport`: itself
+/// alone over `tcp`; over `udp`, a `tcp/` endpoint with a `udp/` one at the
+/// same address, and a `tls/` or `quic/` one becomes QUIC with datagrams
+/// beside its streams (`quic/...?mixed_rel=auto`: datagrams where the
+/// other end offers them too), authenticated as TLS is. Others are left as
+/// they are.
+pub fn links_of(endpoint: &str, transport: Transport) -> Vec<String> {
+    if transport == Transport::Tcp {
+        return vec![endpoint.to_owned()];
+    }
+    // `<proto>/<address>[?<metadata>][#<config>]`
+    let (locator, config) = match endpoint.split_once('#') {
+        Some((l, c)) => (l, Some(c)),
+        None => (endpoint, None),
+    };
+    let with_config = |l: String| match config {
+        Some(c) => format!("{l}#{c}"),
+        None => l,
+    };
+    if let Some(rest) = locator.strip_prefix("tcp/") {
+        let address = rest.split_once('?').map_or(rest, |(a, _)| a);
+        vec![endpoint.to_owned(), format!("udp/{address}")]
+    } else if let Some(rest) = locator
+        .strip_prefix("tls/")
+        .or_else(|| locator.strip_prefix("quic/"))
+    {
+        let quic = match rest.split_once('?') {
+            Some((_, meta)) if meta.contains("mixed_rel=") => format!("quic/{rest}"),
+            Some((a, meta)) => format!("quic/{a}?{meta};mixed_rel=auto"),
+            None => format!("quic/{rest}?mixed_rel=auto"),
+        };
+        vec![with_config(quic)]
+    } else {
+        vec![endpoint.to_owned()]
+    }
+}
+
+/// The JSON of the endpoints to connect to: each reliable endpoint with
+/// its best-effort link, as one group (`allOf`) so that a client opens
+/// both links to its one router.
+fn connect_json(endpoints: &[String], transport: Transport) -> String {
+    let groups: Vec<String> = endpoints
+        .iter()
+        .map(|e| match links_of(e, transport).as_slice() {
+            [one] => format!("{one:?}"),
+            many => format!(
+                "{{\"strategy\":\"allOf\",\"locators\":{}}}",
+                json_list(many)
+            ),
+        })
+        .collect();
+    format!("[{}]", groups.join(","))
+}
+
+/// The JSON of the endpoints to listen on, each with its best-effort link.
+fn listen_json(endpoints: &[String], transport: Transport) -> String {
+    let all: Vec<String> = endpoints
+        .iter()
+        .flat_map(|e| links_of(e, transport))
+        .collect();
+    json_list(&all)
+}
+
+/// Whether `config` opens or accepts a best-effort link (`udp/`, or QUIC
+/// with datagrams): then the per-tick messages that make a robot's tick
+/// late when lost go in copies ([`coverage_wire::copies`]).
+pub fn has_best_effort_link(config: &zenoh::Config) -> bool {
+    ["connect/endpoints", "listen/endpoints"].iter().any(|key| {
+        config.get_json(key).is_ok_and(|j| {
+            j.contains("udp/") || j.contains("mixed_rel=1") || j.contains("mixed_rel=auto")
+        })
+    })
+}
+
+/// How long one attempt to open or accept a link waits with
+/// `--transport udp`: a handshake over a lossy UDP link is tried again
+/// rather than waited for.
+pub const UDP_HANDSHAKE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(2);
+/// The first wait before trying again to connect, with `--transport udp`.
+pub const UDP_RETRY_FIRST: std::time::Duration = std::time::Duration::from_millis(250);
+/// The longest wait before trying again, with `--transport udp`.
+pub const UDP_RETRY_MOST: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Links a transport to one remote may have: the reliable one and the
+/// best-effort one beside it.
+const LINKS_PER_TRANSPORT: usize = 2;
 
 /// The session configuration of `args`, with `default_mode` unless
 /// `--mode` says otherwise. A client keeps trying to reach its router
@@ -18,6 +105,10 @@ fn json_list(items: &[String]) -> String {
 /// client connects to the loopback router, and nobody scouts by multicast
 /// unless `--multicast-scouting` says so. A configuration file keeps its
 /// own listeners and scouting; flags given override it.
+///
+/// `--transport udp` gives every `tcp/` endpoint set here a `udp/` one at
+/// the same address ([`links_of`]); the endpoints of a configuration file
+/// are its own.
 ///
 /// # Errors
 /// A message naming the file or flag that Zenoh rejected.
@@ -45,7 +136,8 @@ pub fn zenoh_config(args: &ZenohArgs, default_mode: &str) -> Result<zenoh::Confi
         _ => None,
     };
     if let Some(endpoints) = connect {
-        set(&mut config, "connect/endpoints", json_list(&endpoints))?;
+        let json = connect_json(&endpoints, args.transport);
+        set(&mut config, "connect/endpoints", json)?;
     }
     let listen = match (args.listen.is_empty(), from_file, mode.as_str()) {
         (false, _, _) => Some(args.listen.clone()),
@@ -54,7 +146,29 @@ pub fn zenoh_config(args: &ZenohArgs, default_mode: &str) -> Result<zenoh::Confi
         _ => None,
     };
     if let Some(endpoints) = listen {
-        set(&mut config, "listen/endpoints", json_list(&endpoints))?;
+        let json = listen_json(&endpoints, args.transport);
+        set(&mut config, "listen/endpoints", json)?;
+    }
+    if args.transport == Transport::Udp {
+        set(
+            &mut config,
+            "transport/unicast/max_links",
+            LINKS_PER_TRANSPORT.to_string(),
+        )?;
+        // Zenoh's handshake on a UDP link is not resent: one of its four
+        // messages lost, the attempt waits out the open timeout (10 s by
+        // default) before the next. At 20% loss three attempts in five
+        // fail, and robots took a minute to join; short attempts, retried
+        // soon, join in a few seconds (BENCHMARKS.md, "Lossy networks").
+        let ms = UDP_HANDSHAKE_TIMEOUT.as_millis().to_string();
+        set(&mut config, "transport/unicast/open_timeout", ms.clone())?;
+        set(&mut config, "transport/unicast/accept_timeout", ms)?;
+        let retry = format!(
+            "{{period_init_ms:{},period_max_ms:{},period_increase_factor:2}}",
+            UDP_RETRY_FIRST.as_millis(),
+            UDP_RETRY_MOST.as_millis()
+        );
+        set(&mut config, "connect/retry", retry)?;
     }
     if args.multicast_scouting {
         set(&mut config, "scouting/multicast/enabled", "true".into())?;
@@ -66,4 +180,58 @@ pub fn zenoh_config(args: &ZenohArgs, default_mode: &str) -> Result<zenoh::Confi
         set(&mut config, "connect/exit_on_failure", "false".into())?;
     }
     Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn udp_puts_a_best_effort_link_beside_each_reliable_one() {
+        let udp = Transport::Udp;
+        assert_eq!(
+            links_of("tcp/1.2.3.4:7447", Transport::Tcp),
+            ["tcp/1.2.3.4:7447"]
+        );
+        assert_eq!(
+            links_of("tcp/1.2.3.4:7447", udp),
+            ["tcp/1.2.3.4:7447", "udp/1.2.3.4:7447"]
+        );
+        assert_eq!(
+            links_of("tcp/[::]:7447#iface=eth0", udp),
+            ["tcp/[::]:7447#iface=eth0", "udp/[::]:7447"]
+        );
+        assert_eq!(links_of("tls/h:1", udp), ["quic/h:1?mixed_rel=auto"]);
+        assert_eq!(
+            links_of("quic/h:1?prio=1-7", udp),
+            ["quic/h:1?prio=1-7;mixed_rel=auto"]
+        );
+        assert_eq!(
+            links_of("quic/h:1?mixed_rel=0", udp),
+            ["quic/h:1?mixed_rel=0"]
+        );
+        assert_eq!(
+            links_of("unixsock-stream/x.sock", udp),
+            ["unixsock-stream/x.sock"]
+        );
+    }
+
+    #[test]
+    fn a_client_opens_both_links_to_its_one_router() {
+        let json = connect_json(&["tcp/a:1".to_owned()], Transport::Udp);
+        assert_eq!(
+            json,
+            r#"[{"strategy":"allOf","locators":["tcp/a:1","udp/a:1"]}]"#
+        );
+        let args = ZenohArgs {
+            transport: Transport::Udp,
+            ..ZenohArgs::connecting("tcp/127.0.0.1:9")
+        };
+        let config = zenoh_config(&args, "client").expect("a valid configuration");
+        let links = config.get_json("transport/unicast/max_links").unwrap();
+        assert_eq!(links, "2");
+        assert!(has_best_effort_link(&config));
+        let tcp = zenoh_config(&ZenohArgs::connecting("tcp/127.0.0.1:9"), "client").unwrap();
+        assert!(!has_best_effort_link(&tcp));
+    }
 }

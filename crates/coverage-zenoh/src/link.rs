@@ -12,12 +12,12 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use coverage_core::{Input, Net, QueryId};
-use coverage_wire::{Keys, Message, Pattern, Topic};
+use coverage_wire::{Keys, Message, Path, Pattern, Topic};
 use tokio::sync::mpsc::Sender;
 use zenoh::key_expr::KeyExpr;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Subscriber;
-use zenoh::qos::{CongestionControl, Priority};
+use zenoh::qos::{CongestionControl, Priority, Reliability};
 use zenoh::query::{ConsolidationMode, Query, QueryTarget, Queryable};
 use zenoh::sample::{Locality, SampleKind};
 use zenoh::{Session, Wait};
@@ -77,6 +77,13 @@ pub struct Link {
     /// The keys this link puts on, declared to the session (see
     /// [`Link::put`]).
     put_keys: HashMap<Topic, KeyExpr<'static>>,
+    /// Whether the run is in lockstep, where every message is reliable
+    /// ([`coverage_wire::path`]); until told, it is taken to be.
+    lockstep: bool,
+    /// Whether the session has a best-effort link beside its reliable one
+    /// (`--transport udp`): then poses and commands go in
+    /// [`coverage_wire::copies`] copies, each in a datagram of its own.
+    best_effort_link: bool,
 }
 
 impl std::fmt::Debug for Link {
@@ -104,7 +111,24 @@ impl Link {
             next_incoming: Arc::default(),
             senders: None,
             put_keys: HashMap::new(),
+            lockstep: true,
+            best_effort_link: false,
         }
+    }
+
+    /// A link whose session has a best-effort link beside its reliable one
+    /// (`--transport udp`), or not.
+    pub fn with_best_effort_link(mut self, yes: bool) -> Self {
+        self.best_effort_link = yes;
+        self
+    }
+
+    /// Tells the link whether the run is in lockstep (every message
+    /// reliable) or in real time (the messages of a tick best effort: on
+    /// the best-effort link where there is one, see
+    /// [`coverage_cli::Transport`]).
+    pub fn set_lockstep(&mut self, lockstep: bool) {
+        self.lockstep = lockstep;
     }
 
     /// Declares the exact key `<p>/nb/<cx>/<cy>/<id>` of each robot heard in
@@ -272,17 +296,36 @@ impl Link {
             topic,
             Topic::Clock | Topic::Density | Topic::View | Topic::Edit | Topic::Claim
         );
-        let put = match self.put_key(topic).await {
-            Some(ke) => self.session.put(ke, bytes),
-            None => self.session.put(self.keys.key(&topic), bytes),
-        }
-        .priority(SWARM_PRIORITY);
-        let put = if local {
-            put
-        } else {
-            put.allowed_destination(Locality::Remote)
+        let reliability = match coverage_wire::path(&topic, &message, self.lockstep) {
+            Path::Reliable => Reliability::Reliable,
+            Path::BestEffort => Reliability::BestEffort,
         };
-        put.await.map_err(failed)
+        let copies = if self.best_effort_link {
+            coverage_wire::copies(&topic, &message, self.lockstep)
+        } else {
+            1
+        };
+        let bytes = zenoh::bytes::ZBytes::from(bytes);
+        let key = self.put_key(topic).await;
+        for copy in 0..copies {
+            let put = match &key {
+                Some(ke) => self.session.put(ke, bytes.clone()),
+                None => self.session.put(self.keys.key(&topic), bytes.clone()),
+            }
+            .priority(SWARM_PRIORITY)
+            .reliability(reliability)
+            // Each copy in a datagram of its own, so that one loss costs
+            // one copy.
+            .express(copies > 1);
+            // Local subscribers need one copy.
+            let put = if local && copy == 0 {
+                put
+            } else {
+                put.allowed_destination(Locality::Remote)
+            };
+            put.await.map_err(failed)?;
+        }
+        Ok(())
     }
 
     /// `topic`'s key, declared on first use while fewer than

@@ -93,7 +93,15 @@ pub(crate) struct Neighbourhood {
     published: Option<PositionMsg>,
     /// Scratch for the positions that count.
     known: Vec<(u32, Vec2)>,
+    /// Ticks between a neighbour's positions (`--position-every`).
+    period: u64,
+    /// Neighbours' positions missed: [`Self::missed_positions`].
+    missed: u32,
 }
+
+/// A gap of more ticks than this between two messages of one sender is an
+/// outage (a pause, a stretch out of earshot), not lost messages.
+pub(crate) const MAX_COUNTED_GAP: u64 = 64;
 
 impl Neighbourhood {
     /// An empty neighbourhood on `domain`, watched by `watch`.
@@ -114,7 +122,22 @@ impl Neighbourhood {
             latest: None,
             published: None,
             known: Vec::new(),
+            period: 1,
+            missed: 0,
         }
+    }
+
+    /// The same, with neighbours that put a position every `period` ticks.
+    pub fn with_period(mut self, period: u64) -> Self {
+        self.period = period.max(1);
+        self
+    }
+
+    /// Neighbours' positions missed so far: each time a neighbour's next
+    /// position came more than one period after the one before (at most
+    /// [`MAX_COUNTED_GAP`] ticks later), the periods between.
+    pub fn missed_positions(&self) -> u32 {
+        self.missed
     }
 
     /// The same, refusing a position farther from the sender's last one
@@ -183,6 +206,11 @@ impl Neighbourhood {
                 e.insert(*m);
                 if m.tick > old.tick && self.contested.remove(&m.id).is_none() {
                     self.anchors.insert(m.id, old);
+                }
+                let gap = m.tick - old.tick;
+                if gap <= MAX_COUNTED_GAP {
+                    let lost = (gap / self.period).saturating_sub(1);
+                    self.missed = self.missed.saturating_add(lost as u32);
                 }
                 Some(old.tick)
             }

@@ -7,6 +7,9 @@ use crate::io::Net;
 use crate::time::Time;
 
 /// One output of [`crate::RobotNode::handle`].
+// Nearly every output is a network action, most of them a command or a
+// position: boxing the large variant would allocate once per message.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum RobotOutput {

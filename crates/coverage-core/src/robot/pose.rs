@@ -136,6 +136,9 @@ impl Robot {
     }
 
     pub(super) fn accept_pose(&mut self, cx: &mut Ctx<'_>, p: PoseMsg) {
+        if let Some((before, _)) = &self.pose {
+            self.world.pose_gap(before.tick, p.tick);
+        }
         self.pose = Some((p, cx.now));
         self.last_pose = Some(p.pose);
         self.world.took_pose(p.tick);

@@ -115,10 +115,12 @@ impl Robot {
             brain,
             density: Densities::new(&scenario.density),
             world: WorldLink::default(),
-            hood: Neighbourhood::new(scenario.rect(), watch).with_max_step(
-                coverage_dynamics::max_point_speed(&scenario.dynamics)
-                    .map_or(f64::INFINITY, |v| v * scenario.time.dt),
-            ),
+            hood: Neighbourhood::new(scenario.rect(), watch)
+                .with_max_step(
+                    coverage_dynamics::max_point_speed(&scenario.dynamics)
+                        .map_or(f64::INFINITY, |v| v * scenario.time.dt),
+                )
+                .with_period(pace_config.every),
             timers: Timers::default(),
             queries: Queries::default(),
             pace: pace_for(None, pace_config),

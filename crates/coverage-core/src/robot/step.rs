@@ -199,6 +199,13 @@ impl Robot {
         }
     }
 
+    /// The messages of a tick it never took, so far.
+    fn losses(&self) -> coverage_wire::Losses {
+        let mut losses = self.world.losses();
+        losses.position = self.hood.missed_positions();
+        losses
+    }
+
     fn command(
         &self,
         cx: &Ctx<'_>,
@@ -219,7 +226,8 @@ impl Robot {
             0,
             cx.rejected_total(),
         )
-        .with_rejections(cx.rejections());
+        .with_rejections(cx.rejections())
+        .with_losses(self.losses());
         let compute_us = cx.now.since(arrived).as_micros().min(u32::MAX as u128) as u32;
         CommandMsg::new(
             self.id,

@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
-use coverage_wire::PoseMsg;
+use coverage_wire::{Losses, PoseMsg};
+
+use super::neighbourhood::MAX_COUNTED_GAP;
 
 use crate::time::Time;
 
@@ -40,6 +42,8 @@ pub(crate) struct WorldLink {
     /// or a clock says the world moved on, so that a forged pose of the
     /// next tick does not cost the robot the tick it is computing.
     next: Option<PoseMsg>,
+    /// The world's messages of a tick the robot never took.
+    losses: Losses,
 }
 
 impl WorldLink {
@@ -89,8 +93,23 @@ impl WorldLink {
     /// The robot took a clock of `tick`: a pose held of that tick or an
     /// earlier one, to take now.
     pub fn took_clock(&mut self, tick: u64) -> Option<PoseMsg> {
+        if let Some(before) = self.clock_tick {
+            add_gap(&mut self.losses.clock, before, tick);
+        }
         self.clock_tick = Some(self.clock_tick.map_or(tick, |t| t.max(tick)));
         self.held.take_if(|p| p.tick <= tick)
+    }
+
+    /// The robot, holding the pose of tick `before`, takes one of `tick`:
+    /// the poses between never reached it, or came too late.
+    pub fn pose_gap(&mut self, before: u64, tick: u64) {
+        add_gap(&mut self.losses.pose, before, tick);
+    }
+
+    /// The world's messages of a tick the robot never took, so far (the
+    /// neighbours' positions are the neighbourhood's).
+    pub fn losses(&self) -> Losses {
+        self.losses
     }
 
     /// Whether pose `p` lies beyond the tick after the latest clock taken:
@@ -103,6 +122,9 @@ impl WorldLink {
             .clock_tick
             .is_some_and(|t| p.tick > t.saturating_add(1));
         if ahead && self.held.is_none_or(|h| p.tick > h.tick) {
+            if self.held.is_some() {
+                self.replaced();
+            }
             self.held = Some(*p);
         }
         ahead
@@ -153,11 +175,19 @@ impl WorldLink {
     /// The robot took a pose of `tick`.
     pub fn took_pose(&mut self, tick: u64) {
         self.last_tick = Some(tick);
+        if self.held.is_some_and(|h| h.tick <= tick) {
+            self.replaced();
+        }
         self.held = self.held.filter(|h| h.tick > tick);
         // Held for the tick the robot computed: a pose taken ends that.
         self.next = None;
         self.far_pose = None;
         self.finish_heard = false;
+    }
+
+    /// A pose that came was replaced by a newer one before it was taken.
+    fn replaced(&mut self) {
+        self.losses.pose_replaced = self.losses.pose_replaced.saturating_add(1);
     }
 
     /// Without a pose: whether a pose of tick `sent` may be taken. One far
@@ -179,6 +209,15 @@ impl WorldLink {
             self.far_pose = Some(sent);
         }
         follows
+    }
+}
+
+/// Adds to `count` the ticks strictly between `before` and `tick`, unless
+/// the gap is an outage ([`MAX_COUNTED_GAP`]).
+fn add_gap(count: &mut u32, before: u64, tick: u64) {
+    let gap = tick.saturating_sub(before);
+    if (2..=MAX_COUNTED_GAP).contains(&gap) {
+        *count = count.saturating_add((gap - 1) as u32);
     }
 }
 

@@ -120,13 +120,33 @@ impl RunLog {
             "ticks_with_missing_robots".to_owned(),
             serde_json::json!(self.missing_ticks),
         );
+        // A robot-tick is on time when the tick's own command was in when
+        // the world applied it (a silent member's ticks count as late).
+        extra.insert(
+            "robot_ticks".to_owned(),
+            serde_json::json!(self.robot_ticks),
+        );
+        extra.insert(
+            "robot_on_time_share".to_owned(),
+            serde_json::json!(on_time(self.robot_ticks_without_command, self.robot_ticks)),
+        );
+        let lost = self.net.losses();
+        extra.insert(
+            "messages_lost".to_owned(),
+            serde_json::json!({
+                "pose": lost.pose.saturating_sub(lost.pose_replaced),
+                "clock": lost.clock,
+                "position": lost.position,
+                "command": self.robot_ticks_without_command,
+            }),
+        );
+        extra.insert(
+            "messages_replaced".to_owned(),
+            serde_json::json!({ "pose": lost.pose_replaced }),
+        );
         extra.insert(
             "on_time_share".to_owned(),
-            serde_json::json!(if self.ticks > 0 {
-                1.0 - self.late_ticks as f64 / self.ticks as f64
-            } else {
-                1.0
-            }),
+            serde_json::json!(on_time(self.late_ticks, self.ticks)),
         );
         for (name, q) in [("p50", 0.5), ("p90", 0.9), ("p99", 0.99)] {
             extra.insert(
@@ -136,5 +156,14 @@ impl RunLog {
         }
         extra.insert("latency_ms_max".to_owned(), serde_json::json!(lat.last()));
         extra
+    }
+}
+
+/// The share of `all` that was not `late` (1 when there was nothing).
+fn on_time(late: u64, all: u64) -> f64 {
+    if all > 0 {
+        1.0 - late as f64 / all as f64
+    } else {
+        1.0
     }
 }

@@ -90,6 +90,10 @@ pub struct RunLog {
     /// lateness is the start's or the run's.
     late_first: Vec<u64>,
     late_robot_ticks: u64,
+    /// Members' ticks applied, and of those, without the tick's own command
+    /// (`robot_on_time_share`).
+    robot_ticks: u64,
+    robot_ticks_without_command: u64,
     missing_ticks: u64,
     /// The largest relative gap between the arena's area and the sum of the
     /// robots' own cells, over ticks after every failure was detected.
@@ -132,6 +136,8 @@ impl RunLog {
             late_ticks: 0,
             late_first: Vec::new(),
             late_robot_ticks: 0,
+            robot_ticks: 0,
+            robot_ticks_without_command: 0,
             missing_ticks: 0,
             partition_error: 0.0,
             partition_ticks: 0,
@@ -283,6 +289,8 @@ impl RunLog {
             }
         }
         self.metrics.record_commands(s.effort, s.effort_applied);
+        self.robot_ticks += s.applied.len() as u64;
+        self.robot_ticks_without_command += s.applied.iter().filter(|a| !a.on_time).count() as u64;
         self.ticks += 1;
         if self.lockstep {
             if let Some(l) = s.latency {

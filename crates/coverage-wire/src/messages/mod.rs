@@ -13,7 +13,7 @@ pub mod robot;
 pub mod world;
 
 pub use neighbours::{NeighbourTerm, PositionMsg, TermsMsg, WMsg, MAX_TERMS};
-pub use robot::{ClaimMsg, CommandMsg, HelloMsg, NetStats, Rejections, WireCommand};
+pub use robot::{ClaimMsg, CommandMsg, HelloMsg, Losses, NetStats, Rejections, WireCommand};
 pub use world::{ClockMsg, Phase, PoseMsg};
 
 /// Bumped on every incompatible change of a message (2: commands carry the
@@ -22,8 +22,10 @@ pub use world::{ClockMsg, Phase, PoseMsg};
 /// carry the robot's refusals by reason; 5: terms carry their sender's
 /// `∂G/∂t`; 6: the clock names the tick's members; 7: refusals of unknown
 /// ids and unconfirmed density updates are counted, a pose names its
-/// density version's digest).
-pub const PROTOCOL_VERSION: u16 = 8;
+/// density version's digest; 8: the clock gives each member's grid cell;
+/// 9: commands carry the robot's count of the messages of a tick it never
+/// took, by kind).
+pub const PROTOCOL_VERSION: u16 = 9;
 
 /// Largest payload accepted (bytes): anything bigger is rejected unread.
 pub const MAX_PAYLOAD: usize = 64 * 1024;

@@ -36,6 +36,36 @@ pub struct NetStats {
     pub rejected: u64,
     /// Messages refused after decoding, by reason.
     pub rejections: Rejections,
+    /// Messages of a tick it never took (lost, or replaced by a newer one
+    /// before it could take them).
+    pub losses: Losses,
+}
+
+/// A receiver's count of the messages of a tick it never took, by kind
+/// (cumulative, saturating at `u32::MAX`; PROTOCOL.md, "Two paths"). A
+/// best-effort message lost costs its tick only: the next one replaces it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Losses {
+    /// The robot's own poses skipped: ticks between two poses it took.
+    pub pose: u32,
+    /// Of those, the ones that came but were replaced by a newer pose
+    /// before the robot could take them.
+    pub pose_replaced: u32,
+    /// The world's clocks skipped: ticks between two clocks it took.
+    pub clock: u32,
+    /// Neighbours' positions missed: a neighbour's next position came more
+    /// than its publishing period after the one before.
+    pub position: u32,
+}
+
+impl Losses {
+    /// All of them but the replaced poses (which the poses count).
+    pub fn total(&self) -> u64 {
+        [self.pose, self.clock, self.position]
+            .iter()
+            .fold(0u64, |a, b| a.saturating_add(u64::from(*b)))
+    }
 }
 
 /// A receiver's messages refused after decoding, by reason (cumulative,
@@ -174,7 +204,15 @@ impl NetStats {
             bytes_out,
             rejected,
             rejections: Rejections::default(),
+            losses: Losses::default(),
         }
+    }
+
+    /// These counters with the messages of a tick never taken.
+    #[must_use]
+    pub fn with_losses(mut self, losses: Losses) -> Self {
+        self.losses = losses;
+        self
     }
 
     /// These counters with the refusals by reason.

@@ -441,3 +441,32 @@ fn a_robot_moving_away_keeps_its_last_cells_neighbours_in_its_watch() {
     );
     assert!(r.robot().unwrap().hood.watch.block().contains(&cell_of(2)));
 }
+
+#[test]
+fn real_time_takes_every_message_of_a_tick_twice_as_once() {
+    // `--transport udp` puts two copies of each clock, pose and command.
+    let mut once = robot_every(1);
+    let mut twice = robot_every(1);
+    for k in 0..4u64 {
+        let ms = 100 * k;
+        let mut commands = Vec::new();
+        for (r, copies) in [(&mut once, 1), (&mut twice, 2)] {
+            for _ in 0..copies {
+                msg(r, ms, Topic::Clock, &clock(k, false, Vec::new()));
+            }
+            let mut out = Vec::new();
+            for _ in 0..copies {
+                out.extend(msg(r, ms, Topic::Pose(1), &pose(k, 1, 0)));
+            }
+            hear(r, ms + 1, 0, k);
+            out.extend(hear(r, ms + 2, 2, k));
+            if command(&out).is_none() {
+                let deadline = wake(&out).expect("a deadline");
+                out.extend(r.handle_vec(deadline, Input::Wake));
+            }
+            commands.push(command(&out).map(|c| (c.tick, c.u)));
+        }
+        assert!(commands[0].is_some(), "tick {k}: no command");
+        assert_eq!(commands[0], commands[1], "tick {k}");
+    }
+}
