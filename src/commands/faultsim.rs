@@ -116,6 +116,13 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         for (_, f) in &r.schedule.faults {
             *faults.entry(kind(f)).or_default() += 1;
         }
+        if let Some(l) = r.schedule.loss {
+            let kind = match l.robot {
+                None => "runs lossy on every link",
+                Some(_) => "runs lossy on one robot's link",
+            };
+            *faults.entry(kind).or_default() += 1;
+        }
     }
     if let Some(r) = reports.first().filter(|_| args.seed.is_some()) {
         crate::say_line!(
@@ -127,9 +134,21 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         for (t, f) in &r.schedule.faults {
             crate::say_line!("  t = {:.3} s: {f:?}", t.as_secs_f64());
         }
+        if let Some(l) = r.schedule.loss {
+            let on = l
+                .robot
+                .map_or("every link".to_owned(), |id| format!("robot {id}'s link"));
+            crate::say_line!(
+                "  the whole run: {:.1}% of deliveries lost on {on} (reliable ones resent)",
+                l.rate * 100.0
+            );
+        }
         crate::say_line!("  robots' tuning: {:?}", r.schedule.tuning);
         if let Some(j) = r.final_j {
             crate::say_line!("  {} ticks observed, final J = {j:.5}", r.ticks);
+        }
+        if let (Some(j), Some(clean)) = (r.mean_j, r.lossless_mean_j) {
+            crate::say_line!("  mean J: {j:.5}, without the loss {clean:.5}");
         }
         let js: Vec<String> = r
             .j_per_second

@@ -110,3 +110,32 @@ fn an_update_applied_one_tick_early_is_caught_within_ten_seeds() {
     let (seed, by) = caught(PlantedBug::EarlyDensity, &[Invariant::DensityVersion], 10);
     println!("EarlyDensity caught at seed {seed} by \"{by}\"");
 }
+
+#[test]
+fn seeds_with_sustained_loss_hold_and_are_judged_against_their_lossless_run() {
+    let s = faults();
+    let lossy: Vec<u64> = (0..400)
+        .filter(|&seed| {
+            coverage_sim::faultsim::Schedule::generate(seed, &s)
+                .loss
+                .is_some()
+        })
+        .take(6)
+        .collect();
+    assert_eq!(lossy.len(), 6, "a quarter of the seeds lose all along");
+    let mut one_robot = false;
+    for seed in lossy {
+        let r = run_seed(&s, seed);
+        let loss = r.schedule.loss.expect("a lossy seed");
+        one_robot |= loss.robot.is_some();
+        assert!(loss.rate > 0.0 && loss.rate <= coverage_sim::faultsim::MAX_LOSS);
+        assert!(r.violations.is_empty(), "seed {seed}: {:?}", r.violations);
+        let (j, clean) = (r.mean_j.unwrap(), r.lossless_mean_j.unwrap());
+        let bound = coverage_sim::faultsim::LOSS_COST_FACTOR * clean;
+        assert!(
+            j <= bound,
+            "seed {seed}: mean J {j} against {clean} without the loss"
+        );
+    }
+    assert!(one_robot, "no seed of these lost on one robot's link");
+}

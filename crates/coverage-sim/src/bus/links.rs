@@ -6,12 +6,16 @@ use std::time::Duration;
 
 use coverage_core::Time;
 
+use coverage_wire::Path;
+
 use super::NodeId;
 
 /// What the network does to one delivery.
 pub trait Links: Send {
-    /// What happens to a message from `from` to `to`.
-    fn deliver(&mut self, now: Time, from: NodeId, to: NodeId) -> Delivery;
+    /// What happens to a message from `from` to `to` on `path` (the path
+    /// a real-time run puts it on: [`coverage_wire::path`]; queries and
+    /// replies are reliable).
+    fn deliver(&mut self, now: Time, from: NodeId, to: NodeId, path: Path) -> Delivery;
     /// How long after a node dies its liveliness tokens are seen to go.
     fn token_loss(&mut self) -> Duration {
         Duration::ZERO
@@ -40,6 +44,16 @@ impl Delivery {
         a.into_iter().chain(b)
     }
 
+    /// The same, each copy `extra` later.
+    #[must_use]
+    pub fn later(self, extra: Duration) -> Self {
+        match self {
+            Delivery::Dropped => Delivery::Dropped,
+            Delivery::Once(d) => Delivery::Once(d + extra),
+            Delivery::Twice(d, e) => Delivery::Twice(d + extra, e + extra),
+        }
+    }
+
     /// The latency of the first copy, if any arrives.
     pub fn first(self) -> Option<Duration> {
         self.latencies().next()
@@ -51,7 +65,7 @@ impl Delivery {
 pub struct Instant;
 
 impl Links for Instant {
-    fn deliver(&mut self, _: Time, _: NodeId, _: NodeId) -> Delivery {
+    fn deliver(&mut self, _: Time, _: NodeId, _: NodeId, _: Path) -> Delivery {
         Delivery::Once(Duration::ZERO)
     }
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use coverage_core::{Input, Net, Payload, QueryId, Time};
-use coverage_wire::{Message, Pattern, Topic};
+use coverage_wire::{Message, Path, Pattern, Topic};
 
 use super::node::{Node, Out};
 use super::{Bus, Inbound, Links, NodeId, OpenQuery, PARALLEL_NODES};
@@ -134,6 +134,7 @@ impl<L: Links> Bus<L> {
         let now = self.now;
         match n {
             Net::Put(topic, message) => {
+                let path = coverage_wire::path(&topic, &message, false);
                 // A position or a pose goes by value (the commonest
                 // messages: about twenty positions a tick for each robot,
                 // and its pose); anything else is shared.
@@ -152,7 +153,7 @@ impl<L: Links> Bus<L> {
                     if to == from {
                         continue; // puts are never delivered back
                     }
-                    for d in self.links.deliver(now, from, to).latencies() {
+                    for d in self.links.deliver(now, from, to, path).latencies() {
                         self.traffic.deliveries += 1;
                         self.schedule(now + d, from, to, inbound(&payload, topic));
                     }
@@ -270,7 +271,7 @@ impl<L: Links> Bus<L> {
                     },
                 );
                 for (to, topic) in servers {
-                    match self.links.deliver(now, from, to).first() {
+                    match self.links.deliver(now, from, to, Path::Reliable).first() {
                         Some(d) => {
                             let q = Inbound::In(Input::Query {
                                 query: QueryId(bus_query),
@@ -303,7 +304,7 @@ impl<L: Links> Bus<L> {
                     return;
                 };
                 let (asker, theirs) = (q.asker, q.query);
-                if let Some(d) = self.links.deliver(now, from, asker).first() {
+                if let Some(d) = self.links.deliver(now, from, asker, Path::Reliable).first() {
                     if let Some(q) = self.tables.open.get_mut(&query.0) {
                         q.last_reply = q.last_reply.max(now + d);
                     }
@@ -316,7 +317,7 @@ impl<L: Links> Bus<L> {
                 // closes the query.
                 let asker = self.tables.open.get(&query.0).map(|q| q.asker);
                 if let Some(asker) = asker {
-                    if let Some(d) = self.links.deliver(now, from, asker).first() {
+                    if let Some(d) = self.links.deliver(now, from, asker, Path::Reliable).first() {
                         self.end_owed(query.0, Some(now + d));
                     }
                 }

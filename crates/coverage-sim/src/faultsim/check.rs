@@ -68,9 +68,23 @@ pub enum Invariant {
     /// command it computed names the version the world has in force.
     DensityVersion,
     /// Once the faults stop, J returns within the margin `recovery_time_s`
-    /// uses ([`RECOVERY_MARGIN`]) of its level before them.
+    /// uses ([`RECOVERY_MARGIN`]) of its level before them (not judged
+    /// under sustained loss, which never stops: [`Invariant::LossCost`]).
     Recovery,
+    /// Under sustained loss, the run's mean J (its ∫J over its length) is
+    /// at most [`LOSS_COST_FACTOR`] times the lossless run's of the same
+    /// seed.
+    LossCost,
 }
+
+/// How much higher the mean J may be under sustained loss than without it.
+/// The mean, not J at the end: a swarm that converged has J near zero, and
+/// loss that never stops keeps a floor of its own (robots build cells from
+/// positions a tick old, the world reuses late commands), so a ratio of
+/// the last values judges noise (seed 3: 0.0008 against 0.0002), and
+/// heavy loss slows the descent without stopping it (seed 45 at 29% loss
+/// and positions every 3 ticks: 0.030 at 11 s, falling).
+pub const LOSS_COST_FACTOR: f64 = 2.0;
 
 impl std::fmt::Display for Invariant {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -82,6 +96,7 @@ impl std::fmt::Display for Invariant {
             Invariant::Silence => "no motion without word from the world",
             Invariant::DensityVersion => "every robot computes with the density version in force",
             Invariant::Recovery => "J recovers once the faults stop",
+            Invariant::LossCost => "J under sustained loss stays near the lossless run's",
         })
     }
 }
@@ -134,6 +149,10 @@ pub(crate) struct Checker {
     ticks: u64,
     violations: Vec<Violation>,
     seen: BTreeSet<Invariant>,
+    /// The run loses messages all along: cells built from positions a
+    /// tick or more old need not tile, and J is judged against the
+    /// lossless run ([`Invariant::LossCost`]).
+    lossy: bool,
 }
 
 impl Checker {
@@ -157,6 +176,7 @@ impl Checker {
             ticks: 0,
             violations: Vec::new(),
             seen: BTreeSet::new(),
+            lossy: schedule.loss.is_some(),
         }
     }
 
@@ -378,7 +398,7 @@ impl Checker {
         self.idle.sort_unstable();
         if let Some(gap) = s.partition_gap(self.arena_area) {
             let quiet = self.quiet_for(now) >= QUIET && self.had_quiet_ticks(now);
-            if quiet && gap > TILING_TOLERANCE {
+            if quiet && !self.lossy && gap > TILING_TOLERANCE {
                 self.violate(
                     now,
                     Invariant::Tiling,
@@ -391,19 +411,51 @@ impl Checker {
         }
     }
 
+    /// The lowest J in the run's last second (`None`: no tick in it).
+    pub fn last_second_j(&self, end: Time) -> Option<f64> {
+        let from = Time::from_duration(end.since_origin().saturating_sub(FINAL_WINDOW));
+        self.js
+            .iter()
+            .filter(|(t, _)| *t >= from)
+            .map(|(_, j)| *j)
+            .reduce(f64::min)
+    }
+
+    /// The mean of J over the ticks observed.
+    pub fn mean_j(&self) -> Option<f64> {
+        let n = self.js.len();
+        (n > 0).then(|| self.js.iter().map(|(_, j)| j).sum::<f64>() / n as f64)
+    }
+
+    /// Judges the mean J (`lossy`) against the lossless run's (`lossless`)
+    /// of the same seed.
+    pub fn judge_loss(&mut self, end: Time, lossy: Option<f64>, lossless: Option<f64>) {
+        match (lossy, lossless) {
+            (Some(j), Some(clean)) if j > LOSS_COST_FACTOR * clean => self.violate(
+                end,
+                Invariant::LossCost,
+                format!(
+                    "mean J = {j:.4}, above {LOSS_COST_FACTOR} times the lossless run's ({clean:.4})"
+                ),
+            ),
+            (None, Some(_)) => self.violate(
+                end,
+                Invariant::LossCost,
+                "the world observed no tick in the lossy run".to_owned(),
+            ),
+            _ => {}
+        }
+    }
+
     /// The end of the run: did J come back?
     pub fn finish(&mut self, end: Time) {
         let Some(j_ref) = self.j_ref else {
             return;
         };
-        let from = Time::from_duration(end.since_origin().saturating_sub(FINAL_WINDOW));
-        let last: Vec<f64> = self
-            .js
-            .iter()
-            .filter(|(t, _)| *t >= from)
-            .map(|(_, j)| *j)
-            .collect();
-        match last.iter().copied().reduce(f64::min) {
+        if self.lossy {
+            return; // judged against the lossless run
+        }
+        match self.last_second_j(end) {
             None => self.violate(
                 end,
                 Invariant::Recovery,

@@ -24,9 +24,10 @@ use coverage_wire::{
 
 use crate::bus::{Bus, Node, NodeId, Traffic};
 use check::{CheckSink, Checker};
-pub use check::{Invariant, Violation};
+pub use check::{Invariant, Violation, LOSS_COST_FACTOR};
 pub use schedule::{
-    draw_tuning, Episode, Fault, FaultLinks, Forgery, Rng, Schedule, FAULT_WINDOW, RECOVERY_WINDOW,
+    draw_tuning, Episode, Fault, FaultLinks, Forgery, Loss, Rng, Schedule, FAULT_WINDOW, MAX_LOSS,
+    RECOVERY_WINDOW, RETRANSMIT,
 };
 
 /// How long the world waits for the robots at its start.
@@ -51,6 +52,11 @@ pub struct SeedReport {
     pub final_j: Option<f64>,
     /// J once per simulated second.
     pub j_per_second: Vec<(f64, f64)>,
+    /// The mean of J over the ticks observed (the run's ∫J over its
+    /// length).
+    pub mean_j: Option<f64>,
+    /// Under sustained loss, the same in the lossless run of the seed.
+    pub lossless_mean_j: Option<f64>,
     /// What the robots and the world asked of the network.
     pub traffic: Traffic,
 }
@@ -108,7 +114,15 @@ fn run(
     };
     let every = every.clamp(1, MAX_POSITION_EVERY);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        Sim::new(scenario, &schedule, every, prepare).run()
+        if schedule.loss.is_none() {
+            return Sim::new(scenario, &schedule, every, prepare).run(None);
+        }
+        // Judged against the same seed without the loss.
+        let clean = schedule.clone().without_loss();
+        let lossless = Sim::new(scenario, &clean, every, prepare).run(None);
+        let mut r = Sim::new(scenario, &schedule, every, prepare).run(lossless.mean_j);
+        r.lossless_mean_j = lossless.mean_j;
+        r
     }));
     match result {
         Ok(mut r) => {
@@ -132,6 +146,8 @@ fn run(
                 ticks: 0,
                 final_j: None,
                 j_per_second: Vec::new(),
+                mean_j: None,
+                lossless_mean_j: None,
                 traffic: Traffic::default(),
             }
         }
@@ -161,7 +177,7 @@ impl<'a> Sim<'a> {
     ) -> Self {
         let mut scenario = scenario.clone();
         scenario.time.duration = schedule.end.as_secs_f64() + 1.0;
-        let links = FaultLinks::new(schedule.seed, schedule.episodes());
+        let links = FaultLinks::new(schedule.seed, schedule.episodes()).with_loss(schedule.loss);
         let mut bus = Bus::new(links).tap();
         let checker = Arc::new(Mutex::new(Checker::new(&scenario, schedule, every)));
         let world = bus.add(Node::world(
@@ -180,6 +196,10 @@ impl<'a> Sim<'a> {
         };
         for id in 0..sim.scenario.robot_count() as u32 {
             sim.start_robot(id, None, None);
+        }
+        let lossy = schedule.loss.and_then(|l| l.robot);
+        if let Some(node) = lossy.and_then(|id| sim.robots.get(&id).copied()) {
+            sim.bus.links_mut().set_lossy_node(node);
         }
         sim
     }
@@ -203,7 +223,9 @@ impl<'a> Sim<'a> {
         self.robots.insert(id, node);
     }
 
-    fn run(mut self) -> SeedReport {
+    /// Runs the schedule; under sustained loss, J is judged against
+    /// `lossless`, the mean J of the same seed without it.
+    fn run(mut self, lossless: Option<f64>) -> SeedReport {
         let faults = self.schedule.faults.clone();
         for (at, fault) in faults {
             self.run_until(at);
@@ -216,12 +238,18 @@ impl<'a> Sim<'a> {
             Err(p) => p.into_inner().clone(),
         };
         checker.finish(self.schedule.end);
+        let mean_j = checker.mean_j();
+        if self.schedule.loss.is_some() {
+            checker.judge_loss(self.schedule.end, mean_j, lossless);
+        }
         SeedReport {
             seed: self.schedule.seed,
             schedule: self.schedule.clone(),
             ticks: checker.ticks(),
             final_j: checker.final_j(),
             j_per_second: checker.j_per_second(),
+            mean_j,
+            lossless_mean_j: None,
             violations: checker.violations().to_vec(),
             traffic: self.bus.traffic(),
         }

@@ -8,6 +8,8 @@ use coverage_density::{Bump, Weight};
 use coverage_scenario::Scenario;
 use coverage_wire::EditMsg;
 
+use coverage_wire::Path;
+
 use crate::bus::{Delivery, Links, NodeId};
 
 /// A small, fast, seeded generator (SplitMix64): the same seed gives the
@@ -67,6 +69,24 @@ pub struct Episode {
     /// Probability that a delivery arrives twice.
     pub duplicate: f64,
 }
+
+/// Loss that lasts the whole run: on every link, or on one robot's link to
+/// the world (both ways). A best-effort message on it is lost; a reliable
+/// one is resent, [`RETRANSMIT`] later each time it is lost, as TCP does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Loss {
+    /// The probability that a delivery is lost.
+    pub rate: f64,
+    /// Only robot `id`'s link (`None`: every link).
+    pub robot: Option<u32>,
+}
+
+/// The most a run's sustained loss is drawn to be.
+pub const MAX_LOSS: f64 = 0.3;
+
+/// How long a reliable link takes to resend a lost message: Linux's
+/// smallest TCP retransmission timeout.
+pub const RETRANSMIT: Duration = Duration::from_millis(200);
 
 /// One fault at one time.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,6 +164,10 @@ const FORGERY_STREAM: u64 = 0x0f0f_1234_5678_9abc;
 /// stream of their own: adding them left every earlier schedule as it was.
 const LIAR_STREAM: u64 = 0x11a2_5eed_0bad_cafe;
 
+/// Sustained loss comes from a stream of its own, so adding it left every
+/// earlier schedule's faults as they were.
+const LOSS_STREAM: u64 = 0x1055_0fda_7a5e_ed00;
+
 /// The robots' tuning is drawn from a stream of its own too, so that it
 /// leaves every fault of a seed's schedule as it was.
 const TUNING_STREAM: u64 = 0x7a11_0c0d_e5ee_d5aa;
@@ -162,6 +186,8 @@ pub struct Schedule {
     pub quiet_from: Time,
     /// When the run ends.
     pub end: Time,
+    /// Loss for the whole run, if any.
+    pub loss: Option<Loss>,
 }
 
 /// The robots' tuning of `seed`: each constant drawn uniformly within its
@@ -327,13 +353,35 @@ impl Schedule {
             }
         }
         faults.sort_by_key(|a| a.0);
+        // A quarter of the seeds lose messages all along: half of those on
+        // every link, half on one robot's.
+        let mut lossy = Rng::new(seed ^ LOSS_STREAM);
+        let loss = match lossy.below(8) {
+            0 => Some(Loss {
+                rate: lossy.range(0.01, MAX_LOSS),
+                robot: None,
+            }),
+            1 => Some(Loss {
+                rate: lossy.range(0.01, MAX_LOSS),
+                robot: Some(lossy.below(n.max(1) as usize) as u32),
+            }),
+            _ => None,
+        };
         Schedule {
             seed,
             tuning: draw_tuning(seed),
             faults,
             quiet_from,
             end: quiet_from + RECOVERY_WINDOW,
+            loss,
         }
+    }
+
+    /// The same schedule without its sustained loss: what a lossy run is
+    /// judged against ([`super::Invariant::LossCost`]).
+    pub fn without_loss(mut self) -> Self {
+        self.loss = None;
+        self
     }
 
     /// The same schedule with the robots' default tuning.
@@ -360,6 +408,10 @@ impl Schedule {
 pub struct FaultLinks {
     rng: Rng,
     episodes: Vec<Episode>,
+    loss: Option<Loss>,
+    /// The node of the robot whose link loses ([`Loss::robot`]), once
+    /// known.
+    lossy_node: Option<NodeId>,
 }
 
 /// Every delivery takes between these (µs): loopback Zenoh through a router.
@@ -374,6 +426,31 @@ impl FaultLinks {
         Self {
             rng: Rng::new(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0xabcd),
             episodes,
+            loss: None,
+            lossy_node: None,
+        }
+    }
+
+    /// The same network, losing messages all along as `loss` says.
+    pub fn with_loss(mut self, loss: Option<Loss>) -> Self {
+        self.loss = loss;
+        self
+    }
+
+    /// The node of the robot whose link loses.
+    pub fn set_lossy_node(&mut self, node: NodeId) {
+        self.lossy_node = Some(node);
+    }
+
+    /// The sustained loss of a delivery from `from` to `to`, if any.
+    fn sustained(&self, from: NodeId, to: NodeId) -> Option<f64> {
+        let loss = self.loss?;
+        match loss.robot {
+            None => Some(loss.rate),
+            Some(_) => self
+                .lossy_node
+                .filter(|n| *n == from || *n == to)
+                .map(|_| loss.rate),
         }
     }
 
@@ -384,7 +461,35 @@ impl FaultLinks {
 }
 
 impl Links for FaultLinks {
-    fn deliver(&mut self, now: Time, _: NodeId, _: NodeId) -> Delivery {
+    fn deliver(&mut self, now: Time, from: NodeId, to: NodeId, path: Path) -> Delivery {
+        let delivery = self.spell_delivery(now);
+        let Some(rate) = self.sustained(from, to) else {
+            return delivery;
+        };
+        match (delivery, path) {
+            (Delivery::Dropped, _) => Delivery::Dropped,
+            (_, Path::BestEffort) if self.rng.chance(rate) => Delivery::Dropped,
+            (d, Path::BestEffort) => d,
+            (d, Path::Reliable) => {
+                // Resent until it goes through (at most a few times: the
+                // rate is at most MAX_LOSS).
+                let mut extra = Duration::ZERO;
+                while extra < RETRANSMIT * 8 && self.rng.chance(rate) {
+                    extra += RETRANSMIT;
+                }
+                d.later(extra)
+            }
+        }
+    }
+
+    fn token_loss(&mut self) -> Duration {
+        Duration::from_secs_f64(self.rng.range(TOKEN_LOSS_MS.0, TOKEN_LOSS_MS.1) / 1e3)
+    }
+}
+
+impl FaultLinks {
+    /// What the schedule's spells do to a delivery at `now`.
+    fn spell_delivery(&mut self, now: Time) -> Delivery {
         let spell = self
             .episodes
             .iter()
@@ -410,8 +515,73 @@ impl Links for FaultLinks {
             }
         }
     }
+}
 
-    fn token_loss(&mut self) -> Duration {
-        Duration::from_secs_f64(self.rng.range(TOKEN_LOSS_MS.0, TOKEN_LOSS_MS.1) / 1e3)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tally(links: &mut FaultLinks, from: NodeId, to: NodeId, path: Path) -> (usize, usize) {
+        let (mut lost, mut late) = (0, 0);
+        for _ in 0..10_000 {
+            match links.deliver(Time::ZERO, from, to, path) {
+                Delivery::Dropped => lost += 1,
+                d if d.first().is_some_and(|l| l >= RETRANSMIT) => late += 1,
+                _ => {}
+            }
+        }
+        (lost, late)
+    }
+
+    #[test]
+    fn sustained_loss_drops_best_effort_and_resends_reliable() {
+        let loss = Loss {
+            rate: 0.2,
+            robot: None,
+        };
+        let mut links = FaultLinks::new(7, Vec::new()).with_loss(Some(loss));
+        let (lost, late) = tally(&mut links, 0, 1, Path::BestEffort);
+        assert!((1700..2300).contains(&lost), "{lost} of 10 000 lost");
+        assert_eq!(late, 0);
+        let (lost, late) = tally(&mut links, 0, 1, Path::Reliable);
+        assert_eq!(lost, 0, "a reliable message is never lost");
+        assert!((1700..2300).contains(&late), "{late} of 10 000 resent");
+    }
+
+    #[test]
+    fn a_lossy_robot_link_loses_only_to_and_from_that_robot() {
+        let loss = Loss {
+            rate: 0.3,
+            robot: Some(4),
+        };
+        let mut links = FaultLinks::new(7, Vec::new()).with_loss(Some(loss));
+        links.set_lossy_node(5);
+        assert!(tally(&mut links, 0, 5, Path::BestEffort).0 > 2000);
+        assert!(tally(&mut links, 5, 0, Path::BestEffort).0 > 2000);
+        assert_eq!(tally(&mut links, 0, 3, Path::BestEffort).0, 0);
+    }
+
+    #[test]
+    fn a_quarter_of_the_seeds_lose_all_along_half_of_them_on_one_link() {
+        let s = coverage_scenario::Scenario::from_toml(
+            include_str!("../../../../configs/faults.toml"),
+            "faults.toml",
+        )
+        .unwrap();
+        let losses: Vec<Loss> = (0..2000)
+            .filter_map(|seed| Schedule::generate(seed, &s).loss)
+            .collect();
+        assert!(
+            (420..580).contains(&losses.len()),
+            "{} of 2000",
+            losses.len()
+        );
+        let one = losses.iter().filter(|l| l.robot.is_some()).count();
+        assert!((180..320).contains(&one), "{one} on one robot's link");
+        assert!(losses.iter().all(|l| l.rate > 0.0 && l.rate <= MAX_LOSS));
+        assert!(losses
+            .iter()
+            .filter_map(|l| l.robot)
+            .all(|id| (id as usize) < s.robot_count()));
     }
 }
