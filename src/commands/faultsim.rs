@@ -150,6 +150,9 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         if let (Some(j), Some(clean)) = (r.mean_j, r.lossless_mean_j) {
             crate::say_line!("  mean J: {j:.5}, without the loss {clean:.5}");
         }
+        if let (Some(j), Some(clean)) = (r.last_second_j, r.lossless_last_second_j) {
+            crate::say_line!("  J in the last second: {j:.5}, without the loss {clean:.5}");
+        }
         let js: Vec<String> = r
             .j_per_second
             .iter()

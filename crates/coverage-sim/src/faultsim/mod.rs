@@ -57,6 +57,10 @@ pub struct SeedReport {
     pub mean_j: Option<f64>,
     /// Under sustained loss, the same in the lossless run of the seed.
     pub lossless_mean_j: Option<f64>,
+    /// The lowest J in the run's last second.
+    pub last_second_j: Option<f64>,
+    /// Under sustained loss, the same in the lossless run of the seed.
+    pub lossless_last_second_j: Option<f64>,
     /// What the robots and the world asked of the network.
     pub traffic: Traffic,
 }
@@ -120,8 +124,10 @@ fn run(
         // Judged against the same seed without the loss.
         let clean = schedule.clone().without_loss();
         let lossless = Sim::new(scenario, &clean, every, prepare).run(None);
-        let mut r = Sim::new(scenario, &schedule, every, prepare).run(lossless.mean_j);
+        let judge = lossless.mean_j.zip(lossless.last_second_j);
+        let mut r = Sim::new(scenario, &schedule, every, prepare).run(judge);
         r.lossless_mean_j = lossless.mean_j;
+        r.lossless_last_second_j = lossless.last_second_j;
         r
     }));
     match result {
@@ -148,6 +154,8 @@ fn run(
                 j_per_second: Vec::new(),
                 mean_j: None,
                 lossless_mean_j: None,
+                last_second_j: None,
+                lossless_last_second_j: None,
                 traffic: Traffic::default(),
             }
         }
@@ -224,8 +232,9 @@ impl<'a> Sim<'a> {
     }
 
     /// Runs the schedule; under sustained loss, J is judged against
-    /// `lossless`, the mean J of the same seed without it.
-    fn run(mut self, lossless: Option<f64>) -> SeedReport {
+    /// `lossless`: the mean J and the last second's of the same seed
+    /// without it.
+    fn run(mut self, lossless: Option<(f64, f64)>) -> SeedReport {
         let faults = self.schedule.faults.clone();
         for (at, fault) in faults {
             self.run_until(at);
@@ -239,8 +248,9 @@ impl<'a> Sim<'a> {
         };
         checker.finish(self.schedule.end);
         let mean_j = checker.mean_j();
+        let last_second_j = checker.last_second_j(self.schedule.end);
         if self.schedule.loss.is_some() {
-            checker.judge_loss(self.schedule.end, mean_j, lossless);
+            checker.judge_loss(self.schedule.end, lossless);
         }
         SeedReport {
             seed: self.schedule.seed,
@@ -250,6 +260,8 @@ impl<'a> Sim<'a> {
             j_per_second: checker.j_per_second(),
             mean_j,
             lossless_mean_j: None,
+            last_second_j,
+            lossless_last_second_j: None,
             violations: checker.violations().to_vec(),
             traffic: self.bus.traffic(),
         }
