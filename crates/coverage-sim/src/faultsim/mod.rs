@@ -6,6 +6,7 @@
 //! [`Invariant`]). A failing seed replays exactly.
 
 mod check;
+mod links;
 mod schedule;
 
 use std::collections::BTreeMap;
