@@ -2,6 +2,7 @@
 
 use coverage_core::{Input, RobotConfig, RobotNode, RobotOutput, Time};
 use coverage_wire::Topic;
+use coverage_zenoh::zenoh::Config;
 use coverage_zenoh::{failed, Link, ProcessError, Traffic, EVENT_QUEUE};
 use tokio::sync::mpsc::channel;
 
@@ -13,16 +14,35 @@ use crate::setup::Setup;
 /// A taken id ([`ProcessError::BadInput`]); no world to grant an id, or a
 /// Zenoh failure ([`ProcessError::Failed`]).
 pub(crate) async fn run(setup: Setup) -> Result<(), ProcessError> {
-    let session = coverage_zenoh::zenoh::open(setup.config.clone())
-        .await
-        .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))?;
+    let open = |config: Config| async move {
+        coverage_zenoh::zenoh::open(config)
+            .await
+            .map_err(|e| failed(format!("cannot open a Zenoh session: {e}")))
+    };
+    // Both at once: a client's open waits for its router.
+    let (session, presence) = match setup.presence.clone() {
+        Some(p) => {
+            let (s, p) = tokio::try_join!(open(setup.config.clone()), open(p))?;
+            (s, Some(p))
+        }
+        None => (open(setup.config.clone()).await?, None),
+    };
     let (tx, rx) = channel(EVENT_QUEUE);
     let link = Link::new(session.clone(), setup.keys.clone(), Traffic::default(), tx)
-        .with_best_effort_link(coverage_zenoh::has_best_effort_link(&setup.config));
+        .with_best_effort_link(coverage_zenoh::has_best_effort_link(&setup.config))
+        .with_presence(presence.clone());
     let who = setup.id.map_or("auto".to_owned(), |id| id.to_string());
     let run = drive(setup, link.declare_senders(), rx).await;
-    // The last handle: close it here, in bounded time, not in its drop.
-    if let Err(e) = coverage_zenoh::close_session(session, coverage_zenoh::CLOSE_WAIT).await {
+    // The last handles: close them here, in bounded time, not in a drop.
+    let wait = coverage_zenoh::CLOSE_WAIT;
+    let closes = presence.map(|p| coverage_zenoh::close_session(p, wait));
+    let (main, presence) = tokio::join!(coverage_zenoh::close_session(session, wait), async {
+        match closes {
+            Some(c) => c.await,
+            None => Ok(()),
+        }
+    });
+    for e in [main, presence].into_iter().filter_map(Result::err) {
         eprintln!("robot-node {who}: {e}");
     }
     run

@@ -15,6 +15,9 @@ pub(crate) struct Setup {
     pub(crate) scenario: Scenario,
     pub(crate) keys: Keys,
     pub(crate) config: coverage_zenoh::zenoh::Config,
+    /// The presence session's, with `--transport udp`
+    /// ([`coverage_zenoh::presence_config`]).
+    pub(crate) presence: Option<coverage_zenoh::zenoh::Config>,
     /// `--pose`, if given.
     pub(crate) pose: Option<[f64; 3]>,
     pub(crate) realtime_wait: f64,
@@ -46,6 +49,8 @@ impl Setup {
         };
         let config =
             coverage_zenoh::zenoh_config(&args.zenoh, "client").map_err(ProcessError::BadInput)?;
+        let presence =
+            coverage_zenoh::presence_config(&args.zenoh).map_err(ProcessError::BadInput)?;
         Ok(Self {
             id: match args.id {
                 RobotId::Fixed(id) => Some(id),
@@ -54,6 +59,7 @@ impl Setup {
             keys: Keys::new(&args.prefix),
             scenario,
             config,
+            presence,
             pose,
             realtime_wait: args.timing.realtime_wait,
             position_every: args.timing.position_every,

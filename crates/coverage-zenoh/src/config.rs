@@ -62,12 +62,25 @@ fn connect_json(endpoints: &[String], transport: Transport) -> String {
     format!("[{}]", groups.join(","))
 }
 
-/// The JSON of the endpoints to listen on, each with its best-effort link.
+/// Whether `endpoint` is a link over TCP (`tcp/` or `tls/`), which its
+/// host's kernel closes when the process dies.
+fn over_tcp(endpoint: &str) -> bool {
+    endpoint.starts_with("tcp/") || endpoint.starts_with("tls/")
+}
+
+/// The JSON of the endpoints to listen on: each with its best-effort link,
+/// and a `tls/` one as given too (its QUIC link replaces it for the
+/// sessions of a tick, but a robot's presence session, [`presence_config`],
+/// still connects over TLS).
 fn listen_json(endpoints: &[String], transport: Transport) -> String {
-    let all: Vec<String> = endpoints
-        .iter()
-        .flat_map(|e| links_of(e, transport))
-        .collect();
+    let mut all: Vec<String> = Vec::new();
+    for e in endpoints {
+        let links = links_of(e, transport);
+        if over_tcp(e) && !links.contains(e) {
+            all.push(e.clone());
+        }
+        all.extend(links);
+    }
     json_list(&all)
 }
 
@@ -80,6 +93,51 @@ pub fn has_best_effort_link(config: &zenoh::Config) -> bool {
             j.contains("udp/") || j.contains("mixed_rel=1") || j.contains("mixed_rel=auto")
         })
     })
+}
+
+/// The configuration of a robot's presence session, if it needs one: with
+/// `--transport udp`, a second client session over the TCP links alone
+/// (`tcp/` and `tls/` endpoints of `--connect`, or the loopback router's),
+/// on which the robot declares its liveliness token.
+///
+/// A Zenoh session lasts while any of its links does. A killed process's
+/// TCP link is closed by its kernel at once, so over TCP alone its router
+/// drops its token within milliseconds; but its UDP link has nobody to
+/// close it, and keeps the session, token and all, until the lease runs
+/// out (10 s). The presence session has no UDP link, so a killed robot's
+/// token goes as fast as over TCP, and the world sees the robot gone as
+/// soon (BENCHMARKS.md, "Lossy networks"). None where it cannot help: for
+/// a peer (its links are its own to make), over QUIC alone (UDP too), or
+/// with a configuration file's own endpoints (they are its own).
+///
+/// # Errors
+/// As [`zenoh_config`].
+pub fn presence_config(args: &ZenohArgs) -> Result<Option<zenoh::Config>, String> {
+    let client = args.mode.as_deref().is_none_or(|m| m == "client");
+    if args.transport != Transport::Udp || !client {
+        return Ok(None);
+    }
+    let from_file = args.config.is_some() || std::env::var_os("ZENOH_CONFIG").is_some();
+    let connect: Vec<String> = match (args.connect.is_empty(), from_file) {
+        (false, _) => args
+            .connect
+            .iter()
+            .filter(|e| over_tcp(e))
+            .cloned()
+            .collect(),
+        (true, false) => vec![coverage_cli::LOOPBACK_ROUTER.to_owned()],
+        (true, true) => Vec::new(),
+    };
+    if connect.is_empty() {
+        return Ok(None);
+    }
+    let reliable = ZenohArgs {
+        transport: Transport::Tcp,
+        connect,
+        listen: Vec::new(),
+        ..args.clone()
+    };
+    zenoh_config(&reliable, "client").map(Some)
 }
 
 /// How long one attempt to open or accept a link waits with
@@ -233,5 +291,44 @@ mod tests {
         assert!(has_best_effort_link(&config));
         let tcp = zenoh_config(&ZenohArgs::connecting("tcp/127.0.0.1:9"), "client").unwrap();
         assert!(!has_best_effort_link(&tcp));
+    }
+
+    #[test]
+    fn a_router_over_udp_still_accepts_the_reliable_links_alone() {
+        let udp = Transport::Udp;
+        let json = listen_json(&["tls/h:1".to_owned(), "tcp/h:2".to_owned()], udp);
+        assert_eq!(
+            json,
+            r#"["tls/h:1","quic/h:1?mixed_rel=auto","tcp/h:2","udp/h:2"]"#
+        );
+    }
+
+    #[test]
+    fn only_a_robot_over_udp_has_a_presence_session_and_it_has_no_udp_link() {
+        let tcp = ZenohArgs::connecting("tcp/127.0.0.1:9");
+        assert!(presence_config(&tcp).unwrap().is_none());
+        let udp = ZenohArgs {
+            transport: Transport::Udp,
+            ..tcp
+        };
+        let presence = presence_config(&udp).unwrap().expect("a presence session");
+        assert!(!has_best_effort_link(&presence));
+        let connect = presence.get_json("connect/endpoints").unwrap();
+        assert_eq!(connect, r#"["tcp/127.0.0.1:9"]"#);
+        assert_eq!(presence.get_json("mode").unwrap(), r#""client""#);
+        let peer = ZenohArgs {
+            mode: Some("peer".into()),
+            ..udp.clone()
+        };
+        assert!(presence_config(&peer).unwrap().is_none());
+        let quic = ZenohArgs {
+            connect: vec!["quic/h:1".into()],
+            ..udp
+        };
+        assert!(presence_config(&quic).unwrap().is_none());
+        assert_eq!(
+            listen_json(&["quic/h:1".to_owned()], Transport::Udp),
+            r#"["quic/h:1?mixed_rel=auto"]"#
+        );
     }
 }

@@ -13,7 +13,7 @@ mod senders;
 mod traffic;
 
 pub use close::{close_session, CLOSE_WAIT};
-pub use config::{has_best_effort_link, links_of, zenoh_config};
+pub use config::{has_best_effort_link, links_of, presence_config, zenoh_config};
 pub use coverage_cli::{failed, ProcessError};
 pub use link::{Link, EVENT_QUEUE, QUERY_CONGESTION, SWARM_PRIORITY};
 pub use traffic::{subscribe, Traffic};

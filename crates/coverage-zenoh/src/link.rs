@@ -84,6 +84,10 @@ pub struct Link {
     /// (`--transport udp`): then poses and commands go in
     /// [`coverage_wire::copies`] copies, each in a datagram of its own.
     best_effort_link: bool,
+    /// The session the core's liveliness tokens are declared on, if not
+    /// [`Link::session`] (a robot's presence session,
+    /// [`crate::presence_config`]).
+    presence: Option<Session>,
 }
 
 impl std::fmt::Debug for Link {
@@ -113,7 +117,16 @@ impl Link {
             put_keys: HashMap::new(),
             lockstep: true,
             best_effort_link: false,
+            presence: None,
         }
+    }
+
+    /// A link that declares its liveliness tokens on `presence` (a
+    /// session over reliable links alone, [`crate::presence_config`]),
+    /// where there is one.
+    pub fn with_presence(mut self, presence: Option<Session>) -> Self {
+        self.presence = presence;
+        self
     }
 
     /// A link whose session has a best-effort link beside its reliable one
@@ -203,7 +216,9 @@ impl Link {
             }
             Net::DeclareToken(topic) => {
                 let token = self
-                    .session
+                    .presence
+                    .as_ref()
+                    .unwrap_or(&self.session)
                     .liveliness()
                     .declare_token(self.keys.key(&topic))
                     .await
