@@ -103,12 +103,13 @@ impl Robot {
             });
             return None;
         }
-        if !self.pace.fits(c) && self.pose.is_some() && self.world.took_a_clock() {
+        if !self.pace.fits(c) && self.pose.is_some() && self.world.policy_settled() {
             // A world keeps its clock, and a new one is met only after the
-            // old one is lost: once the robot follows a world (a pose and a
-            // clock of it), one of the other policy is forged (it would make
-            // a real-time robot wait for lockstep's counts, or the reverse).
-            // Without a pose the next genuine clock sets the policy again.
+            // old one is lost: once the robot follows a world (its policy
+            // settled, [`super::world_link::WorldLink::policy_settled`]),
+            // one of the other policy is forged (it would make a real-time
+            // robot wait for lockstep's counts, or the reverse). Until then
+            // the next genuine clock sets the policy again.
             cx.reject(Rejection::ConflictingClock);
             return None;
         }
@@ -124,6 +125,7 @@ impl Robot {
                 self.timers.set_stage(Some(t));
             }
         }
+        self.world.took_policy(c.lockstep, self.pose.is_some());
         // Counts older than the robot's pose are stale, and no genuine
         // count runs further ahead than a neighbour's position.
         let current = own.is_none_or(|t| c.tick >= t && c.tick <= t.saturating_add(AHEAD_TICKS));

@@ -30,6 +30,21 @@ pub(crate) struct WorldLink {
     finish_heard: bool,
     /// The latest tick of a clock the robot took.
     clock_tick: Option<u64>,
+    /// The policy of the last clock taken since the world was last lost
+    /// (`true`: lockstep), and that of the world followed before it.
+    policy: Option<bool>,
+    followed: Option<bool>,
+    /// Clocks of both policies came since the world was last lost (the
+    /// one before counting): one of them is forged, and a pose alone does
+    /// not tell which.
+    mixed: bool,
+    /// The world's clocking policy is settled until the world is lost: a
+    /// clock of it taken while the robot held a pose, or a pose taken
+    /// after clocks of one policy alone. A forged clock of the other
+    /// policy that came first (before the robot's first pose, or between
+    /// two worlds) would otherwise settle it, and the robot would refuse
+    /// every genuine clock after.
+    policy_settled: bool,
     /// A pose ahead of that clock, held until a clock names its tick (the
     /// world puts a tick's clock before its poses): taken at once, a forged
     /// pose of a tick ahead would make every genuine one after it old.
@@ -85,9 +100,19 @@ impl WorldLink {
         self.finish_heard = true;
     }
 
-    /// Whether the robot took a clock since it last lost the world.
-    pub fn took_a_clock(&self) -> bool {
-        self.clock_tick.is_some()
+    /// Whether the world's clocking policy is settled, since the robot
+    /// last lost the world: a clock of the other policy is then forged.
+    pub fn policy_settled(&self) -> bool {
+        self.policy_settled
+    }
+
+    /// The robot took a clock of `lockstep`'s policy, holding a pose or
+    /// not.
+    pub fn took_policy(&mut self, lockstep: bool, holding_pose: bool) {
+        let before = self.policy.or(self.followed);
+        self.mixed |= before.is_some_and(|b| b != lockstep);
+        self.policy = Some(lockstep);
+        self.policy_settled |= holding_pose;
     }
 
     /// The robot took a clock of `tick`: a pose held of that tick or an
@@ -133,6 +158,10 @@ impl WorldLink {
     /// The world was lost: its clock's tick no longer judges poses.
     pub fn forget_clock(&mut self) {
         self.clock_tick = None;
+        self.followed = self.policy.or(self.followed);
+        self.policy = None;
+        self.mixed = false;
+        self.policy_settled = false;
         self.held = None;
         self.named = None;
         self.next = None;
@@ -175,6 +204,7 @@ impl WorldLink {
     /// The robot took a pose of `tick`.
     pub fn took_pose(&mut self, tick: u64) {
         self.last_tick = Some(tick);
+        self.policy_settled |= self.policy.is_some() && !self.mixed;
         if self.held.is_some_and(|h| h.tick <= tick) {
             self.replaced();
         }

@@ -387,3 +387,37 @@ fn a_clock_of_the_other_policy_from_a_world_the_robot_follows_is_refused() {
     }
     assert_eq!(r.rejected().get(&Rejection::ConflictingClock), Some(&2));
 }
+
+#[test]
+fn a_clock_of_the_other_policy_taken_between_two_worlds_does_not_capture_the_robot() {
+    let (mut r, _) = realtime_robot(4);
+    hear(&mut r, 1, 0, 4);
+    hear(&mut r, 2, 2, 4);
+    r.handle_vec(Time::ZERO + tuning().world_timeout, Input::Wake);
+    // The world lost, a forged lockstep clock comes first; then the
+    // stalled world's own pose and real-time clock.
+    let t = 1500;
+    msg(&mut r, t, Topic::Clock, &clock(5, true, vec![1, 1, 1]));
+    assert_eq!(r.pacing(), "lockstep", "nothing tells it forged yet");
+    msg(&mut r, t + 10, Topic::Pose(1), &pose(5, 1, 0));
+    msg(&mut r, t + 20, Topic::Clock, &clock(6, false, Vec::new()));
+    assert_eq!(r.pacing(), "realtime", "the world's clock, with a pose");
+    // Settled now: another forged lockstep clock is refused.
+    msg(&mut r, t + 30, Topic::Clock, &clock(6, true, vec![1, 1, 1]));
+    assert_eq!(r.pacing(), "realtime");
+    assert_eq!(r.rejected().get(&Rejection::ConflictingClock), Some(&1));
+}
+
+#[test]
+fn a_forged_clock_of_the_other_policy_before_the_first_pose_does_not_capture_the_robot() {
+    let mut r = running(&scenario(1.0, "lloyd"), 1);
+    msg(&mut r, 0, Topic::Clock, &clock(1, false, Vec::new()));
+    msg(&mut r, 10, Topic::Clock, &clock(2, true, vec![1, 1, 1]));
+    assert_eq!(r.pacing(), "lockstep", "nothing tells it forged yet");
+    msg(&mut r, 20, Topic::Pose(1), &pose(2, 1, 0));
+    msg(&mut r, 30, Topic::Clock, &clock(2, false, Vec::new()));
+    assert_eq!(r.pacing(), "realtime", "the world's clock, with a pose");
+    msg(&mut r, 40, Topic::Clock, &clock(3, true, vec![1, 1, 1]));
+    assert_eq!(r.pacing(), "realtime");
+    assert_eq!(r.rejected().get(&Rejection::ConflictingClock), Some(&1));
+}
