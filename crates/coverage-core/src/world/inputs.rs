@@ -94,7 +94,14 @@ impl WorldCore {
             }
             return;
         }
+        let was_alive = self.membership.is_alive(id);
         if !self.membership.went(id) {
+            if was_alive && matches!(self.phase, Phase::Starting(_)) && self.expect > 1 {
+                // A robot seen alive and gone before the start is not
+                // waited for: back, it joins the run under way.
+                self.expect -= 1;
+                self.try_start(now, out);
+            }
             return;
         }
         let awaited = self.awaited();

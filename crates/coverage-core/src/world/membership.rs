@@ -108,6 +108,11 @@ impl Membership {
         Ok(())
     }
 
+    /// Whether robot `id`'s token is alive, as seen.
+    pub fn is_alive(&self, id: u32) -> bool {
+        self.alive.contains(&id)
+    }
+
     /// Robot `id`'s token went: its id is free again (a restarted robot may
     /// claim it back) and, back, it says hello again. Returns whether it
     /// was a member.

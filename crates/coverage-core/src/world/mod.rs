@@ -58,7 +58,9 @@ pub const EDIT_LEAD_TICKS: f64 = 2.0;
 pub struct WorldConfig {
     /// The scenario.
     pub scenario: Scenario,
-    /// Robots to wait for before tick 0 (default: the scenario's).
+    /// Robots to wait for before tick 0 (default: the scenario's); one
+    /// seen alive and gone before then is not waited for (at least one
+    /// is).
     pub expect: Option<usize>,
     /// How long to wait for them; then the run starts with those present.
     pub start_timeout: Duration,

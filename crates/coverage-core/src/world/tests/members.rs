@@ -310,3 +310,29 @@ fn a_clock_of_the_most_robots_a_scenario_accepts_fits_one_payload() {
     let with = c.with_members_in((0..most).map(|id| (id, id % cells)));
     assert!(encode(&Message::Clock(with)).len() > MAX_PAYLOAD);
 }
+
+#[test]
+fn a_robot_gone_before_the_start_is_not_waited_for() {
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, None);
+    arrive(&mut w, 1, 1, None);
+    // Robot 2 is alive, says nothing, and dies: the world starts with two.
+    w.handle_vec(
+        at(2),
+        Input::Token {
+            topic: Topic::Alive(2),
+            alive: true,
+        },
+    );
+    let out = lose(&mut w, 3, 2);
+    let began = observed(&out);
+    assert_eq!(began.len(), 1, "started at once, not at the timeout");
+    assert_eq!(began[0].ids, [0, 1]);
+    // A robot never seen alive lowers nothing.
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, None);
+    arrive(&mut w, 1, 1, None);
+    assert!(observed(&lose(&mut w, 3, 2)).is_empty());
+}
