@@ -153,6 +153,15 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         if let (Some(j), Some(clean)) = (r.last_second_j, r.lossless_last_second_j) {
             crate::say_line!("  J in the last second: {j:.5}, without the loss {clean:.5}");
         }
+        if let Some(clean) = r
+            .lossless_density_version
+            .filter(|v| *v != r.density_version)
+        {
+            crate::say_line!(
+                "  J not judged against the lossless run: it ends at density version {clean}, this one at {} (an edit lost in a spell in one run only)",
+                r.density_version
+            );
+        }
         let js: Vec<String> = r
             .j_per_second
             .iter()

@@ -145,6 +145,8 @@ pub(crate) struct Checker {
     /// J at the last tick before the first fault.
     j_ref: Option<f64>,
     js: Vec<(Time, f64)>,
+    /// The density version in force at the world's last tick observed.
+    density_version: u32,
     poses: BTreeMap<u32, Pose>,
     /// The members of the last tick observed.
     members: Vec<u32>,
@@ -174,6 +176,7 @@ impl Checker {
             restarted_at: None,
             j_ref: None,
             js: Vec::new(),
+            density_version: 0,
             poses: BTreeMap::new(),
             members: Vec::new(),
             idle: Vec::new(),
@@ -241,6 +244,12 @@ impl Checker {
 
     pub fn ticks(&self) -> u64 {
         self.ticks
+    }
+
+    /// The latest density version the world held at its last tick
+    /// observed (edits it scheduled).
+    pub fn density_version(&self) -> u32 {
+        self.density_version
     }
 
     pub fn final_j(&self) -> Option<f64> {
@@ -339,6 +348,7 @@ impl Checker {
             self.disturbed(now);
         }
         self.members.clone_from(&s.ids);
+        self.density_version = world.density().latest_version();
         let finite = seen.j.is_finite()
             && seen.h.is_finite()
             && s.poses

@@ -62,6 +62,14 @@ pub struct SeedReport {
     pub last_second_j: Option<f64>,
     /// Under sustained loss, the same in the lossless run of the seed.
     pub lossless_last_second_j: Option<f64>,
+    /// The latest density version the world held at the end (the
+    /// operator's edits it scheduled).
+    pub density_version: u32,
+    /// Under sustained loss, the same in the lossless run: where they
+    /// differ (an edit lost in a spell in one run and not in the other),
+    /// the runs covered different densities and
+    /// [`Invariant::LossCost`] is not judged.
+    pub lossless_density_version: Option<u32>,
     /// What the robots and the world asked of the network.
     pub traffic: Traffic,
 }
@@ -125,8 +133,12 @@ fn run(
         // Judged against the same seed without the loss.
         let clean = schedule.clone().without_loss();
         let lossless = Sim::new(scenario, &clean, every, prepare).run(None);
-        let judge = lossless.mean_j.zip(lossless.last_second_j);
+        let judge = lossless
+            .mean_j
+            .zip(lossless.last_second_j)
+            .map(|(mean, last)| (mean, last, lossless.density_version));
         let mut r = Sim::new(scenario, &schedule, every, prepare).run(judge);
+        r.lossless_density_version = Some(lossless.density_version);
         r.lossless_mean_j = lossless.mean_j;
         r.lossless_last_second_j = lossless.last_second_j;
         r
@@ -157,6 +169,8 @@ fn run(
                 lossless_mean_j: None,
                 last_second_j: None,
                 lossless_last_second_j: None,
+                density_version: 0,
+                lossless_density_version: None,
                 traffic: Traffic::default(),
             }
         }
@@ -233,9 +247,10 @@ impl<'a> Sim<'a> {
     }
 
     /// Runs the schedule; under sustained loss, J is judged against
-    /// `lossless`: the mean J and the last second's of the same seed
-    /// without it.
-    fn run(mut self, lossless: Option<(f64, f64)>) -> SeedReport {
+    /// `lossless`: the mean J, the last second's and the density version at
+    /// the end of the same seed without it, if the world ends at the same
+    /// version here.
+    fn run(mut self, lossless: Option<(f64, f64, u32)>) -> SeedReport {
         let faults = self.schedule.faults.clone();
         for (at, fault) in faults {
             self.run_until(at);
@@ -250,8 +265,11 @@ impl<'a> Sim<'a> {
         checker.finish(self.schedule.end);
         let mean_j = checker.mean_j();
         let last_second_j = checker.last_second_j(self.schedule.end);
+        let density_version = checker.density_version();
         if self.schedule.loss.is_some() {
-            checker.judge_loss(self.schedule.end, lossless);
+            // Against the lossless run only if both covered one density.
+            let same = lossless.filter(|l| l.2 == density_version);
+            checker.judge_loss(self.schedule.end, same.map(|l| (l.0, l.1)));
         }
         SeedReport {
             seed: self.schedule.seed,
@@ -263,6 +281,8 @@ impl<'a> Sim<'a> {
             lossless_mean_j: None,
             last_second_j,
             lossless_last_second_j: None,
+            density_version,
+            lossless_density_version: None,
             violations: checker.violations().to_vec(),
             traffic: self.bus.traffic(),
         }
