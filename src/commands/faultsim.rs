@@ -109,7 +109,13 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     let mut faults: BTreeMap<&str, usize> = BTreeMap::new();
     let mut ticks = 0;
     let (mut deliveries, mut subscriptions) = (0u64, 0u64);
+    let mut unjudged = 0usize;
     for r in &reports {
+        if r.lossless_density_version
+            .is_some_and(|v| v != r.density_version)
+        {
+            unjudged += 1;
+        }
         ticks += r.ticks;
         deliveries += r.traffic.deliveries;
         subscriptions += r.traffic.subscriptions;
@@ -197,6 +203,11 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         summary.join(", "),
         started.elapsed().as_secs_f64()
     );
+    if unjudged > 0 {
+        crate::say_line!(
+            "{unjudged} lossy runs not judged against their lossless run: an edit lost in a spell in one run only"
+        );
+    }
     // The same for every run of the same seeds: the network load a change
     // of the protocol adds or saves, free of the machine's noise.
     crate::say_line!("network: {deliveries} deliveries, {subscriptions} subscriptions");
