@@ -1,6 +1,7 @@
 //! What a careless user or a crash does to `swarm run` and the processes:
-//! a launcher killed by SIGKILL leaves no process of its run behind, and no
-//! numeric flag, however absurd, panics a binary.
+//! a launcher killed by SIGKILL leaves no process of its run behind, no
+//! numeric flag, however absurd, panics a binary; and what Zenoh says of
+//! a robot's links (`RUST_LOG`) is in that robot's log.
 
 mod common;
 
@@ -212,4 +213,30 @@ fn a_view_port_out_of_range_is_bad_input() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+#[test]
+fn zenohs_own_log_goes_into_each_robots_log() {
+    let dir = tmp("zenoh-log");
+    let scenario = paper(&dir, 0.5, "lloyd");
+    let out = dir.join("run");
+    let status = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--no-view", "--no-record", "--no-plots", "--out"])
+        .arg(&out)
+        .env("RUST_LOG", "zenoh::net::runtime=info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success(), "swarm run failed: {status}");
+    for id in 0..6 {
+        let log = std::fs::read_to_string(out.join(format!("logs/robot-{id}.log"))).unwrap();
+        assert!(
+            log.contains("Using ZID"),
+            "robot {id}'s log has no line of Zenoh's own:\n{log}"
+        );
+    }
 }

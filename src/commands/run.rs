@@ -313,12 +313,12 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
 
-    let log = |name: &str| -> Result<Stdio, ProcessError> {
+    let log_file = |name: &str| -> Result<std::fs::File, ProcessError> {
         let p = logs.join(name);
         std::fs::File::create(&p)
-            .map(Stdio::from)
             .map_err(|e| ProcessError::failure(format!("{}: {e}", p.display())))
     };
+    let log = |name: &str| log_file(name).map(Stdio::from);
     let view = view_addr(args);
     let mut timing = args.timing.clone();
     if timing.pace.is_none() && view.is_some() {
@@ -370,14 +370,20 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             },
             ..RobotArgs::new(RobotId::Fixed(id), &scenario_path, &prefix)
         };
+        // Zenoh's own log (`RUST_LOG`) goes to standard output: into the
+        // robot's log too, beside its notices.
+        let file = log_file(&format!("robot-{id}.log"))?;
+        let out = file
+            .try_clone()
+            .map_err(|e| ProcessError::failure(format!("robot-{id}.log: {e}")))?;
         let child = Command::new(&robot_bin)
             .args(robot.to_args())
             .env(
                 coverage_cli::LAUNCHER_PID_ENV,
                 std::process::id().to_string(),
             )
-            .stdout(Stdio::null())
-            .stderr(log(&format!("robot-{id}.log"))?)
+            .stdout(out)
+            .stderr(file)
             .spawn()
             .map_err(|e| {
                 ProcessError::failure(format!("cannot start {}: {e}", robot_bin.display()))
