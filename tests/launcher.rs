@@ -1,7 +1,7 @@
 //! What a careless user or a crash does to `swarm run` and the processes:
 //! a launcher killed by SIGKILL leaves no process of its run behind, no
 //! numeric flag, however absurd, panics a binary; and what Zenoh says of
-//! a robot's links (`RUST_LOG`) is in that robot's log.
+//! a process's links (`RUST_LOG`) is in that process's log.
 
 mod common;
 
@@ -216,7 +216,7 @@ fn a_view_port_out_of_range_is_bad_input() {
 }
 
 #[test]
-fn zenohs_own_log_goes_into_each_robots_log() {
+fn zenohs_own_log_goes_into_each_processs_log() {
     let dir = tmp("zenoh-log");
     let scenario = paper(&dir, 0.5, "lloyd");
     let out = dir.join("run");
@@ -232,11 +232,14 @@ fn zenohs_own_log_goes_into_each_robots_log() {
         .status()
         .unwrap();
     assert!(status.success(), "swarm run failed: {status}");
-    for id in 0..6 {
-        let log = std::fs::read_to_string(out.join(format!("logs/robot-{id}.log"))).unwrap();
+    let names = (0..6)
+        .map(|id| format!("robot-{id}"))
+        .chain(["sim-world".into()]);
+    for name in names {
+        let log = std::fs::read_to_string(out.join(format!("logs/{name}.log"))).unwrap();
         assert!(
             log.contains("Using ZID"),
-            "robot {id}'s log has no line of Zenoh's own:\n{log}"
+            "{name}'s log has no line of Zenoh's own:\n{log}"
         );
     }
 }

@@ -2,7 +2,7 @@
 //! Zenoh, with a progress bar; every process it started is stopped at the
 //! end, on Ctrl-C or SIGTERM, or when one of them dies.
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -318,7 +318,17 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         std::fs::File::create(&p)
             .map_err(|e| ProcessError::failure(format!("{}: {e}", p.display())))
     };
-    let log = |name: &str| log_file(name).map(Stdio::from);
+    // The world's notices (standard error) and every line of its standard
+    // output but progress and the view's address (Zenoh's own log, by
+    // `RUST_LOG`) share its log, each written at its end.
+    let world_log_path = logs.join("sim-world.log");
+    log_file("sim-world.log")?;
+    let world_log = || {
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&world_log_path)
+            .map_err(|e| ProcessError::failure(format!("{}: {e}", world_log_path.display())))
+    };
     let view = view_addr(args);
     let mut timing = args.timing.clone();
     if timing.pace.is_none() && view.is_some() {
@@ -350,7 +360,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             std::process::id().to_string(),
         )
         .stdout(Stdio::piped())
-        .stderr(log("sim-world.log")?);
+        .stderr(world_log()?);
     if let (Some(_), Some(t)) = (&view, &args.view_access.view_token) {
         world.env(coverage_view::TOKEN_ENV, t);
     }
@@ -406,6 +416,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     ));
     if let Some(out) = procs.world.stdout.take() {
         let b = bar.clone();
+        let mut zenoh_log = world_log()?;
         std::thread::spawn(move || {
             for line in BufReader::new(out).lines().map_while(Result::ok) {
                 if let Some(k) = line
@@ -420,6 +431,8 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
                     } else {
                         b.println(&line);
                     }
+                } else {
+                    let _ = writeln!(zenoh_log, "{line}");
                 }
             }
         });
