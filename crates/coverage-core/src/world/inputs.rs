@@ -96,9 +96,14 @@ impl WorldCore {
         }
         let was_alive = self.membership.is_alive(id);
         if !self.membership.went(id) {
-            if was_alive && matches!(self.phase, Phase::Starting(_)) && self.expect > 1 {
+            if was_alive
+                && matches!(self.phase, Phase::Starting(_))
+                && self.expect > 1
+                && self.gone_before_start.insert(id)
+            {
                 // A robot seen alive and gone before the start is not
-                // waited for: back, it joins the run under way.
+                // waited for: back, it joins the run under way. Its id is
+                // known (`Membership::came`), so the set stays bounded.
                 self.expect -= 1;
                 self.try_start(now, out);
             }

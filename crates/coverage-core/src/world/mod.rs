@@ -26,7 +26,7 @@ mod tick;
 #[cfg(test)]
 mod tests;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
 use coverage_dynamics::Pose;
@@ -109,6 +109,9 @@ enum Phase {
 pub struct WorldCore {
     scenario: Scenario,
     expect: usize,
+    /// Ids seen alive and gone before the start, each taken off `expect`
+    /// once (a robot that comes and goes twice is one robot).
+    gone_before_start: BTreeSet<u32>,
     start_timeout: Duration,
     /// Lockstep or real time: the questions whose answers differ.
     clock: Box<dyn WorldClock>,
@@ -141,6 +144,7 @@ impl WorldCore {
         let robots = s.robot_count();
         Self {
             expect: config.expect.unwrap_or(s.robot_count()),
+            gone_before_start: BTreeSet::new(),
             start_timeout: config.start_timeout,
             clock: clock_for(&config.clocking, s.time.dt),
             grid: NeighbourGrid::for_arena(s.arena.x, s.arena.y, s.robot_count()),

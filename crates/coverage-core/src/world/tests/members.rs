@@ -329,6 +329,24 @@ fn a_robot_gone_before_the_start_is_not_waited_for() {
     let began = observed(&out);
     assert_eq!(began.len(), 1, "started at once, not at the timeout");
     assert_eq!(began[0].ids, [0, 1]);
+    // One that comes and goes twice is waited for less once, not twice.
+    let mut w = lockstep(scenario(1.0, "lloyd"));
+    w.handle_vec(at(0), Input::Start);
+    arrive(&mut w, 1, 0, None);
+    for ms in [2, 4] {
+        w.handle_vec(
+            at(ms),
+            Input::Token {
+                topic: Topic::Alive(2),
+                alive: true,
+            },
+        );
+        assert!(
+            observed(&lose(&mut w, ms + 1, 2)).is_empty(),
+            "still waits for robot 1"
+        );
+    }
+    assert_eq!(observed(&arrive(&mut w, 6, 1, None))[0].ids, [0, 1]);
     // A robot never seen alive lowers nothing.
     let mut w = lockstep(scenario(1.0, "lloyd"));
     w.handle_vec(at(0), Input::Start);
