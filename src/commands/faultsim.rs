@@ -109,13 +109,8 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     let mut faults: BTreeMap<&str, usize> = BTreeMap::new();
     let mut ticks = 0;
     let (mut deliveries, mut subscriptions) = (0u64, 0u64);
-    let mut unjudged = 0usize;
+    let unjudged = reports.iter().filter(|r| r.loss_unjudged()).count();
     for r in &reports {
-        if r.lossless_density_version
-            .is_some_and(|v| v != r.density_version)
-        {
-            unjudged += 1;
-        }
         ticks += r.ticks;
         deliveries += r.traffic.deliveries;
         subscriptions += r.traffic.subscriptions;
@@ -159,10 +154,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         if let (Some(j), Some(clean)) = (r.last_second_j, r.lossless_last_second_j) {
             crate::say_line!("  J in the last second: {j:.5}, without the loss {clean:.5}");
         }
-        if let Some(clean) = r
-            .lossless_density_version
-            .filter(|v| *v != r.density_version)
-        {
+        if let Some(clean) = r.lossless_density_version.filter(|_| r.loss_unjudged()) {
             crate::say_line!(
                 "  J not judged against the lossless run: it ends at density version {clean}, this one at {} (an edit lost in a spell in one run only)",
                 r.density_version

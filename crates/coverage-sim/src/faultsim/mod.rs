@@ -74,6 +74,16 @@ pub struct SeedReport {
     pub traffic: Traffic,
 }
 
+impl SeedReport {
+    /// Whether this lossy run was not judged against its lossless run
+    /// ([`Invariant::LossCost`]): the two ended at different density
+    /// versions.
+    pub fn loss_unjudged(&self) -> bool {
+        self.lossless_density_version
+            .is_some_and(|v| v != self.density_version)
+    }
+}
+
 /// How a seed's robots are tuned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Tuned {
