@@ -3,8 +3,8 @@
 //! end, on Ctrl-C or SIGTERM, or when one of them dies.
 
 use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -16,8 +16,16 @@ use sim_world::{RecordFlags, ViewFlags, WorldArgs, WorldTiming};
 
 use crate::{input, outdir, ProcessError};
 
+mod processes;
+mod router;
+
+pub use processes::sibling;
+use processes::{Logs, Processes};
+pub use router::{free_port, free_port_pair, Transport};
+use router::{router_endpoint, RemoveOnDrop};
+
 /// The scenario `swarm run` uses when none is given.
-pub const EMBEDDED_DEFAULT: &str = include_str!("../../configs/paper.toml");
+pub const EMBEDDED_DEFAULT: &str = include_str!("../../../configs/paper.toml");
 
 /// `swarm run [--scenario FILE] [--law L] [--clock lockstep|realtime] [--out DIR]`
 #[derive(Debug, clap::Args)]
@@ -81,76 +89,6 @@ pub struct Args {
     pub transport: Transport,
 }
 
-/// How `swarm run`'s processes reach the router on this host.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Transport {
-    /// A Unix socket (`router.sock` in the run folder).
-    Unix,
-    /// TCP on loopback, on a free port.
-    Tcp,
-    /// TCP and UDP on loopback, on a port free for both.
-    Udp,
-}
-
-impl Transport {
-    /// What the run's children say with `--transport`.
-    fn zenoh(self) -> coverage_cli::Transport {
-        match self {
-            Transport::Udp => coverage_cli::Transport::Udp,
-            Transport::Unix | Transport::Tcp => coverage_cli::Transport::Tcp,
-        }
-    }
-}
-
-/// Longest Unix socket path `swarm run` uses (Linux allows 107 bytes).
-const MAX_SOCKET_PATH: usize = 100;
-
-/// Where the run's router listens and its clients connect, and the socket
-/// file to remove afterwards (Unix sockets): `router.sock` in the run
-/// folder, else in the temporary folder when the run folder's path is too
-/// long or holds what an endpoint cannot (`?`, `#`, not UTF-8), else TCP.
-fn router_endpoint(
-    transport: Transport,
-    dir: &Path,
-    tag: &str,
-) -> Result<(String, Option<PathBuf>), ProcessError> {
-    if transport == Transport::Unix {
-        let in_dir = std::path::absolute(dir.join("router.sock")).ok();
-        let in_tmp = std::env::temp_dir().join(format!("coverage-{tag}.sock"));
-        let usable = |p: &PathBuf| {
-            p.to_str()
-                .filter(|s| s.len() <= MAX_SOCKET_PATH && !s.contains(['?', '#']))
-                .map(str::to_owned)
-        };
-        for socket in in_dir.into_iter().chain([in_tmp]) {
-            if let Some(text) = usable(&socket) {
-                return Ok((format!("unixsock-stream/{text}"), Some(socket)));
-            }
-        }
-    }
-    let port = match transport {
-        Transport::Udp => free_port_pair()?,
-        Transport::Unix | Transport::Tcp => free_port()?,
-    };
-    Ok((format!("tcp/127.0.0.1:{port}"), None))
-}
-
-/// A port on 127.0.0.1 free for TCP and for UDP.
-///
-/// # Errors
-/// [`ProcessError`] (failure) if none was found in a few tries.
-pub fn free_port_pair() -> Result<u16, ProcessError> {
-    for _ in 0..64 {
-        let port = free_port()?;
-        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
-            return Ok(port);
-        }
-    }
-    Err(ProcessError::failure(
-        "cannot find a port on 127.0.0.1 free for both TCP and UDP",
-    ))
-}
-
 /// The view's address: `--view`, else the documented default if it is
 /// free, else a free port on loopback; `None` with `--no-view`.
 fn view_addr(args: &Args) -> Option<String> {
@@ -201,67 +139,6 @@ pub fn parse_kills(list: &str, robots: usize) -> Result<Vec<(u32, f64)>, Process
     Ok(out)
 }
 
-/// Removes the router's socket and Zenoh's lock file beside it when
-/// dropped, however the run ends (a killed world leaves them).
-struct RemoveOnDrop(PathBuf);
-
-impl Drop for RemoveOnDrop {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-        let mut lock = self.0.clone().into_os_string();
-        lock.push(".lock");
-        let _ = std::fs::remove_file(lock);
-    }
-}
-
-/// A free TCP port on loopback (bound, read, released).
-pub fn free_port() -> Result<u16, ProcessError> {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .map_err(|e| {
-            ProcessError::failure(format!("cannot find a free TCP port on 127.0.0.1: {e}"))
-        })
-}
-
-/// `sim-world` or `robot-node` next to this executable.
-pub fn sibling(name: &str) -> Result<PathBuf, ProcessError> {
-    let exe = std::env::current_exe()
-        .map_err(|e| ProcessError::failure(format!("cannot locate this executable: {e}")))?;
-    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
-    // Integration tests run from target/<profile>/deps.
-    for d in [
-        dir.clone(),
-        dir.parent().map(Path::to_path_buf).unwrap_or_default(),
-    ] {
-        let p = d.join(name);
-        if p.exists() {
-            return Ok(p);
-        }
-    }
-    Err(ProcessError::failure(format!(
-        "cannot find `{name}` next to {}; build every binary with `cargo build --release` at the workspace root",
-        exe.display()
-    )))
-}
-
-/// The processes of one run; dropping it kills whatever is still running.
-struct Processes {
-    world: Child,
-    robots: Vec<(u32, Child)>,
-}
-
-impl Drop for Processes {
-    fn drop(&mut self) {
-        let _ = self.world.kill();
-        let _ = self.world.wait();
-        for (_, r) in &mut self.robots {
-            let _ = r.kill();
-            let _ = r.wait();
-        }
-    }
-}
-
 fn load(args: &Args) -> Result<Scenario, ProcessError> {
     let mut set = args.set.clone();
     if let Some(law) = &args.law {
@@ -292,9 +169,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     let scenario_path = dir.join("scenario.toml");
     std::fs::write(&scenario_path, scenario.to_toml())
         .map_err(|e| ProcessError::failure(format!("{}: {e}", scenario_path.display())))?;
-    let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs)
-        .map_err(|e| ProcessError::failure(format!("{}: {e}", logs.display())))?;
+    let logs = Logs::new(dir.join("logs"))?;
     let world_bin = sibling("sim-world")?;
     let robot_bin = sibling("robot-node")?;
     let nanos = std::time::SystemTime::now()
@@ -313,22 +188,9 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
 
-    let log_file = |name: &str| -> Result<std::fs::File, ProcessError> {
-        let p = logs.join(name);
-        std::fs::File::create(&p)
-            .map_err(|e| ProcessError::failure(format!("{}: {e}", p.display())))
-    };
-    // The world's notices (standard error) and every line of its standard
-    // output but progress and the view's address (Zenoh's own log, by
-    // `RUST_LOG`) share its log, each written at its end.
-    let world_log_path = logs.join("sim-world.log");
-    log_file("sim-world.log")?;
-    let world_log = || {
-        std::fs::OpenOptions::new()
-            .append(true)
-            .open(&world_log_path)
-            .map_err(|e| ProcessError::failure(format!("{}: {e}", world_log_path.display())))
-    };
+    // The world's standard output is read for its progress and the view's
+    // address; every other line of it goes to its log.
+    let (world_err, mut world_out) = logs.open("sim-world")?;
     let view = view_addr(args);
     let mut timing = args.timing.clone();
     if timing.pace.is_none() && view.is_some() {
@@ -360,7 +222,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             std::process::id().to_string(),
         )
         .stdout(Stdio::piped())
-        .stderr(world_log()?);
+        .stderr(world_err);
     if let (Some(_), Some(t)) = (&view, &args.view_access.view_token) {
         world.env(coverage_view::TOKEN_ENV, t);
     }
@@ -380,12 +242,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
             },
             ..RobotArgs::new(RobotId::Fixed(id), &scenario_path, &prefix)
         };
-        // Zenoh's own log (`RUST_LOG`) goes to standard output: into the
-        // robot's log too, beside its notices.
-        let file = log_file(&format!("robot-{id}.log"))?;
-        let out = file
-            .try_clone()
-            .map_err(|e| ProcessError::failure(format!("robot-{id}.log: {e}")))?;
+        let (err, out) = logs.open(&format!("robot-{id}"))?;
         let child = Command::new(&robot_bin)
             .args(robot.to_args())
             .env(
@@ -393,7 +250,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
                 std::process::id().to_string(),
             )
             .stdout(out)
-            .stderr(file)
+            .stderr(err)
             .spawn()
             .map_err(|e| {
                 ProcessError::failure(format!("cannot start {}: {e}", robot_bin.display()))
@@ -416,7 +273,6 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     ));
     if let Some(out) = procs.world.stdout.take() {
         let b = bar.clone();
-        let mut zenoh_log = world_log()?;
         std::thread::spawn(move || {
             for line in BufReader::new(out).lines().map_while(Result::ok) {
                 if let Some(k) = line
@@ -432,7 +288,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
                         b.println(&line);
                     }
                 } else {
-                    let _ = writeln!(zenoh_log, "{line}");
+                    let _ = writeln!(world_out, "{line}");
                 }
             }
         });
@@ -466,7 +322,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
                 bar.abandon();
                 return Err(ProcessError::failure(format!(
                     "robot-node {id} exited early ({s}); see {}; every process of the run was stopped",
-                    logs.join(format!("robot-{id}.log")).display()
+                    logs.path(&format!("robot-{id}")).display()
                 )));
             }
         }
@@ -476,7 +332,7 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     if !status.success() {
         return Err(ProcessError::failure(format!(
             "sim-world failed ({status}); see {}",
-            logs.join("sim-world.log").display()
+            logs.path("sim-world").display()
         )));
     }
     // Robots stop on the world's Finished clock; give them a moment.
@@ -502,49 +358,4 @@ pub fn run(args: &Args) -> Result<(), ProcessError> {
     );
     crate::say_line!("outputs in {}", dir.display());
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_router_socket_is_in_the_run_folder_when_its_path_fits() {
-        let dir = std::env::temp_dir().join("run-a");
-        let (endpoint, socket) = router_endpoint(Transport::Unix, &dir, "t1").unwrap();
-        assert_eq!(socket.as_deref(), Some(dir.join("router.sock").as_path()));
-        assert_eq!(
-            endpoint,
-            format!("unixsock-stream/{}", dir.join("router.sock").display())
-        );
-    }
-
-    #[test]
-    fn a_run_folder_an_endpoint_cannot_name_puts_the_socket_in_the_temporary_folder() {
-        let long = std::env::temp_dir().join("x".repeat(MAX_SOCKET_PATH));
-        let odd = std::env::temp_dir().join("run#1");
-        for dir in [long, odd] {
-            let (endpoint, socket) = router_endpoint(Transport::Unix, &dir, "t2").unwrap();
-            let expected = std::env::temp_dir().join("coverage-t2.sock");
-            assert_eq!(
-                socket.as_deref(),
-                Some(expected.as_path()),
-                "{}",
-                dir.display()
-            );
-            assert!(endpoint.starts_with("unixsock-stream/"), "{endpoint}");
-        }
-    }
-
-    #[test]
-    fn tcp_listens_on_a_free_loopback_port() {
-        let (endpoint, socket) =
-            router_endpoint(Transport::Tcp, Path::new("anywhere"), "t3").unwrap();
-        assert!(socket.is_none());
-        let port: u16 = endpoint
-            .strip_prefix("tcp/127.0.0.1:")
-            .and_then(|p| p.parse().ok())
-            .unwrap_or_else(|| panic!("{endpoint}"));
-        assert!(port > 0);
-    }
 }
